@@ -1,0 +1,299 @@
+"""Typed, documented, frozen configuration loaded from YAML.
+
+One dataclass per service, one for the algorithm and one for the environment, gathered in `Config`.
+Every field carries a one-line doc and, where it applies, a range; `load_config` rejects unknown keys,
+wrong types and out-of-range values with a `ConfigError` naming the key's full path.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+class ConfigError(ValueError):
+    """A config file or override is invalid; the message names the key's full path."""
+
+
+def option(default: Any, doc: str, *, min: float | None = None, max: float | None = None,
+           choices: tuple | None = None, min_exclusive: bool = False):
+    """A dataclass field with its documentation and allowed range."""
+    meta = {"doc": doc, "min": min, "max": max, "choices": choices, "min_exclusive": min_exclusive}
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda: type(default)(default), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    # identity and goal
+    name: str = option("cartpole-muzero", "run name; every key expression starts with zenzero/<name>/")
+    goal_return: float = option(195.0, "the launcher stops the run when the evaluator's mean return reaches this")
+    max_wall_s: float = option(3600.0, "the launcher stops the run (exit 3) after this many seconds", min=1.0)
+    seed: int = option(0, "base seed; each service and environment derives its own from it", min=0)
+    # what the launcher starts on one machine
+    collectors: int = option(2, "number of collector processes the launcher starts", min=0)
+    runs_dir: str = option("runs", "folder under which the launcher creates the run directory")
+    progress_interval_s: float = option(5.0, "seconds between the launcher's progress lines", min=0.1)
+
+
+@dataclass(frozen=True)
+class BusConfig:
+    mode: str = option("client", "zenoh mode of the services", choices=("client", "peer"))
+    router: str = option("tcp/127.0.0.1:7447", "endpoint the launcher's router listens on and services connect to")
+    multicast_scouting: bool = option(False, "zenoh multicast scouting (off: peers are found through the router)")
+    connect_timeout_s: float = option(30.0, "seconds a service waits for the peers it needs before giving up", min=0.1)
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    id: str = option("CartPole-v0", "gymnasium environment id, or module:Class of an env of your own")
+    kwargs: dict = option({}, "keyword arguments passed to the environment's constructor")
+
+
+@dataclass(frozen=True)
+class AlgorithmConfig:
+    """MuZero and its relatives as switches; defaults are the paper's (LightZero, Table: MuZero on Atari)."""
+
+    # model
+    hidden_size: int = option(128, "width of the hidden layers of the MLP networks", min=1)
+    latent_size: int = option(64, "size of the latent state", min=1)
+    value_support_size: int = option(300, "categorical value support covers [-n, n] after the value transform", min=1)
+    reward_support_size: int = option(300, "categorical reward support covers [-n, n] after the value transform", min=1)
+    # targets
+    discount: float = option(0.997, "discount factor", min=0.0, max=1.0)
+    unroll_steps: int = option(5, "number of steps the dynamics network is unrolled in training", min=1)
+    td_steps: int = option(5, "n of the n-step value targets", min=1)
+    # search
+    num_simulations: int = option(50, "simulations per search", min=1)
+    pb_c_init: float = option(1.25, "pUCT c1", min=0.0)
+    pb_c_base: float = option(19652.0, "pUCT c2", min=1.0)
+    dirichlet_alpha: float = option(0.3, "Dirichlet noise alpha at the root", min=0.0, min_exclusive=True)
+    dirichlet_weight: float = option(0.25, "weight of the Dirichlet noise in the root priors", min=0.0, max=1.0)
+    # exploration: [learner step, temperature] pairs; the last pair whose step is reached applies
+    temperature_schedule: list = option([[0, 1.0], [500000, 0.5], [750000, 0.25]],
+                                        "visit-count softmax temperature by learner step: [[step, temperature], ...]")
+    # loss
+    value_loss_weight: float = option(0.25, "weight of the value loss", min=0.0)
+    reward_loss_weight: float = option(1.0, "weight of the reward loss", min=0.0)
+    policy_loss_weight: float = option(1.0, "weight of the policy loss", min=0.0)
+
+
+@dataclass(frozen=True)
+class CollectorConfig:
+    num_envs: int = option(8, "environments stepped together by one collector (one batched search)", min=1)
+    segment_length: int = option(200, "positions per game segment (200 for control, 400 for Atari)", min=1)
+    metrics_interval_s: float = option(2.0, "seconds between metrics messages", min=0.1)
+
+
+@dataclass(frozen=True)
+class ArrangerConfig:
+    capacity: int = option(1_000_000, "replay capacity in transitions; the oldest segments are evicted first", min=1)
+    min_size: int = option(1000, "transitions stored before the first batch is served", min=1)
+    metrics_interval_s: float = option(2.0, "seconds between metrics messages", min=0.1)
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    batch_size: int = option(256, "positions per training batch", min=1)
+    learning_rate: float = option(3e-3, "Adam learning rate", min=0.0, min_exclusive=True)
+    weight_decay: float = option(1e-4, "Adam weight decay (L2)", min=0.0)
+    grad_clip: float = option(10.0, "max gradient norm", min=0.0, min_exclusive=True)
+    target_update_interval: int = option(100, "learner steps between target network updates", min=1)
+    publish_interval: int = option(50, "learner steps between weight publications", min=1)
+    max_steps: int = option(0, "stop after this many learner steps (0: no limit)", min=0)
+    checkpoint_interval: int = option(1000, "learner steps between checkpoints in the run directory", min=1)
+    batch_timeout_s: float = option(10.0, "seconds to wait for the arranger's answer to a batch request", min=0.1)
+    metrics_interval_s: float = option(2.0, "seconds between metrics messages", min=0.1)
+
+
+@dataclass(frozen=True)
+class EvaluatorConfig:
+    episodes: int = option(20, "episodes per evaluation, played together", min=1)
+    num_simulations: int = option(0, "simulations per search in evaluation (0: the algorithm's)", min=0)
+    min_interval_s: float = option(0.0, "seconds to wait between two evaluations", min=0.0)
+
+
+@dataclass(frozen=True)
+class Config:
+    run: RunConfig = field(default_factory=RunConfig)
+    bus: BusConfig = field(default_factory=BusConfig)
+    env: EnvConfig = field(default_factory=EnvConfig)
+    algorithm: AlgorithmConfig = field(default_factory=AlgorithmConfig)
+    collector: CollectorConfig = field(default_factory=CollectorConfig)
+    arranger: ArrangerConfig = field(default_factory=ArrangerConfig)
+    learner: LearnerConfig = field(default_factory=LearnerConfig)
+    evaluator: EvaluatorConfig = field(default_factory=EvaluatorConfig)
+
+
+def load_config(path: str | Path | None, overrides: list[str] | tuple[str, ...] = ()) -> Config:
+    """Returns the Config of a YAML file (None: the defaults) with `key.path=value` overrides applied."""
+    data: Any = {}
+    if path is not None:
+        try:
+            text = Path(path).read_text()
+        except OSError as exc:
+            raise ConfigError(f"cannot read config file {path}: {exc.strerror}") from None
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"{path} is not valid YAML: {exc}") from None
+        if data is None:
+            data = {}
+        if not isinstance(data, dict):
+            raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    for item in overrides:
+        apply_override(data, item)
+    config = _build(Config, data, "")
+    _check_consistency(config)
+    return config
+
+
+def apply_override(data: dict, item: str) -> None:
+    """Sets `a.b.c=value` (value parsed as YAML) in the nested dict `data`."""
+    key, sep, raw = item.partition("=")
+    if not sep or not key:
+        raise ConfigError(f"override {item!r}: expected KEY.PATH=VALUE")
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        value = raw
+    node = data
+    parts = key.split(".")
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+        if not isinstance(node, dict):
+            raise ConfigError(f"override {item!r}: {part} is not a section")
+    node[parts[-1]] = value
+
+
+def _build(cls: type, data: Any, path: str):
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path or 'config'}: expected a mapping, got {_describe(data)}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for key in data:
+        if key not in fields:
+            known = ", ".join(fields)
+            raise ConfigError(f"{_join(path, str(key))}: unknown key (known keys here: {known})")
+    values = {}
+    for name, f in fields.items():
+        if name not in data:
+            continue
+        key_path = _join(path, name)
+        hint = hints[name]
+        if dataclasses.is_dataclass(hint):
+            values[name] = _build(hint, data[name], key_path)
+        else:
+            values[name] = _convert(data[name], hint, key_path)
+            _check_range(values[name], f.metadata, key_path)
+    return cls(**values)
+
+
+def _convert(value: Any, hint: Any, path: str):
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in typing.get_args(hint):
+            return None
+        hint = next(a for a in typing.get_args(hint) if a is not type(None))
+        origin = typing.get_origin(hint)
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{path}: expected true or false, got {_describe(value)}")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{path}: expected an integer, got {_describe(value)}")
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{path}: expected a number, got {_describe(value)}")
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{path}: expected a string, got {_describe(value)}")
+        return value
+    if hint is dict or origin is dict:
+        if not isinstance(value, dict):
+            raise ConfigError(f"{path}: expected a mapping, got {_describe(value)}")
+        return dict(value)
+    if hint is list or origin is list:
+        if not isinstance(value, list):
+            raise ConfigError(f"{path}: expected a list, got {_describe(value)}")
+        return value
+    raise ConfigError(f"{path}: unsupported type {hint}")  # a bug in the dataclass, not in the file
+
+
+def _check_range(value: Any, meta: Any, path: str) -> None:
+    choices = meta.get("choices")
+    if choices is not None and value not in choices:
+        raise ConfigError(f"{path}: expected one of {', '.join(map(repr, choices))}, got {value!r}")
+    lo, hi = meta.get("min"), meta.get("max")
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if value != value:
+            raise ConfigError(f"{path}: expected a number, got NaN")
+        if lo is not None and (value < lo or (meta.get("min_exclusive") and value == lo)):
+            rel = ">" if meta.get("min_exclusive") else ">="
+            raise ConfigError(f"{path}: expected a value {rel} {lo}, got {value}")
+        if hi is not None and value > hi:
+            raise ConfigError(f"{path}: expected a value <= {hi}, got {value}")
+
+
+def _check_consistency(config: Config) -> None:
+    schedule = config.algorithm.temperature_schedule
+    path = "algorithm.temperature_schedule"
+    if not schedule:
+        raise ConfigError(f"{path}: expected at least one [step, temperature] pair")
+    last_step = -1
+    for i, pair in enumerate(schedule):
+        if (not isinstance(pair, list) or len(pair) != 2 or isinstance(pair[0], bool)
+                or not isinstance(pair[0], int) or not isinstance(pair[1], (int, float))
+                or isinstance(pair[1], bool)):
+            raise ConfigError(f"{path}[{i}]: expected [step, temperature], got {pair!r}")
+        if pair[0] <= last_step:
+            raise ConfigError(f"{path}[{i}]: steps must increase, got {pair[0]} after {last_step}")
+        if not pair[1] > 0:
+            raise ConfigError(f"{path}[{i}]: temperature must be > 0, got {pair[1]}")
+        last_step = pair[0]
+    if schedule[0][0] != 0:
+        raise ConfigError(f"{path}[0]: the first pair must start at step 0, got {schedule[0][0]}")
+    if config.arranger.min_size > config.arranger.capacity:
+        raise ConfigError(f"arranger.min_size: {config.arranger.min_size} is above arranger.capacity "
+                          f"{config.arranger.capacity}; sampling would never start")
+
+
+def describe_fields(cls: type = Config, prefix: str = "") -> list[tuple[str, str, Any]]:
+    """Returns (key path, doc, default) for every field, for generated documentation."""
+    rows = []
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        key = _join(prefix, f.name)
+        if dataclasses.is_dataclass(hints[f.name]):
+            rows.extend(describe_fields(hints[f.name], key))
+        else:
+            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+            rows.append((key, f.metadata.get("doc", ""), default))
+    return rows
+
+
+def temperature_at(schedule: list, step: int) -> float:
+    """Returns the visit-count temperature that the schedule gives at a learner step."""
+    temperature = schedule[0][1]
+    for start, value in schedule:
+        if step >= start:
+            temperature = value
+    return float(temperature)
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def _describe(value: Any) -> str:
+    return f"{type(value).__name__} {value!r}"

@@ -1,0 +1,93 @@
+"""The MuZero loss and optimisation step, independent of the bus."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import torch
+
+from zenzero.config import AlgorithmConfig, LearnerConfig
+from zenzero.messages import Batch, EnvSpec
+from zenzero.model import MuZeroNet
+from zenzero.support import scalar_to_support, support_to_scalar
+
+
+def _scale_gradient(x: torch.Tensor, scale: float) -> torch.Tensor:
+    return x * scale + x.detach() * (1.0 - scale)
+
+
+def _cross_entropy(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    return -(target * torch.log_softmax(logits, dim=-1)).sum(-1)
+
+
+class MuZeroTrainer:
+    """Owns the network, its target copy and the optimiser; `train_step` applies one batch."""
+
+    def __init__(self, spec: EnvSpec, algo: AlgorithmConfig, learner: LearnerConfig, seed: int = 0):
+        torch.manual_seed(seed)
+        self.algo = algo
+        self.config = learner
+        self.net = MuZeroNet(spec, algo)
+        self.target_net = copy.deepcopy(self.net).eval()
+        self.optimizer = torch.optim.Adam(self.net.parameters(), lr=learner.learning_rate,
+                                          weight_decay=learner.weight_decay)
+        self.step = 0
+
+    @torch.no_grad()
+    def value_targets(self, batch: Batch) -> torch.Tensor:
+        """Returns n-step value targets [B, K+1], bootstrapped from the target network."""
+        b, k1 = batch.value_partial.shape
+        obs = torch.from_numpy(np.ascontiguousarray(batch.bootstrap_obs)).reshape(b * k1, *batch.bootstrap_obs.shape[2:])
+        _, value_logits = self.target_net.predict(self.target_net.represent(obs))
+        values = support_to_scalar(value_logits, self.algo.value_support_size).reshape(b, k1)
+        return torch.from_numpy(batch.value_partial) + torch.from_numpy(batch.bootstrap_discount) * values
+
+    def train_step(self, batch: Batch) -> dict[str, float]:
+        """Applies one optimisation step; returns the step's losses."""
+        algo = self.algo
+        self.net.train()
+        value_target = self.value_targets(batch)
+        actions = torch.from_numpy(np.ascontiguousarray(batch.actions))
+        target_policy = torch.from_numpy(np.ascontiguousarray(batch.target_policies))
+        policy_w = torch.from_numpy(batch.policy_weights)
+        value_w = torch.from_numpy(batch.value_weights)
+        reward_w = torch.from_numpy(batch.reward_weights)
+        value_support = scalar_to_support(value_target, algo.value_support_size)
+        reward_support = scalar_to_support(torch.from_numpy(batch.target_rewards), algo.reward_support_size)
+
+        latent = self.net.represent(torch.from_numpy(np.ascontiguousarray(batch.obs)))
+        policy_logits, value_logits = self.net.predict(latent)
+        policy_loss = _cross_entropy(policy_logits, target_policy[:, 0]) * policy_w[:, 0]
+        value_loss = _cross_entropy(value_logits, value_support[:, 0]) * value_w[:, 0]
+        reward_loss = torch.zeros_like(value_loss)
+        unroll = actions.shape[1]
+        for k in range(1, unroll + 1):
+            latent, reward_logits = self.net.transition(_scale_gradient(latent, 0.5), actions[:, k - 1])
+            policy_logits, value_logits = self.net.predict(latent)
+            scale = 1.0 / unroll
+            policy_loss = policy_loss + scale * _cross_entropy(policy_logits, target_policy[:, k]) * policy_w[:, k]
+            value_loss = value_loss + scale * _cross_entropy(value_logits, value_support[:, k]) * value_w[:, k]
+            reward_loss = reward_loss + scale * _cross_entropy(reward_logits, reward_support[:, k - 1]) * reward_w[:, k - 1]
+        loss = (algo.policy_loss_weight * policy_loss + algo.value_loss_weight * value_loss
+                + algo.reward_loss_weight * reward_loss).mean()
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        grad_norm = torch.nn.utils.clip_grad_norm_(self.net.parameters(), self.config.grad_clip)
+        self.optimizer.step()
+        self.step += 1
+        if self.step % self.config.target_update_interval == 0:
+            self.target_net.load_state_dict(self.net.state_dict())
+        return {
+            "loss": float(loss),
+            "policy_loss": float(policy_loss.mean()),
+            "value_loss": float(value_loss.mean()),
+            "reward_loss": float(reward_loss.mean()),
+            "grad_norm": float(grad_norm),
+            "value_target_mean": float(value_target[:, 0].mean()),
+        }
+
+    def state(self) -> dict:
+        """Returns what a checkpoint holds: weights, target weights, optimiser state and step."""
+        return {"net": self.net.state_dict(), "target_net": self.target_net.state_dict(),
+                "optimizer": self.optimizer.state_dict(), "step": self.step}

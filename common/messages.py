@@ -1,0 +1,283 @@
+"""The typed, versioned records that travel on the bus.
+
+Every record encodes to a msgpack map {"schema", "kind", "sender", ...fields}. `decode_message`
+checks the schema version and kind and each record's `validate` checks dtypes, shapes and finiteness;
+any failure raises `MessageError`, which receivers count and drop (see `zenzero.service.DropCounter`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Any, ClassVar
+
+import numpy as np
+
+from zenzero.codec import DecodeError, decode, encode
+
+SCHEMA_VERSION = 1
+
+
+class MessageError(ValueError):
+    """A received message is malformed, of another schema version, or fails validation."""
+
+
+@dataclass(frozen=True)
+class EnvSpec:
+    """What receivers need to validate the arrays of an environment's messages."""
+
+    obs_shape: tuple[int, ...]
+    num_actions: int
+
+
+def _require(condition: bool, message: str) -> None:
+    if not condition:
+        raise MessageError(message)
+
+
+def _check_array(name: str, value: Any, dtype: str, shape: tuple, *, finite: bool = False) -> None:
+    """Checks dtype and shape (None in `shape` matches any size) of an array field."""
+    _require(isinstance(value, np.ndarray), f"{name}: expected an array, got {type(value).__name__}")
+    _require(value.dtype == np.dtype(dtype), f"{name}: expected dtype {dtype}, got {value.dtype}")
+    ok = value.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, value.shape))
+    _require(ok, f"{name}: expected shape {tuple('*' if s is None else s for s in shape)}, got {value.shape}")
+    if finite and value.dtype.kind == "f":
+        _require(bool(np.isfinite(value).all()), f"{name}: contains NaN or infinite values")
+
+
+def _check_int(name: str, value: Any, *, min_value: int = 0) -> None:
+    _require(isinstance(value, int) and not isinstance(value, bool) and value >= min_value,
+             f"{name}: expected an integer >= {min_value}, got {value!r}")
+
+
+def _check_str(name: str, value: Any) -> None:
+    _require(isinstance(value, str) and 0 < len(value) <= 256, f"{name}: expected a short string, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Message:
+    KIND: ClassVar[str] = ""
+
+    sender: str
+
+    def to_bytes(self) -> bytes:
+        """Returns the encoded record."""
+        body = {f.name: getattr(self, f.name) for f in fields(self)}
+        body["schema"] = SCHEMA_VERSION
+        body["kind"] = self.KIND
+        return encode(body)
+
+    def validate(self, spec: EnvSpec | None = None) -> None:
+        """Raises MessageError if a field is of the wrong type, shape or range."""
+        _check_str("sender", self.sender)
+
+
+@dataclass(frozen=True)
+class Segment(Message):
+    """A piece of one episode played by a collector, with a tail of later steps for the targets.
+
+    T steps are stored; the first `num_positions` are sampled for training, the rest are there so that
+    n-step value targets and unrolls of the sampled positions can be computed.
+    obs          [T+1, *obs_shape] float32: o_0 .. o_T (o_T follows the last action)
+    actions      [T] int64
+    rewards      [T] float32: reward after each action
+    root_values  [T] float32: search value at each position
+    policies     [T, A] float32: search visit distribution at each position
+    legal_masks  [T, A] bool
+    to_play      [T] int8: player to move (0 in single-player games)
+    terminated   the episode ended at o_T by reaching a terminal state (values beyond are 0)
+    """
+
+    KIND: ClassVar[str] = "segment"
+
+    collector_id: str
+    seq: int
+    model_version: int
+    obs: np.ndarray
+    actions: np.ndarray
+    rewards: np.ndarray
+    root_values: np.ndarray
+    policies: np.ndarray
+    legal_masks: np.ndarray
+    to_play: np.ndarray
+    num_positions: int
+    terminated: bool
+
+    @property
+    def num_steps(self) -> int:
+        return int(self.actions.shape[0])
+
+    def validate(self, spec: EnvSpec | None = None) -> None:
+        super().validate(spec)
+        _check_str("collector_id", self.collector_id)
+        _check_int("seq", self.seq)
+        _check_int("model_version", self.model_version)
+        _check_array("actions", self.actions, "int64", (None,))
+        steps = self.actions.shape[0]
+        _require(steps >= 1, "actions: a segment needs at least one step")
+        obs_shape = spec.obs_shape if spec else (None,) * (self.obs.ndim - 1 if isinstance(self.obs, np.ndarray) else 0)
+        num_actions = spec.num_actions if spec else None
+        _check_array("obs", self.obs, "float32", (steps + 1, *obs_shape), finite=True)
+        _check_array("rewards", self.rewards, "float32", (steps,), finite=True)
+        _check_array("root_values", self.root_values, "float32", (steps,), finite=True)
+        _check_array("policies", self.policies, "float32", (steps, num_actions), finite=True)
+        _check_array("legal_masks", self.legal_masks, "bool", (steps, self.policies.shape[1]))
+        _check_array("to_play", self.to_play, "int8", (steps,))
+        _require(bool((self.policies >= 0).all()) and bool(np.allclose(self.policies.sum(axis=1), 1.0, atol=1e-3)),
+                 "policies: each row must be a probability distribution")
+        _require(bool(((self.actions >= 0) & (self.actions < self.policies.shape[1])).all()),
+                 "actions: out of the action range")
+        _check_int("num_positions", self.num_positions, min_value=1)
+        _require(self.num_positions <= steps, f"num_positions: {self.num_positions} is above the {steps} steps")
+        _require(isinstance(self.terminated, bool), "terminated: expected a bool")
+
+
+@dataclass(frozen=True)
+class Weights(Message):
+    """Model parameters published by the learner.
+
+    params   name -> float32 array, the model's state dict
+    version  increases with every publication of one learner run (0: the initial weights)
+    """
+
+    KIND: ClassVar[str] = "weights"
+
+    version: int
+    learner_step: int
+    params: dict
+
+    def validate(self, spec: EnvSpec | None = None) -> None:
+        super().validate(spec)
+        _check_int("version", self.version)
+        _check_int("learner_step", self.learner_step)
+        _require(isinstance(self.params, dict) and len(self.params) > 0, "params: expected a non-empty mapping")
+        for name, value in self.params.items():
+            _check_str("params key", name)
+            _require(isinstance(value, np.ndarray), f"params[{name}]: expected an array")
+            _check_array(f"params[{name}]", value, "float32", (None,) * value.ndim, finite=True)
+
+
+@dataclass(frozen=True)
+class BatchRequest(Message):
+    """The learner asks the arranger for one training batch of `batch_size` positions."""
+
+    KIND: ClassVar[str] = "batch-request"
+
+    batch_size: int
+
+    def validate(self, spec: EnvSpec | None = None) -> None:
+        super().validate(spec)
+        _check_int("batch_size", self.batch_size, min_value=1)
+        _require(self.batch_size <= 65536, f"batch_size: {self.batch_size} is above the limit of 65536")
+
+
+@dataclass(frozen=True)
+class Batch(Message):
+    """Training targets for B positions unrolled K steps (k = 0 is the sampled position itself).
+
+    obs                 [B, *obs_shape] float32: observation at the sampled position
+    actions             [B, K] int64: actions taken at positions t .. t+K-1 (random past the episode end)
+    target_rewards      [B, K] float32 and reward_weights [B, K]: reward after the k-th action
+    target_policies     [B, K+1, A] float32 and policy_weights [B, K+1]
+    value_partial       [B, K+1] float32: discounted sum of the rewards inside the n-step window
+    bootstrap_obs       [B, K+1, *obs_shape] float32: observation whose value closes the window
+    bootstrap_discount  [B, K+1] float32: discount applied to that value (0: no bootstrap)
+    value_weights       [B, K+1] float32
+    positions           [B] int64: replay position ids, for priority updates
+    """
+
+    KIND: ClassVar[str] = "batch"
+
+    batch_id: int
+    obs: np.ndarray
+    actions: np.ndarray
+    target_rewards: np.ndarray
+    reward_weights: np.ndarray
+    target_policies: np.ndarray
+    policy_weights: np.ndarray
+    value_partial: np.ndarray
+    bootstrap_obs: np.ndarray
+    bootstrap_discount: np.ndarray
+    value_weights: np.ndarray
+    positions: np.ndarray
+
+    def validate(self, spec: EnvSpec | None = None) -> None:
+        super().validate(spec)
+        _check_int("batch_id", self.batch_id)
+        _check_array("actions", self.actions, "int64", (None, None))
+        b, k = self.actions.shape
+        obs_shape = spec.obs_shape if spec else tuple(self.obs.shape[1:]) if isinstance(self.obs, np.ndarray) else ()
+        num_actions = spec.num_actions if spec else None
+        _check_array("obs", self.obs, "float32", (b, *obs_shape), finite=True)
+        for name in ("target_rewards", "reward_weights"):
+            _check_array(name, getattr(self, name), "float32", (b, k), finite=True)
+        _check_array("target_policies", self.target_policies, "float32", (b, k + 1, num_actions), finite=True)
+        for name in ("policy_weights", "value_partial", "bootstrap_discount", "value_weights"):
+            _check_array(name, getattr(self, name), "float32", (b, k + 1), finite=True)
+        _check_array("bootstrap_obs", self.bootstrap_obs, "float32", (b, k + 1, *obs_shape), finite=True)
+        _check_array("positions", self.positions, "int64", (b,))
+        _require(bool(((self.actions >= 0) & (self.actions < self.target_policies.shape[2])).all()),
+                 "actions: out of the action range")
+
+
+@dataclass(frozen=True)
+class Metrics(Message):
+    """Scalars of one service: name -> number."""
+
+    KIND: ClassVar[str] = "metrics"
+
+    service: str
+    values: dict
+
+    def validate(self, spec: EnvSpec | None = None) -> None:
+        super().validate(spec)
+        _check_str("service", self.service)
+        _require(isinstance(self.values, dict), "values: expected a mapping")
+        for name, value in self.values.items():
+            _check_str("values key", name)
+            _require(isinstance(value, (int, float)) and not isinstance(value, bool),
+                     f"values[{name}]: expected a number, got {value!r}")
+
+
+CONTROL_COMMANDS = ("stop",)
+
+
+@dataclass(frozen=True)
+class Control(Message):
+    """An operator's command to every service of the run."""
+
+    KIND: ClassVar[str] = "control"
+
+    command: str
+
+    def validate(self, spec: EnvSpec | None = None) -> None:
+        super().validate(spec)
+        _require(self.command in CONTROL_COMMANDS,
+                 f"command: expected one of {', '.join(CONTROL_COMMANDS)}, got {self.command!r}")
+
+
+_KINDS = {cls.KIND: cls for cls in (Segment, Weights, BatchRequest, Batch, Metrics, Control)}
+
+
+def decode_message(payload: bytes, expected: type[Message], spec: EnvSpec | None = None) -> Message:
+    """Returns the validated record of type `expected` in `payload`; raises MessageError."""
+    try:
+        body = decode(payload)
+    except DecodeError as exc:
+        raise MessageError(str(exc)) from None
+    _require(isinstance(body, dict), f"expected a map, got {type(body).__name__}")
+    schema = body.pop("schema", None)
+    _require(schema == SCHEMA_VERSION, f"schema version {schema!r}, this build reads {SCHEMA_VERSION}")
+    kind = body.pop("kind", None)
+    _require(kind == expected.KIND, f"expected a {expected.KIND} message, got kind {kind!r}")
+    names = {f.name for f in fields(expected)}
+    missing = names - body.keys()
+    _require(not missing, f"{kind}: missing fields {sorted(missing)}")
+    extra = body.keys() - names
+    _require(not extra, f"{kind}: unknown fields {sorted(extra)}")
+    message = expected(**body)
+    message.validate(spec)
+    return message
+
+
+__all__ = ["SCHEMA_VERSION", "MessageError", "EnvSpec", "Segment", "Weights", "BatchRequest", "Batch",
+           "Metrics", "Control", "decode_message"]

@@ -1,0 +1,57 @@
+"""Inputs and outputs shared by every implementation of the search."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from zenzero.config import AlgorithmConfig
+
+
+@dataclass(frozen=True)
+class SearchParams:
+    """Knobs of one MuZero search; defaults are the paper's."""
+
+    num_simulations: int = 50
+    discount: float = 0.997
+    pb_c_init: float = 1.25    # c1
+    pb_c_base: float = 19652.0  # c2
+    dirichlet_alpha: float = 0.3
+    dirichlet_weight: float = 0.25
+
+    @classmethod
+    def from_config(cls, algo: AlgorithmConfig, num_simulations: int | None = None) -> "SearchParams":
+        return cls(num_simulations=num_simulations or algo.num_simulations, discount=algo.discount,
+                   pb_c_init=algo.pb_c_init, pb_c_base=algo.pb_c_base,
+                   dirichlet_alpha=algo.dirichlet_alpha, dirichlet_weight=algo.dirichlet_weight)
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    visit_counts: np.ndarray  # [B, A] int64: visits of each root child
+    root_values: np.ndarray   # [B] float64: mean backed-up value at each root
+
+
+def dirichlet_noise(rng: np.random.Generator, legal_masks: np.ndarray, alpha: float) -> np.ndarray:
+    """Returns Dirichlet(alpha) samples over each row's legal actions [B, A] (0 on illegal ones)."""
+    gamma = rng.gamma(alpha, 1.0, size=legal_masks.shape) * legal_masks
+    total = gamma.sum(axis=1, keepdims=True)
+    uniform = legal_masks / np.maximum(legal_masks.sum(axis=1, keepdims=True), 1)
+    return np.where(total > 0, gamma / np.where(total > 0, total, 1.0), uniform)
+
+
+def visit_policy(visit_counts: np.ndarray, temperature: float = 1.0) -> np.ndarray:
+    """Returns visit_counts^(1/T) normalised per row [B, A] (the search policy at temperature T)."""
+    counts = visit_counts.astype(np.float64)
+    scaled = counts ** (1.0 / temperature) if temperature != 1.0 else counts
+    total = scaled.sum(axis=1, keepdims=True)
+    return scaled / np.where(total > 0, total, 1.0)
+
+
+def sample_actions(rng: np.random.Generator, visit_counts: np.ndarray, temperature: float) -> np.ndarray:
+    """Returns one action per row [B], drawn from the visit policy at the temperature."""
+    policy = visit_policy(visit_counts, temperature)
+    cumulative = policy.cumsum(axis=1)
+    draws = rng.random((policy.shape[0], 1)) * cumulative[:, -1:]
+    return np.minimum((cumulative <= draws).sum(axis=1), policy.shape[1] - 1).astype(np.int64)

@@ -1,0 +1,114 @@
+"""Acting with search, and cutting the played steps into game segments."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from zenzero.messages import Segment
+from zenzero.model import InferenceModel
+from zenzero.search import SearchParams, dirichlet_noise, sample_actions, search, visit_policy
+
+
+@dataclass
+class Decision:
+    actions: np.ndarray       # [N] int64
+    visit_counts: np.ndarray  # [N, A] int64
+    root_values: np.ndarray   # [N] float64
+
+
+class SearchAgent:
+    """Chooses actions for N observations with one batched search over the model."""
+
+    def __init__(self, model: InferenceModel, params: SearchParams, rng: np.random.Generator):
+        self.model = model
+        self.params = params
+        self.rng = rng
+
+    def act(self, obs: np.ndarray, legal_masks: np.ndarray, *, temperature: float | None) -> Decision:
+        """Searches from each observation; samples at `temperature` with root noise, or argmax if None."""
+        latent, logits, values = self.model.initial(obs)
+        noise = None
+        if temperature is not None:
+            noise = dirichlet_noise(self.rng, legal_masks, self.params.dirichlet_alpha)
+        result = search(latent, logits, values, legal_masks, self.model.recurrent, self.params, noise=noise)
+        if temperature is None:
+            actions = result.visit_counts.argmax(axis=1).astype(np.int64)
+        else:
+            actions = sample_actions(self.rng, result.visit_counts, temperature)
+        return Decision(actions, result.visit_counts, result.root_values)
+
+
+@dataclass
+class _Pending:
+    """Steps of one env's current episode that are not yet fully sent."""
+
+    obs: list = field(default_factory=list)
+    actions: list = field(default_factory=list)
+    rewards: list = field(default_factory=list)
+    root_values: list = field(default_factory=list)
+    policies: list = field(default_factory=list)
+    legal_masks: list = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return len(self.actions)
+
+    def drop_first(self, n: int) -> None:
+        for name in ("obs", "actions", "rewards", "root_values", "policies", "legal_masks"):
+            del getattr(self, name)[:n]
+
+
+class SegmentBuilder:
+    """Collects the steps of N envs and emits segments of `segment_length` positions.
+
+    A segment is sent once `tail` more steps are known (enough for the unroll and n-step targets of its
+    last position), or when its episode ends; the tail steps are the start of the next segment.
+    """
+
+    def __init__(self, collector_id: str, num_envs: int, segment_length: int, tail: int):
+        self.collector_id = collector_id
+        self.segment_length = segment_length
+        self.tail = tail
+        self.pending = [_Pending() for _ in range(num_envs)]
+        self.next_seq = 0
+
+    def add(self, obs: np.ndarray, legal_masks: np.ndarray, decision: Decision, rewards: np.ndarray,
+            final_obs: np.ndarray, terminated: np.ndarray, truncated: np.ndarray, model_version: int) -> list[Segment]:
+        """Records one step of every env; returns the segments that became complete."""
+        policies = visit_policy(decision.visit_counts).astype(np.float32)
+        out = []
+        for i, p in enumerate(self.pending):
+            p.obs.append(obs[i])
+            p.actions.append(decision.actions[i])
+            p.rewards.append(rewards[i])
+            p.root_values.append(decision.root_values[i])
+            p.policies.append(policies[i])
+            p.legal_masks.append(legal_masks[i])
+            if terminated[i] or truncated[i]:
+                while len(p):
+                    out.append(self._emit(p, min(self.segment_length, len(p)), final_obs[i],
+                                          bool(terminated[i]), model_version))
+            elif len(p) == self.segment_length + self.tail:
+                out.append(self._emit(p, self.segment_length, final_obs[i], False, model_version))
+        return out
+
+    def _emit(self, p: _Pending, positions: int, last_obs: np.ndarray, terminated: bool,
+              model_version: int) -> Segment:
+        steps = len(p)
+        segment = Segment(
+            sender=self.collector_id, collector_id=self.collector_id, seq=self.next_seq,
+            model_version=model_version,
+            obs=np.stack([*p.obs, last_obs]).astype(np.float32),
+            actions=np.asarray(p.actions, dtype=np.int64),
+            rewards=np.asarray(p.rewards, dtype=np.float32),
+            root_values=np.asarray(p.root_values, dtype=np.float32),
+            policies=np.stack(p.policies).astype(np.float32),
+            legal_masks=np.stack(p.legal_masks).astype(bool),
+            to_play=np.zeros(steps, dtype=np.int8),
+            num_positions=positions,
+            terminated=terminated,
+        )
+        self.next_seq += 1
+        p.drop_first(positions)
+        return segment

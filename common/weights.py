@@ -1,0 +1,82 @@
+"""Publishing weights (learner) and following them (collectors, evaluator, arranger)."""
+
+from __future__ import annotations
+
+import time
+
+from zenzero import bus as topics
+from zenzero.messages import MessageError, Weights
+from zenzero.model import InferenceModel, export_params
+from zenzero.service import ServiceRuntime
+
+
+class WeightsPublisher:
+    """Publishes versioned weights on `weights` and answers `weights/latest` for late joiners."""
+
+    def __init__(self, runtime: ServiceRuntime):
+        self.runtime = runtime
+        self.publisher = runtime.bus.publisher(topics.WEIGHTS, reliable=True)
+        self.queryable = runtime.bus.queryable(topics.WEIGHTS_LATEST)
+        self.latest: bytes | None = None
+        self.version = -1
+
+    def publish(self, net, learner_step: int) -> int:
+        """Publishes the net's parameters with the next version; returns that version."""
+        self.version += 1
+        message = Weights(sender=self.runtime.ident, version=self.version, learner_step=learner_step,
+                          params=export_params(net))
+        self.latest = message.to_bytes()
+        self.publisher.put(self.latest)
+        return self.version
+
+    def serve(self) -> None:
+        """Answers the pending `weights/latest` queries (call it from the service loop)."""
+        while (query := self.queryable.try_recv()) is not None:
+            if self.latest is not None:
+                query.reply(query.key_expr, self.latest)
+            else:
+                query.reply_err(b"no weights published yet")
+
+
+class WeightsFollower:
+    """Keeps an InferenceModel on the newest weights of the run."""
+
+    def __init__(self, runtime: ServiceRuntime, model: InferenceModel):
+        self.runtime = runtime
+        self.model = model
+        self.subscriber = runtime.bus.subscriber(topics.WEIGHTS, latest=True)
+        self.has_weights = False
+
+    def _apply(self, payload: bytes) -> bool:
+        try:
+            weights = self.runtime.receive_payload(payload, Weights)
+            if weights is None:
+                return False
+            if self.has_weights and weights.version <= self.model.version and weights.learner_step <= self.model.learner_step:
+                return False
+            self.model.load(weights)
+        except MessageError as exc:
+            self.runtime.drops.drop(Weights.KIND, str(exc))
+            return False
+        self.has_weights = True
+        return True
+
+    def wait_initial(self) -> bool:
+        """Waits until the learner's weights are loaded; returns False if the service stopped first."""
+        logged = False
+        while self.runtime.running:
+            if self.poll():
+                return True
+            for reply in self.runtime.bus.get(topics.WEIGHTS_LATEST, timeout=2.0):
+                if reply.ok is not None and self._apply(reply.ok.payload.to_bytes()):
+                    return True
+            if not logged:
+                self.runtime.log.info("waiting for the learner's weights")
+                logged = True
+            time.sleep(0.2)
+        return False
+
+    def poll(self) -> bool:
+        """Loads the newest weights received since the last call; returns whether it loaded any."""
+        sample = self.subscriber.try_recv()
+        return sample is not None and self._apply(sample.payload.to_bytes())

@@ -1,0 +1,80 @@
+"""Learner: trains the MuZero networks on the arranger's batches and publishes versioned weights."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+import torch
+
+from zenzero import bus as topics
+from zenzero.config import Config
+from zenzero.envs import env_spec
+from zenzero.learning import MuZeroTrainer
+from zenzero.messages import Batch, BatchRequest
+from zenzero.service import ServiceRuntime
+from zenzero.weights import WeightsPublisher
+
+
+def save_atomically(state: dict, path: Path) -> None:
+    """Writes a torch checkpoint so that a crash mid-write leaves the previous file intact."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    torch.save(state, tmp)
+    os.replace(tmp, path)
+
+
+def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: str | None) -> int:
+    torch.set_num_threads(1)
+    runtime = ServiceRuntime("learner", ident, config, connect)
+    try:
+        spec = env_spec(config.env)
+        lcfg = config.learner
+        trainer = MuZeroTrainer(spec, config.algorithm, lcfg, seed=config.run.seed)
+        weights = WeightsPublisher(runtime)
+        weights.publish(trainer.net, trainer.step)
+        out = Path(run_dir) if run_dir else None
+        request = BatchRequest(sender=runtime.ident, batch_size=lcfg.batch_size).to_bytes()
+        if not runtime.wait_for_member("arranger", "the arranger"):
+            return 0
+        pending = runtime.bus.get(topics.BATCH, payload=request, timeout=lcfg.batch_timeout_s)
+        losses: dict = {}
+        last_metrics, window_start, window_steps, waits = time.monotonic(), time.monotonic(), 0, 0
+        while runtime.running:
+            weights.serve()
+            batch, error = None, None
+            for reply in pending:
+                if reply.ok is not None:
+                    batch = runtime.receive(reply.ok, Batch, spec)
+                else:
+                    error = reply.err.payload.to_bytes().decode(errors="replace")
+            pending = runtime.bus.get(topics.BATCH, payload=request, timeout=lcfg.batch_timeout_s)
+            if batch is None:
+                waits += 1
+                if waits == 1 or waits % 20 == 0:
+                    runtime.log.info("no batch yet: %s", error or "no answer from the arranger")
+                time.sleep(0.25)
+                continue
+            losses = trainer.train_step(batch)
+            window_steps += 1
+            if trainer.step % lcfg.publish_interval == 0:
+                weights.publish(trainer.net, trainer.step)
+            if out is not None and trainer.step % lcfg.checkpoint_interval == 0:
+                save_atomically(trainer.state(), out / "learner" / "checkpoint.pt")
+            now = time.monotonic()
+            if now - last_metrics >= lcfg.metrics_interval_s:
+                rate = window_steps / (now - window_start)
+                runtime.publish_metrics({"learner_step": trainer.step, "steps_per_s": rate,
+                                         "weights_version": weights.version, **losses})
+                last_metrics, window_start, window_steps = now, now, 0
+            if lcfg.max_steps and trainer.step >= lcfg.max_steps:
+                runtime.stop(f"reached learner.max_steps = {lcfg.max_steps}")
+        if out is not None:
+            save_atomically(trainer.state(), out / "learner" / "checkpoint.pt")
+            save_atomically({"net": trainer.net.state_dict(), "version": weights.version, "step": trainer.step},
+                            out / "weights_final.pt")
+            runtime.log.info("saved final weights (step %d) to %s", trainer.step, out / "weights_final.pt")
+        return 0
+    finally:
+        runtime.close()
