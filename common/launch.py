@@ -131,8 +131,7 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
         for name, service in plan:
             children.append(_start(name, service, resolved, router, run_dir))
         print("started " + ", ".join(f"{c.name} (pid {c.process.pid})" for c in children), flush=True)
-        last_line = time.monotonic()
-        while True:
+        def drain_metrics() -> None:
             while (sample := metrics.try_recv()) is not None:
                 try:
                     m = decode_message(sample.payload.to_bytes(), Metrics)
@@ -141,6 +140,10 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
                 progress.update(m)
                 metrics_file.write(json.dumps({"time": time.time(), "service": m.service, "id": m.sender,
                                                **m.values}) + "\n")
+
+        last_line = time.monotonic()
+        while True:
+            drain_metrics()
             if progress.eval_return is not None and progress.eval_return >= config.run.goal_return:
                 progress.goal_reached_at = {"wall_s": time.monotonic() - progress.started,
                                             "env_steps": progress.env_steps, "learner_step": progress.learner_step,
@@ -167,10 +170,12 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
                 last_line = time.monotonic()
                 print(progress.line(), flush=True)
             time.sleep(0.05)
-        print(progress.line(), flush=True)
         print(f"stopping: {reason}", flush=True)
         control.put(Control(sender="launcher", command="stop").to_bytes())
-        _stop_all(children)
+        _stop_all(children, on_wait=drain_metrics)
+        time.sleep(0.2)
+        drain_metrics()
+        print(progress.line(), flush=True)
     finally:
         _stop_all(children, grace=0.0)
         metrics_file.close()
@@ -198,10 +203,11 @@ def _start(name: str, service: str, config_path: Path, router: str, run_dir: Pat
     return Child(name, service, process, log_path)
 
 
-def _stop_all(children: list[Child], grace: float = STOP_GRACE_S) -> None:
+def _stop_all(children: list[Child], grace: float = STOP_GRACE_S, on_wait=lambda: None) -> None:
     """Waits up to `grace` seconds for the services to stop, then terminates and kills what is left."""
     deadline = time.monotonic() + grace
     while time.monotonic() < deadline and any(c.process.poll() is None for c in children):
+        on_wait()
         time.sleep(0.1)
     for signum in (signal.SIGTERM, signal.SIGKILL):
         alive = [c for c in children if c.process.poll() is None]

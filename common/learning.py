@@ -13,6 +13,11 @@ from zenzero.model import MuZeroNet
 from zenzero.support import scalar_to_support, support_to_scalar
 
 
+def _tensor(array: np.ndarray) -> torch.Tensor:
+    """Returns a tensor owning a copy of a (possibly read-only, decoded) array."""
+    return torch.from_numpy(np.array(array, copy=True))
+
+
 def _scale_gradient(x: torch.Tensor, scale: float) -> torch.Tensor:
     return x * scale + x.detach() * (1.0 - scale)
 
@@ -38,25 +43,25 @@ class MuZeroTrainer:
     def value_targets(self, batch: Batch) -> torch.Tensor:
         """Returns n-step value targets [B, K+1], bootstrapped from the target network."""
         b, k1 = batch.value_partial.shape
-        obs = torch.from_numpy(np.ascontiguousarray(batch.bootstrap_obs)).reshape(b * k1, *batch.bootstrap_obs.shape[2:])
+        obs = _tensor(batch.bootstrap_obs).reshape(b * k1, *batch.bootstrap_obs.shape[2:])
         _, value_logits = self.target_net.predict(self.target_net.represent(obs))
         values = support_to_scalar(value_logits, self.algo.value_support_size).reshape(b, k1)
-        return torch.from_numpy(batch.value_partial) + torch.from_numpy(batch.bootstrap_discount) * values
+        return _tensor(batch.value_partial) + _tensor(batch.bootstrap_discount) * values
 
     def train_step(self, batch: Batch) -> dict[str, float]:
         """Applies one optimisation step; returns the step's losses."""
         algo = self.algo
         self.net.train()
         value_target = self.value_targets(batch)
-        actions = torch.from_numpy(np.ascontiguousarray(batch.actions))
-        target_policy = torch.from_numpy(np.ascontiguousarray(batch.target_policies))
-        policy_w = torch.from_numpy(batch.policy_weights)
-        value_w = torch.from_numpy(batch.value_weights)
-        reward_w = torch.from_numpy(batch.reward_weights)
+        actions = _tensor(batch.actions)
+        target_policy = _tensor(batch.target_policies)
+        policy_w = _tensor(batch.policy_weights)
+        value_w = _tensor(batch.value_weights)
+        reward_w = _tensor(batch.reward_weights)
         value_support = scalar_to_support(value_target, algo.value_support_size)
-        reward_support = scalar_to_support(torch.from_numpy(batch.target_rewards), algo.reward_support_size)
+        reward_support = scalar_to_support(_tensor(batch.target_rewards), algo.reward_support_size)
 
-        latent = self.net.represent(torch.from_numpy(np.ascontiguousarray(batch.obs)))
+        latent = self.net.represent(_tensor(batch.obs))
         policy_logits, value_logits = self.net.predict(latent)
         policy_loss = _cross_entropy(policy_logits, target_policy[:, 0]) * policy_w[:, 0]
         value_loss = _cross_entropy(value_logits, value_support[:, 0]) * value_w[:, 0]
@@ -79,7 +84,7 @@ class MuZeroTrainer:
         if self.step % self.config.target_update_interval == 0:
             self.target_net.load_state_dict(self.net.state_dict())
         return {
-            "loss": float(loss),
+            "loss": loss.item(),
             "policy_loss": float(policy_loss.mean()),
             "value_loss": float(value_loss.mean()),
             "reward_loss": float(reward_loss.mean()),

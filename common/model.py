@@ -105,6 +105,12 @@ def export_params(net: nn.Module) -> dict[str, np.ndarray]:
 
 def load_params(net: nn.Module, params: dict) -> None:
     """Loads `params` into `net`; raises MessageError naming the first key that does not fit."""
+    check_params(net, params)
+    net.load_state_dict({name: torch.from_numpy(np.array(value)) for name, value in params.items()})
+
+
+def check_params(net: nn.Module, params: dict) -> None:
+    """Raises MessageError naming the first key of `params` that does not fit `net`."""
     state = net.state_dict()
     missing = state.keys() - params.keys()
     if missing:
@@ -115,4 +121,3 @@ def load_params(net: nn.Module, params: dict) -> None:
     for name, tensor in state.items():
         if tuple(params[name].shape) != tuple(tensor.shape):
             raise MessageError(f"params[{name}]: expected shape {tuple(tensor.shape)}, got {params[name].shape}")
-    net.load_state_dict({name: torch.from_numpy(np.array(value)) for name, value in params.items()})

@@ -6,7 +6,7 @@ import time
 
 from zenzero import bus as topics
 from zenzero.messages import MessageError, Weights
-from zenzero.model import InferenceModel, export_params
+from zenzero.model import InferenceModel, check_params, export_params
 from zenzero.service import ServiceRuntime
 
 
@@ -39,25 +39,36 @@ class WeightsPublisher:
 
 
 class WeightsFollower:
-    """Keeps an InferenceModel on the newest weights of the run."""
+    """Keeps an InferenceModel on the newest weights of the run.
+
+    Every weights message received is validated against the model (and counted if dropped); the newest
+    valid one is loaded when the service calls `poll`.
+    """
 
     def __init__(self, runtime: ServiceRuntime, model: InferenceModel):
         self.runtime = runtime
         self.model = model
-        self.subscriber = runtime.bus.subscriber(topics.WEIGHTS, latest=True)
+        self.subscriber = runtime.bus.subscriber(topics.WEIGHTS, capacity=64)
         self.has_weights = False
 
-    def _apply(self, payload: bytes) -> bool:
+    def _check(self, payload: bytes) -> Weights | None:
+        weights = self.runtime.receive_payload(payload, Weights)
+        if weights is None:
+            return None
         try:
-            weights = self.runtime.receive_payload(payload, Weights)
-            if weights is None:
-                return False
-            if self.has_weights and weights.version <= self.model.version and weights.learner_step <= self.model.learner_step:
-                return False
-            self.model.load(weights)
+            check_params(self.model.net, weights.params)
         except MessageError as exc:
             self.runtime.drops.drop(Weights.KIND, str(exc))
+            return None
+        return weights
+
+    def _is_newer(self, weights: Weights) -> bool:
+        return not self.has_weights or weights.version > self.model.version or weights.learner_step > self.model.learner_step
+
+    def _load(self, weights: Weights | None) -> bool:
+        if weights is None or not self._is_newer(weights):
             return False
+        self.model.load(weights)
         self.has_weights = True
         return True
 
@@ -68,7 +79,7 @@ class WeightsFollower:
             if self.poll():
                 return True
             for reply in self.runtime.bus.get(topics.WEIGHTS_LATEST, timeout=2.0):
-                if reply.ok is not None and self._apply(reply.ok.payload.to_bytes()):
+                if reply.ok is not None and self._load(self._check(reply.ok.payload.to_bytes())):
                     return True
             if not logged:
                 self.runtime.log.info("waiting for the learner's weights")
@@ -77,6 +88,10 @@ class WeightsFollower:
         return False
 
     def poll(self) -> bool:
-        """Loads the newest weights received since the last call; returns whether it loaded any."""
-        sample = self.subscriber.try_recv()
-        return sample is not None and self._apply(sample.payload.to_bytes())
+        """Loads the newest valid weights received since the last call; returns whether it loaded any."""
+        newest = None
+        while (sample := self.subscriber.try_recv()) is not None:
+            weights = self._check(sample.payload.to_bytes())
+            if weights is not None and (newest is None or weights.version >= newest.version):
+                newest = weights
+        return self._load(newest)

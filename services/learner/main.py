@@ -50,26 +50,27 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
                 else:
                     error = reply.err.payload.to_bytes().decode(errors="replace")
             pending = runtime.bus.get(topics.BATCH, payload=request, timeout=lcfg.batch_timeout_s)
-            if batch is None:
+            if batch is not None:
+                losses = trainer.train_step(batch)
+                window_steps += 1
+                if trainer.step % lcfg.publish_interval == 0:
+                    weights.publish(trainer.net, trainer.step)
+                if out is not None and trainer.step % lcfg.checkpoint_interval == 0:
+                    save_atomically(trainer.state(), out / "learner" / "checkpoint.pt")
+                if lcfg.max_steps and trainer.step >= lcfg.max_steps:
+                    runtime.stop(f"reached learner.max_steps = {lcfg.max_steps}")
+            else:
                 waits += 1
                 if waits == 1 or waits % 20 == 0:
-                    runtime.log.info("no batch yet: %s", error or "no answer from the arranger")
+                    runtime.log.info("no batch yet: %s", error or "no valid answer from the arranger")
                 time.sleep(0.25)
-                continue
-            losses = trainer.train_step(batch)
-            window_steps += 1
-            if trainer.step % lcfg.publish_interval == 0:
-                weights.publish(trainer.net, trainer.step)
-            if out is not None and trainer.step % lcfg.checkpoint_interval == 0:
-                save_atomically(trainer.state(), out / "learner" / "checkpoint.pt")
             now = time.monotonic()
             if now - last_metrics >= lcfg.metrics_interval_s:
                 rate = window_steps / (now - window_start)
                 runtime.publish_metrics({"learner_step": trainer.step, "steps_per_s": rate,
                                          "weights_version": weights.version, **losses})
                 last_metrics, window_start, window_steps = now, now, 0
-            if lcfg.max_steps and trainer.step >= lcfg.max_steps:
-                runtime.stop(f"reached learner.max_steps = {lcfg.max_steps}")
+        runtime.publish_metrics({"learner_step": trainer.step, "weights_version": weights.version, **losses})
         if out is not None:
             save_atomically(trainer.state(), out / "learner" / "checkpoint.pt")
             save_atomically({"net": trainer.net.state_dict(), "version": weights.version, "step": trainer.step},

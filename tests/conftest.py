@@ -1,0 +1,68 @@
+"""Shared fixtures: a zenoh router on a free loopback port, and small configs for quick runs."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from zenzero.bus import Bus, free_tcp_endpoint
+from zenzero.config import load_config
+
+ROOT = Path(__file__).resolve().parent.parent
+CARTPOLE = ROOT / "configs" / "cartpole_muzero.yaml"
+
+# A run small enough for two cores and seconds of CI time.
+QUICK = [
+    "algorithm.num_simulations=8", "algorithm.hidden_size=32", "algorithm.latent_size=16",
+    "collector.num_envs=4", "arranger.min_size=64", "learner.batch_size=32",
+    "learner.publish_interval=5", "learner.checkpoint_interval=20", "evaluator.episodes=3",
+    "collector.metrics_interval_s=0.5", "arranger.metrics_interval_s=0.5", "learner.metrics_interval_s=0.5",
+    "bus.connect_timeout_s=20",
+]
+
+
+@pytest.fixture
+def router():
+    """Yields (endpoint, run name, router Bus) of a router started in this test process."""
+    endpoint = free_tcp_endpoint()
+    run = f"test-{os.getpid()}-{time.monotonic_ns() % 1_000_000}"
+    bus = Bus.open(run, "router", listen=[endpoint])
+    try:
+        yield endpoint, run, bus
+    finally:
+        bus.close()
+
+
+def quick_config_file(tmp_path: Path, run: str, endpoint: str, extra: list[str] = ()) -> Path:
+    """Writes the quick CartPole config for a run on `endpoint` and returns its path."""
+    import dataclasses
+
+    import yaml
+
+    config = load_config(CARTPOLE, [*QUICK, f"run.name={run}", f"bus.router={endpoint}", *extra])
+    path = tmp_path / "config.yaml"
+    path.write_text(yaml.safe_dump(dataclasses.asdict(config)))
+    return path
+
+
+def start_service(service: str, config_path: Path, ident: str, log_dir: Path, *args: str) -> subprocess.Popen:
+    """Starts `zenzero <service>` as its own process, logging to log_dir/<ident>.log."""
+    log = (log_dir / f"{ident}.log").open("w")
+    return subprocess.Popen([sys.executable, "-m", "zenzero.cli", service, "--config", str(config_path),
+                             "--id", ident, *args], stdout=log, stderr=subprocess.STDOUT)
+
+
+def stop(process: subprocess.Popen, timeout: float = 15.0) -> int:
+    """Asks a service to stop with SIGTERM and returns its exit status."""
+    if process.poll() is None:
+        process.terminate()
+    try:
+        return process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        return process.wait()

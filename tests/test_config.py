@@ -1,0 +1,75 @@
+import subprocess
+import sys
+
+import pytest
+
+from zenzero.config import ConfigError, load_config, temperature_at
+
+from conftest import CARTPOLE
+
+
+def test_shipped_cartpole_config_holds_the_paper_defaults():
+    config = load_config(CARTPOLE)
+    algo = config.algorithm
+    assert (algo.discount, algo.unroll_steps, algo.td_steps, algo.num_simulations) == (0.997, 5, 5, 50)
+    assert (algo.pb_c_init, algo.pb_c_base, algo.dirichlet_alpha, algo.dirichlet_weight) == (1.25, 19652, 0.3, 0.25)
+    assert (config.learner.weight_decay, config.learner.grad_clip, config.learner.target_update_interval) == (1e-4, 10, 100)
+    assert config.env.id == "CartPole-v0"
+
+
+def _write(tmp_path, text):
+    path = tmp_path / "c.yaml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("text, message", [
+    ("learner:\n  batchsize: 3\n", "learner.batchsize: unknown key"),
+    ("learner:\n  batch_size: many\n", "learner.batch_size: expected an integer, got str 'many'"),
+    ("learner:\n  batch_size: 0\n", "learner.batch_size: expected a value >= 1, got 0"),
+    ("learner:\n  batch_size: true\n", "learner.batch_size: expected an integer"),
+    ("algorithm:\n  discount: 1.5\n", "algorithm.discount: expected a value <= 1.0, got 1.5"),
+    ("algorithm:\n  dirichlet_alpha: 0\n", "algorithm.dirichlet_alpha: expected a value > 0.0"),
+    ("bus:\n  mode: router\n", "bus.mode: expected one of 'client', 'peer', got 'router'"),
+    ("collector: 3\n", "collector: expected a mapping, got int 3"),
+    ("- a\n- b\n", "expected a mapping at the top level"),
+    ("algorithm:\n  temperature_schedule: [[0, 1.0], [0, 0.5]]\n", "algorithm.temperature_schedule[1]: steps must increase"),
+    ("arranger:\n  capacity: 10\n  min_size: 20\n", "arranger.min_size: 20 is above arranger.capacity"),
+    ("learner: [\n", "is not valid YAML"),
+])
+def test_bad_config_names_the_key(tmp_path, text, message):
+    with pytest.raises(ConfigError) as info:
+        load_config(_write(tmp_path, text))
+    assert message in str(info.value)
+
+
+def test_override_is_checked_like_the_file():
+    assert load_config(CARTPOLE, ["learner.batch_size=64"]).learner.batch_size == 64
+    with pytest.raises(ConfigError, match="learner.nope: unknown key"):
+        load_config(CARTPOLE, ["learner.nope=1"])
+
+
+def test_config_is_frozen():
+    config = load_config(CARTPOLE)
+    with pytest.raises(AttributeError):
+        config.learner.batch_size = 3
+
+
+@pytest.mark.parametrize("service", ["launch", "collector", "arranger", "learner", "evaluator"])
+def test_every_command_exits_2_on_a_bad_config_before_starting(tmp_path, service):
+    path = _write(tmp_path, "collector:\n  num_envs: -1\n")
+    args = [str(path)] if service == "launch" else ["--config", str(path)]
+    result = subprocess.run([sys.executable, "-m", "zenzero.cli", service, *args], capture_output=True,
+                            text=True, timeout=60)
+    assert result.returncode == 2
+    assert "collector.num_envs: expected a value >= 1, got -1" in result.stderr
+
+
+def test_missing_file_is_a_config_error(tmp_path):
+    with pytest.raises(ConfigError, match="cannot read config file"):
+        load_config(tmp_path / "none.yaml")
+
+
+def test_temperature_schedule():
+    schedule = [[0, 1.0], [10, 0.5], [20, 0.25]]
+    assert [temperature_at(schedule, s) for s in (0, 9, 10, 19, 20, 10**6)] == [1.0, 1.0, 0.5, 0.5, 0.25, 0.25]

@@ -1,0 +1,61 @@
+"""The whole system launched for a short run: segments flow, the learner steps, new weights reach the
+collectors and the evaluator reports; a collector started by hand joins the run."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+from zenzero.bus import free_tcp_endpoint
+
+from conftest import CARTPOLE, QUICK, start_service, stop
+
+
+def test_launch_short_run(tmp_path):
+    endpoint = free_tcp_endpoint()
+    run = "e2e"
+    config_args = [f"--set={item}" for item in [*QUICK, f"bus.router={endpoint}", f"run.name={run}",
+                                                  f"run.runs_dir={tmp_path / 'runs'}", "learner.max_steps=200",
+                                                  "run.max_wall_s=240", "run.progress_interval_s=2"]]
+    launcher = subprocess.Popen([sys.executable, "-m", "zenzero.cli", "launch", str(CARTPOLE), *config_args],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    joined = None
+    try:
+        # a collector started by hand joins the running system once it is up
+        out_lines = []
+        for line in launcher.stdout:
+            out_lines.append(line)
+            if line.startswith("["):
+                run_dir = next(tmp_path.glob("runs/*"))
+                joined = start_service("collector", run_dir / "config.yaml", "by-hand", tmp_path, "--connect", endpoint)
+                break
+        out, _ = launcher.communicate(timeout=300)
+        out = "".join(out_lines) + out
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+    assert launcher.returncode == 0, out
+    assert "stopping: learner finished" in out
+    started = next(line for line in out.splitlines() if line.startswith("started "))
+    pids = [int(part.split("pid ")[1].rstrip(")")) for part in started.split(", ")]
+    assert len(set(pids)) == 5  # arranger, learner, 2 collectors, evaluator: one process each
+
+    run_dir = next(tmp_path.glob("runs/*"))
+    records = [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
+    last = {}
+    for r in records:
+        last[r["id"]] = r
+    assert last["arranger"]["inserted_positions"] > 0
+    assert last["arranger"]["batches_served"] >= 200
+    assert last["learner"]["learner_step"] >= 200
+    for ident in ("collector-0", "collector-1", "by-hand"):
+        assert last[ident]["env_steps"] > 0, ident
+    assert max(r.get("model_version", 0) for r in records if r["id"].startswith("collector")) > 0
+    assert "eval_return_mean" in last["evaluator"]
+    assert (run_dir / "weights_final.pt").exists()
+    assert (run_dir / "logs" / "learner.log").read_text()
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["learner_step"] >= 200 and summary["env_steps"] > 0
+    stop(joined)

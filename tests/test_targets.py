@@ -1,0 +1,130 @@
+"""The value transform and the replay's training targets against hand-computed cases."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from zenzero.messages import EnvSpec, Segment
+from zenzero.replay import Replay
+from zenzero.support import inverse_value_transform, scalar_to_support, support_to_scalar, value_transform
+
+
+def test_value_transform_hand_computed():
+    x = torch.tensor([0.0, 3.0, -3.0, 8.0, 200.0])
+    expected = [0.0, 1.0 + 0.003, -1.003, 2.0 + 0.008, math.sqrt(201) - 1 + 0.2]
+    assert torch.allclose(value_transform(x), torch.tensor(expected), atol=1e-6)
+
+
+def test_inverse_value_transform_inverts():
+    x = torch.linspace(-1000, 1000, 2001, dtype=torch.float64)
+    assert torch.allclose(inverse_value_transform(value_transform(x)), x, atol=1e-6)
+
+
+def test_two_hot_support_hand_computed():
+    # h(3) = 1.003: weight 0.997 on bin 1, 0.003 on bin 2 of the support [-2, 2]
+    support = scalar_to_support(torch.tensor([3.0]), 2)
+    assert torch.allclose(support, torch.tensor([[0, 0, 0, 0.997, 0.003]]), atol=1e-6)
+    # clipped at the edge: h(100) > 2
+    assert torch.allclose(scalar_to_support(torch.tensor([100.0]), 2), torch.tensor([[0, 0, 0, 0, 1.0]]))
+    # negative: h(-3) = -1.003 -> 0.003 on bin -2, 0.997 on bin -1
+    assert torch.allclose(scalar_to_support(torch.tensor([-3.0]), 2), torch.tensor([[0.003, 0.997, 0, 0, 0]]), atol=1e-6)
+
+
+def test_support_round_trip_through_logits():
+    x = torch.tensor([0.0, 1.0, 5.5, -7.25, 150.0])
+    probs = scalar_to_support(x, 25)
+    assert torch.allclose(support_to_scalar(torch.log(probs + 1e-12), 25), x, atol=1e-3)
+
+
+SPEC = EnvSpec(obs_shape=(1,), num_actions=2)
+G = 0.9
+
+
+def _segment(rewards, *, terminated, positions=None, seq=0):
+    t = len(rewards)
+    return Segment(
+        sender="c", collector_id="c", seq=seq, model_version=0,
+        obs=np.arange(t + 1, dtype=np.float32)[:, None] + 100 * seq,
+        actions=np.arange(t, dtype=np.int64) % 2,
+        rewards=np.asarray(rewards, np.float32),
+        root_values=np.zeros(t, np.float32),
+        policies=np.tile(np.array([0.25, 0.75], np.float32), (t, 1)),
+        legal_masks=np.ones((t, 2), bool), to_play=np.zeros(t, np.int8),
+        num_positions=positions or t, terminated=terminated)
+
+
+def _replay(unroll=2, td=2):
+    return Replay(SPEC, capacity=1000, discount=G, unroll_steps=unroll, td_steps=td, rng=np.random.default_rng(0))
+
+
+def test_targets_inside_an_episode():
+    replay = _replay()
+    replay.insert(_segment([1, 2, 3, 4, 5, 6], terminated=True))
+    b = replay.targets(np.array([0]), 0, "a")
+    # position k: partial = r_k + G r_{k+1}; bootstrap from o_{k+2} with G^2
+    assert np.allclose(b.value_partial[0], [1 + G * 2, 2 + G * 3, 3 + G * 4])
+    assert np.allclose(b.bootstrap_obs[0, :, 0], [2, 3, 4])
+    assert np.allclose(b.bootstrap_discount[0], [G**2] * 3)
+    assert np.allclose(b.target_rewards[0], [1, 2]) and np.allclose(b.reward_weights[0], 1)
+    assert np.array_equal(b.actions[0], [0, 1])
+    assert np.allclose(b.policy_weights[0], 1) and np.allclose(b.target_policies[0, :, 1], 0.75)
+
+
+def test_targets_at_a_terminal_end():
+    replay = _replay()
+    replay.insert(_segment([1, 2, 3], terminated=True))
+    b = replay.targets(np.array([1]), 0, "a")
+    # position 1: r1 + G r2, window closes at the terminal o_3: no bootstrap
+    # position 2: r2 only, terminal; position 3: absorbing terminal state, value 0, policy masked
+    assert np.allclose(b.value_partial[0], [2 + G * 3, 3, 0])
+    assert np.allclose(b.bootstrap_discount[0], [0, 0, 0])
+    assert np.allclose(b.value_weights[0], [1, 1, 1])
+    assert np.allclose(b.policy_weights[0], [1, 1, 0])
+    assert np.allclose(b.target_policies[0, 2], 0)
+    assert np.allclose(b.target_rewards[0], [2, 3]) and np.allclose(b.reward_weights[0], [1, 1])
+    b = replay.targets(np.array([2]), 0, "a")
+    assert np.allclose(b.target_rewards[0], [3, 0]) and np.allclose(b.reward_weights[0], [1, 1])
+
+
+def test_targets_at_a_truncated_end_bootstrap_from_the_last_observation():
+    replay = _replay()
+    replay.insert(_segment([1, 2, 3], terminated=False))
+    b = replay.targets(np.array([1]), 0, "a")
+    # position 2: r2 then bootstrap o_3 with G^1; position 3: unknown beyond the cut -> weight 0
+    assert np.allclose(b.value_partial[0], [2 + G * 3, 3, 0])
+    assert np.allclose(b.bootstrap_discount[0], [G**2, G, 0])
+    assert np.allclose(b.bootstrap_obs[0, :2, 0], [3, 3])
+    assert np.allclose(b.value_weights[0], [1, 1, 0]) and np.allclose(b.policy_weights[0], [1, 1, 0])
+    b = replay.targets(np.array([2]), 0, "a")
+    assert np.allclose(b.reward_weights[0], [1, 0])
+
+
+def test_segment_tail_is_used_for_targets_but_not_sampled():
+    replay = _replay()
+    replay.insert(_segment([1, 2, 3, 4, 5], terminated=False, positions=2))
+    assert replay.num_positions == 2
+    rows = {int(r) for r in replay.sample(200, 0, "a").positions}
+    assert rows == {0, 1}
+    b = replay.targets(np.array([1]), 0, "a")
+    assert np.allclose(b.value_partial[0], [2 + G * 3, 3 + G * 4, 4 + G * 5])
+    assert np.allclose(b.value_weights[0], 1)
+
+
+def test_two_segments_do_not_leak_into_each_other():
+    replay = _replay()
+    replay.insert(_segment([1, 2], terminated=True, seq=0))
+    replay.insert(_segment([7, 8, 9], terminated=True, seq=1))
+    b = replay.targets(np.array([1]), 0, "a")
+    assert np.allclose(b.value_partial[0], [2, 0, 0])
+    assert np.allclose(b.target_rewards[0], [2, 0])
+
+
+def test_eviction_drops_oldest_segments():
+    replay = Replay(SPEC, capacity=5, discount=G, unroll_steps=1, td_steps=1, rng=np.random.default_rng(0))
+    for seq in range(4):
+        replay.insert(_segment([1, 1, 1], terminated=True, seq=seq))
+    assert replay.num_positions <= 5 and replay.evicted_positions == 12 - replay.num_positions
+    batch = replay.sample(64, 0, "a")
+    assert replay.num_positions == 3 and batch.obs.min() >= 300  # only the newest segment (seq 3) remains
