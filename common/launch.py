@@ -61,7 +61,8 @@ class Progress:
             self.collector_steps[m.sender] = v["env_steps"]
             self.collector_versions[m.sender] = v.get("model_version", 0)
         elif m.service == "learner" and "learner_step" in v:
-            self.learner_step, self.learner_rate = int(v["learner_step"]), float(v.get("steps_per_s", 0.0))
+            self.learner_step = int(v["learner_step"])
+            self.learner_rate = float(v.get("steps_per_s", self.learner_rate))
         elif m.service == "arranger":
             self.replay_positions = int(v.get("replay_positions", 0))
         elif m.service == "evaluator" and "eval_return_mean" in v:

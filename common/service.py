@@ -54,6 +54,9 @@ class ServiceRuntime:
     def __init__(self, service: str, ident: str | None, config: Config, connect: list[str] | None = None):
         self.service = service
         self.ident = ident or default_id(service)
+        if not self.ident or any(c in self.ident for c in "/*$#?@ "):
+            raise SystemExit(f"{service}: --id {self.ident!r} may not be empty or contain / * $ # ? @ or spaces "
+                             "(it becomes part of key expressions)")
         self.config = config
         self.log = setup_logging(f"{service}[{self.ident}]")
         self.drops = DropCounter(self.log)

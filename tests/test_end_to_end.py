@@ -4,6 +4,8 @@ collectors and the evaluator reports; a collector started by hand joins the run.
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
 import time
@@ -59,3 +61,61 @@ def test_launch_short_run(tmp_path):
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["learner_step"] >= 200 and summary["env_steps"] > 0
     stop(joined)
+
+
+def _launch(tmp_path, extra: list[str]) -> tuple[subprocess.Popen, str]:
+    endpoint = free_tcp_endpoint()
+    args = [f"--set={item}" for item in [*QUICK, f"bus.router={endpoint}", f"run.runs_dir={tmp_path / 'runs'}",
+                                           "run.progress_interval_s=1", *extra]]
+    process = subprocess.Popen([sys.executable, "-m", "zenzero.cli", "launch", str(CARTPOLE), *args],
+                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return process, endpoint
+
+
+def _wait_for_progress(process: subprocess.Popen) -> list[str]:
+    lines = []
+    for line in process.stdout:
+        lines.append(line)
+        if line.startswith("["):
+            return lines
+    raise AssertionError("".join(lines))
+
+
+def _service_pids(out: str) -> dict[str, int]:
+    started = next(line for line in out.splitlines() if line.startswith("started "))
+    return {part.split(" (pid ")[0]: int(part.split("pid ")[1].rstrip(")"))
+            for part in started[len("started "):].split(", ")}
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_a_crashed_service_stops_the_run_with_its_log(tmp_path):
+    process, _ = _launch(tmp_path, ["run.max_wall_s=120"])
+    lines = _wait_for_progress(process)
+    pids = _service_pids("".join(lines))
+    os.kill(pids["collector-1"], signal.SIGKILL)
+    out, _ = process.communicate(timeout=60)
+    out = "".join(lines) + out
+    assert process.returncode == 1, out
+    assert "collector-1 failed (status -9); its last log lines" in out
+    assert "collector[collector-1] INFO" in out  # the tail of its log
+    time.sleep(0.5)
+    assert not any(_alive(pid) for pid in pids.values())
+
+
+def test_ctrl_c_stops_every_process(tmp_path):
+    process, _ = _launch(tmp_path, ["run.max_wall_s=120"])
+    lines = _wait_for_progress(process)
+    pids = _service_pids("".join(lines))
+    process.send_signal(signal.SIGINT)
+    out, _ = process.communicate(timeout=60)
+    assert process.returncode == 130, out
+    assert "stopping: stopped by SIGINT" in out
+    time.sleep(0.5)
+    assert not any(_alive(pid) for pid in pids.values())

@@ -20,9 +20,9 @@ def bandit(arm_rewards: np.ndarray):
 
 def test_bandit_best_arm_gets_the_most_visits():
     rng = np.random.default_rng(0)
-    arm_rewards = rng.uniform(0, 1, size=(16, 5))
-    root_latent = np.stack([np.zeros(16), np.arange(16)], axis=1).astype(np.float32)
-    result = search(root_latent, np.zeros((16, 5)), np.zeros(16), np.ones((16, 5), bool), bandit(arm_rewards),
+    arm_rewards = rng.uniform(0, 1, size=(64, 5))
+    root_latent = np.stack([np.zeros(64), np.arange(64)], axis=1).astype(np.float32)
+    result = search(root_latent, np.zeros((64, 5)), np.zeros(64), np.ones((64, 5), bool), bandit(arm_rewards),
                     SearchParams(num_simulations=50, discount=1.0))
     assert np.array_equal(result.visit_counts.argmax(1), arm_rewards.argmax(1))
     assert (result.visit_counts.sum(1) == 50).all()

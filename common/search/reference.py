@@ -3,6 +3,10 @@
 One simulation traverses every tree to a leaf, makes one batched call of `recurrent_fn` for the B
 leaves, then expands and backs up each tree (MuZero pseudocode: pUCT with c1/c2, min-max normalised
 Q, discount, Dirichlet noise mixed into the root priors, legal-action masks at the root).
+
+One departure from the MuZero pseudocode, as in LightZero and mctx: an unvisited child is scored with
+its parent's value estimate instead of 0, the lowest normalised value there is; otherwise the first
+child tried keeps every visit until the prior term of the others outgrows it.
 """
 
 from __future__ import annotations
@@ -39,8 +43,9 @@ class _MinMax:
 class _Tree:
     """One search tree; node ids are expansion order (root 0, simulation s expands node s + 1)."""
 
-    def __init__(self, priors: list[float], legal: list[bool]):
+    def __init__(self, priors: list[float], legal: list[bool], value: float):
         self.priors = [priors]
+        self.predicted = [value]  # the network's value at each node, its estimate before any visit
         self.legal = legal
         self.children = [[UNEXPANDED] * len(priors)]
         self.visits = [0]
@@ -49,12 +54,13 @@ class _Tree:
         self.minmax = _MinMax()
 
     def value(self, node: int) -> float:
-        return self.value_sum[node] / self.visits[node] if self.visits[node] else 0.0
+        return self.value_sum[node] / self.visits[node] if self.visits[node] else self.predicted[node]
 
     def select_child(self, node: int, params: SearchParams) -> int:
         parent_visits = self.visits[node]
         pb_c = math.log((parent_visits + params.pb_c_base + 1.0) / params.pb_c_base) + params.pb_c_init
         pb_c *= math.sqrt(parent_visits)
+        unvisited_score = self.minmax.normalize(self.value(node))
         best, best_score = -1, -math.inf
         for action, child in enumerate(self.children[node]):
             if node == ROOT and not self.legal[action]:
@@ -63,14 +69,17 @@ class _Tree:
             score = pb_c / (visits + 1.0) * self.priors[node][action]
             if visits > 0:
                 score += self.minmax.normalize(self.reward[child] + params.discount * self.value(child))
+            else:
+                score += unvisited_score
             if score > best_score:
                 best, best_score = action, score
         return best
 
-    def expand(self, parent: int, action: int, reward: float, priors: list[float]) -> int:
+    def expand(self, parent: int, action: int, reward: float, priors: list[float], value: float) -> int:
         node = len(self.visits)
         self.children[parent][action] = node
         self.priors.append(priors)
+        self.predicted.append(value)
         self.children.append([UNEXPANDED] * len(priors))
         self.visits.append(0)
         self.value_sum.append(0.0)
@@ -104,12 +113,12 @@ def search(root_latent: np.ndarray, root_logits: np.ndarray, root_values: np.nda
            recurrent_fn: RecurrentFn, params: SearchParams, *, noise: np.ndarray | None = None) -> SearchResult:
     """Runs `params.num_simulations` simulations from B roots and returns visit counts and root values.
 
-    root_latent [B, D], root_logits [B, A], root_values [B] (unused but for a search of 0 simulations),
+    root_latent [B, D], root_logits [B, A], root_values [B] (the network's values at the roots),
     legal_masks [B, A] bool, noise [B, A] (Dirichlet samples over the legal actions) or None.
     """
     batch, num_actions = root_logits.shape
     priors = root_priors(root_logits, legal_masks, noise, params.dirichlet_weight)
-    trees = [_Tree(priors[b].tolist(), legal_masks[b].tolist()) for b in range(batch)]
+    trees = [_Tree(priors[b].tolist(), legal_masks[b].tolist(), float(root_values[b])) for b in range(batch)]
     latents = np.empty((batch, params.num_simulations + 1, root_latent.shape[1]), dtype=root_latent.dtype)
     latents[:, ROOT] = root_latent
     rows = np.arange(batch)
@@ -130,15 +139,14 @@ def search(root_latent: np.ndarray, root_logits: np.ndarray, root_values: np.nda
         latents[:, sim + 1] = next_latent
         leaf_priors = _softmax(logits)
         for b, tree in enumerate(trees):
-            leaf = tree.expand(int(parents[b]), int(actions[b]), float(reward[b]), leaf_priors[b].tolist())
+            leaf = tree.expand(int(parents[b]), int(actions[b]), float(reward[b]), leaf_priors[b].tolist(), float(value[b]))
             paths[b].append(leaf)
             tree.backup(paths[b], float(value[b]), params.discount)
     visit_counts = np.zeros((batch, num_actions), dtype=np.int64)
-    values = np.asarray(root_values, dtype=np.float64).copy()
+    values = np.empty(batch, dtype=np.float64)
     for b, tree in enumerate(trees):
         for action, child in enumerate(tree.children[ROOT]):
             if child != UNEXPANDED:
                 visit_counts[b, action] = tree.visits[child]
-        if tree.visits[ROOT]:
-            values[b] = tree.value(ROOT)
+        values[b] = tree.value(ROOT)
     return SearchResult(visit_counts=visit_counts, root_values=values)

@@ -4,6 +4,7 @@ weights, and publishes game segments to the arranger."""
 from __future__ import annotations
 
 import time
+import zlib
 
 import numpy as np
 import torch
@@ -22,7 +23,7 @@ def run(config: Config, ident: str | None, connect: list[str] | None) -> int:
     torch.set_num_threads(1)
     runtime = ServiceRuntime("collector", ident, config, connect)
     try:
-        seed = config.run.seed + abs(hash(runtime.ident)) % 100_000
+        seed = config.run.seed + zlib.crc32(runtime.ident.encode()) % 100_000
         envs = EnvBatch(config.env, config.collector.num_envs, seed)
         algo = config.algorithm
         model = InferenceModel(MuZeroNet(envs.spec, algo))
