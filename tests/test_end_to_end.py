@@ -72,11 +72,12 @@ def _launch(tmp_path, extra: list[str]) -> tuple[subprocess.Popen, str]:
     return process, endpoint
 
 
-def _wait_for_progress(process: subprocess.Popen) -> list[str]:
+def _wait_for_progress(process: subprocess.Popen, collecting: bool = False) -> list[str]:
+    """Reads the launcher's output up to its first progress line (with env steps > 0 if `collecting`)."""
     lines = []
     for line in process.stdout:
         lines.append(line)
-        if line.startswith("["):
+        if line.startswith("[") and (not collecting or "env steps 0 " not in line):
             return lines
     raise AssertionError("".join(lines))
 
@@ -97,7 +98,7 @@ def _alive(pid: int) -> bool:
 
 def test_a_crashed_service_stops_the_run_with_its_log(tmp_path):
     process, _ = _launch(tmp_path, ["run.max_wall_s=120"])
-    lines = _wait_for_progress(process)
+    lines = _wait_for_progress(process, collecting=True)
     pids = _service_pids("".join(lines))
     os.kill(pids["collector-1"], signal.SIGKILL)
     out, _ = process.communicate(timeout=60)
