@@ -8,7 +8,7 @@ import numpy as np
 
 from zenzero.messages import Segment
 from zenzero.model import InferenceModel
-from zenzero.search import SearchParams, dirichlet_noise, sample_actions, search, visit_policy
+from zenzero.search import SearchParams, dirichlet_noise, muzero_search, sample_actions, visit_policy
 
 
 @dataclass
@@ -32,7 +32,7 @@ class SearchAgent:
         noise = None
         if temperature is not None:
             noise = dirichlet_noise(self.rng, legal_masks, self.params.dirichlet_alpha)
-        result = search(latent, logits, values, legal_masks, self.model.recurrent, self.params, noise=noise)
+        result = muzero_search(latent, logits, values, legal_masks, self.model.recurrent, self.params, noise=noise)
         if temperature is None:
             actions = result.visit_counts.argmax(axis=1).astype(np.int64)
         else:

@@ -1,12 +1,10 @@
-"""Batched tree search. `search` is the implementation the services use.
+"""Batched tree search for every variant: one C++ core (`_core`), its Python twin (`reference`), and
+the loops that join them to a model or a simulator (`loops`)."""
 
-Until the compiled core lands (issue 3), the plain Python reference is the implementation.
-"""
-
-from zenzero.search.reference import search
+from zenzero.search.loops import alphazero_search, mix_noise, muzero_search, sampled_search, stochastic_search
+from zenzero.search.trees import SearchTrees, default_implementation
 from zenzero.search.types import SearchParams, SearchResult, dirichlet_noise, sample_actions, visit_policy
 
-IMPLEMENTATION = "python reference"
-
-__all__ = ["search", "SearchParams", "SearchResult", "dirichlet_noise", "sample_actions", "visit_policy",
-           "IMPLEMENTATION"]
+__all__ = ["muzero_search", "sampled_search", "stochastic_search", "alphazero_search", "mix_noise", "SearchTrees",
+           "default_implementation", "SearchParams", "SearchResult", "dirichlet_noise", "sample_actions",
+           "visit_policy"]

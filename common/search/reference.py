@@ -1,152 +1,385 @@
-"""Plain Python MuZero search over B roots at once: the readable reference of the search core.
+"""Plain Python twin of the C++ search core (`core/tree.h`, `core/batch.h`): the readable reference and
+the oracle of the equivalence tests. Same interface as `zenzero.search._core.Batch`, same arithmetic in
+the same order, so visit counts match exactly and values to rounding.
 
-One simulation traverses every tree to a leaf, makes one batched call of `recurrent_fn` for the B
-leaves, then expands and backs up each tree (MuZero pseudocode: pUCT with c1/c2, min-max normalised
-Q, discount, Dirichlet noise mixed into the root priors, legal-action masks at the root).
-
-One departure from the MuZero pseudocode, as in LightZero and mctx: an unvisited child is scored with
-its parent's value estimate instead of 0, the lowest normalised value there is; otherwise the first
-child tried keeps every visit until the prior term of the others outgrows it.
+What the trees do (all variants):
+- pUCT (MuZero): score = pb_c * sqrt(N) / (n + 1) * prior + normalise(Q), with pb_c = log((N + c2 + 1) / c2)
+  + c1 and Q min-max normalised over the tree. As in LightZero and mctx, an unvisited child is scored with
+  its parent's value instead of 0, the lowest normalised value; otherwise the first child tried keeps
+  every visit until the prior term of the others outgrows it.
+- Gumbel (Gumbel MuZero): at the root, sequential halving over the top actions by gumbel + logits +
+  sigma(completed Q); inside the tree, argmax of softmax(logits + sigma(completed Q)) - n / (1 + sum n).
+- Chance nodes (Stochastic MuZero): the outcome maximising sigma(c) / (n(c) + 1), which makes the outcome
+  counts follow the predicted probabilities; no reward or discount on the decision -> chance edge.
+- Value prefix (EfficientZero): reward of an edge = prefix(child) - prefix(parent), or prefix(child)
+  where the parent reset the prefix.
+- Terminal nodes (AlphaZero with a simulator): no children; visiting one again backs up its value.
+- Two players: a node's value is seen from its player to move; Q flips sign across a change of player.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Callable
 
 import numpy as np
 
-from zenzero.search.types import SearchParams, SearchResult
-
 ROOT = 0
 UNEXPANDED = -1
+INF = math.inf
 
-# recurrent_fn(latent [N, D], actions [N]) -> (next latent [N, D], reward [N], logits [N, A], value [N])
-RecurrentFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
+
+def considered_visits(num_considered: int, num_simulations: int) -> list[int]:
+    """Gumbel MuZero's schedule: simulation s visits a considered root action that has seq[s] visits."""
+    if num_considered <= 1:
+        return list(range(num_simulations))
+    log2max = int(math.ceil(math.log2(num_considered)))
+    seq: list[int] = []
+    visits = [0] * num_considered
+    considered = num_considered
+    while len(seq) < num_simulations:
+        extra = max(1, int(num_simulations / (log2max * considered)))
+        for _ in range(extra):
+            seq.extend(visits[:considered])
+            for i in range(considered):
+                visits[i] += 1
+        considered = max(2, considered // 2)
+    return seq[:num_simulations]
 
 
 class _MinMax:
     def __init__(self) -> None:
-        self.low = math.inf
-        self.high = -math.inf
+        self.low = INF
+        self.high = -INF
 
-    def update(self, value: float) -> None:
-        self.low = min(self.low, value)
-        self.high = max(self.high, value)
+    def update(self, v: float) -> None:
+        if v < self.low:
+            self.low = v
+        if v > self.high:
+            self.high = v
 
-    def normalize(self, value: float) -> float:
-        if self.high > self.low:
-            return (value - self.low) / (self.high - self.low)
-        return value
+    def normalize(self, v: float) -> float:
+        return (v - self.low) / (self.high - self.low) if self.high > self.low else v
 
 
 class _Tree:
-    """One search tree; node ids are expansion order (root 0, simulation s expands node s + 1)."""
-
-    def __init__(self, priors: list[float], legal: list[bool], value: float):
-        self.priors = [priors]
-        self.predicted = [value]  # the network's value at each node, its estimate before any visit
-        self.legal = legal
-        self.children = [[UNEXPANDED] * len(priors)]
-        self.visits = [0]
-        self.value_sum = [0.0]
-        self.reward = [0.0]
+    def __init__(self) -> None:
+        self.slots: list[list[int]] = []    # per node: child ids per slot
+        self.prior: list[list[float]] = []
+        self.logit: list[list[float]] = []
+        self.legal: list[list[bool]] = []
+        self.visits: list[int] = []
+        self.parent: list[int] = []
+        self.player: list[int] = []
+        self.value_sum: list[float] = []
+        self.reward: list[float] = []
+        self.predicted: list[float] = []
+        self.prefix: list[float] = []
+        self.terminal: list[bool] = []
+        self.chance: list[bool] = []
+        self.reset: list[bool] = []
         self.minmax = _MinMax()
+        self.path: list[int] = []
+        self.leaf_parent = UNEXPANDED
+        self.leaf_slot = -1
+        self.revisit = UNEXPANDED
+        self.two_player = False
+        self.gumbel: list[float] = []
 
-    def value(self, node: int) -> float:
-        return self.value_sum[node] / self.visits[node] if self.visits[node] else self.predicted[node]
+    def value(self, n: int) -> float:
+        return self.value_sum[n] / self.visits[n] if self.visits[n] else self.predicted[n]
 
-    def select_child(self, node: int, params: SearchParams) -> int:
-        parent_visits = self.visits[node]
-        pb_c = math.log((parent_visits + params.pb_c_base + 1.0) / params.pb_c_base) + params.pb_c_init
-        pb_c *= math.sqrt(parent_visits)
-        unvisited_score = self.minmax.normalize(self.value(node))
-        best, best_score = -1, -math.inf
-        for action, child in enumerate(self.children[node]):
-            if node == ROOT and not self.legal[action]:
+    def q(self, p: int, c: int, discount: float) -> float:
+        sign = 1.0 if self.player[c] == self.player[p] else -1.0
+        disc = 1.0 if self.chance[c] else discount
+        return self.reward[c] + disc * sign * self.value(c)
+
+    def add_node(self, par, slot, logits, mask, pred, rew, pre, is_terminal, is_chance, is_reset, who) -> int:
+        n = len(self.visits)
+        width = len(logits)
+        self.visits.append(0)
+        self.parent.append(par)
+        self.player.append(who)
+        self.value_sum.append(0.0)
+        self.reward.append(rew)
+        self.predicted.append(pred)
+        self.prefix.append(pre)
+        self.terminal.append(is_terminal)
+        self.chance.append(is_chance)
+        self.reset.append(is_reset)
+        if is_terminal:
+            self.slots.append([])
+            self.prior.append([])
+            self.logit.append([])
+            self.legal.append([])
+        else:
+            top = -INF
+            for a in range(width):
+                if mask[a] and logits[a] > top:
+                    top = logits[a]
+            exps = [math.exp(logits[a] - top) if mask[a] else 0.0 for a in range(width)]
+            total = 0.0
+            for e in exps:
+                total += e
+            self.prior.append([e / total if total > 0.0 else 0.0 for e in exps])
+            self.logit.append([logits[a] - top if mask[a] else -INF for a in range(width)])
+            self.slots.append([UNEXPANDED] * width)
+            self.legal.append([bool(m) for m in mask])
+        if par != UNEXPANDED:
+            self.slots[par][slot] = n
+        return n
+
+    def backup(self, v: float, discount: float) -> None:
+        path = self.path
+        for i in range(len(path) - 1, -1, -1):
+            n = path[i]
+            self.value_sum[n] += v
+            self.visits[n] += 1
+            if i > 0:
+                p = path[i - 1]
+                self.minmax.update(self.q(p, n, discount))
+                sign = 1.0 if self.player[n] == self.player[p] else -1.0
+                disc = 1.0 if self.chance[n] else discount
+                v = self.reward[n] + disc * sign * v
+
+
+class ReferenceBatch:
+    """B search trees in plain Python; see the module docstring and `zenzero.search._core.Batch`."""
+
+    def __init__(self, batch: int, width: int, num_simulations: int, discount: float, pb_c_init: float,
+                 pb_c_base: float, gumbel: bool, max_considered: int, maxvisit_init: float, value_scale: float,
+                 value_prefix: bool, stochastic: bool):
+        if batch < 1 or width < 1 or num_simulations < 1:
+            raise ValueError("batch, width and num_simulations must be >= 1")
+        self.batch, self.width, self.num_simulations = batch, width, num_simulations
+        self.discount, self.pb_c_init, self.pb_c_base = discount, pb_c_init, pb_c_base
+        self.gumbel_rule, self.max_considered = gumbel, max_considered
+        self.maxvisit_init, self.value_scale = maxvisit_init, value_scale
+        self.value_prefix, self.stochastic = value_prefix, stochastic
+        self.trees: list[_Tree] = []
+        self.sim = 0
+        self.leaf_parent = np.zeros(batch, np.int64)
+        self.leaf_slot = np.zeros(batch, np.int64)
+        self.new_node = np.zeros(batch, np.int64)
+        self.needs_eval = np.zeros(batch, bool)
+        self.parent_chance = np.zeros(batch, bool)
+        self.depth = np.zeros(batch, np.int32)
+
+    def reset(self, logits, values, legal, to_play, gumbel=None) -> None:
+        self.sim = 0
+        self.trees, self.considered, self.schedules = [], [], {}
+        for b in range(self.batch):
+            t = _Tree()
+            t.two_player = int(to_play[b]) >= 0
+            t.add_node(UNEXPANDED, -1, [float(x) for x in logits[b]], legal[b].tolist(), float(values[b]), 0.0, 0.0,
+                       False, False, True, int(to_play[b]) if t.two_player else 0)
+            t.gumbel = [float(x) for x in gumbel[b]] if gumbel is not None else [0.0] * self.width
+            m = min(self.max_considered, int(np.count_nonzero(legal[b])))
+            self.considered.append(m)
+            if m not in self.schedules:
+                self.schedules[m] = considered_visits(m, self.num_simulations)
+            self.trees.append(t)
+
+    def traverse(self) -> None:
+        if self.sim >= self.num_simulations:
+            raise RuntimeError("all simulations of this search are done")
+        for b, t in enumerate(self.trees):
+            t.path = [ROOT]
+            t.revisit = UNEXPANDED
+            node = ROOT
+            while True:
+                slot = self._select(t, b, node)
+                if slot < 0:
+                    t.revisit = node
+                    break
+                c = t.slots[node][slot]
+                if c == UNEXPANDED:
+                    t.leaf_parent, t.leaf_slot = node, slot
+                    break
+                t.path.append(c)
+                if t.terminal[c]:
+                    t.revisit = c
+                    break
+                node = c
+            fresh = t.revisit == UNEXPANDED
+            self.needs_eval[b] = fresh
+            self.leaf_parent[b] = t.leaf_parent if fresh else t.revisit
+            self.leaf_slot[b] = t.leaf_slot if fresh else -1
+            self.new_node[b] = len(t.visits)
+            self.parent_chance[b] = t.chance[self.leaf_parent[b]]
+            self.depth[b] = len(t.path) - (0 if fresh else 1)
+
+    def path_slots(self, max_depth: int) -> np.ndarray:
+        out = np.full((self.batch, max_depth), -1, np.int64)
+        for b, t in enumerate(self.trees):
+            slots = [t.slots[t.parent[n]].index(n) for n in t.path[1:]]
+            if t.revisit == UNEXPANDED:
+                slots.append(t.leaf_slot)
+            out[b, : min(len(slots), max_depth)] = slots[:max_depth]
+        return out
+
+    def expand(self, logits, values, rewards, legal=None, terminal=None, reset=None) -> None:
+        for b, t in enumerate(self.trees):
+            if t.revisit != UNEXPANDED:
+                t.backup(t.value(t.revisit), self.discount)
                 continue
-            visits = self.visits[child] if child != UNEXPANDED else 0
-            score = pb_c / (visits + 1.0) * self.priors[node][action]
-            if visits > 0:
-                score += self.minmax.normalize(self.reward[child] + params.discount * self.value(child))
+            par = t.leaf_parent
+            is_chance = self.stochastic and not t.chance[par]
+            who = t.player[par] if is_chance else (1 - t.player[par] if t.two_player else t.player[par])
+            value = float(values[b])
+            rew = float(rewards[b])
+            pre = 0.0
+            if self.value_prefix:
+                pre = float(rewards[b])
+                rew = pre if t.reset[par] else pre - t.prefix[par]
+            mask = legal[b].tolist() if legal is not None else [True] * self.width
+            n = t.add_node(par, t.leaf_slot, [float(x) for x in logits[b]], mask, value, rew, pre,
+                           bool(terminal[b]) if terminal is not None else False, is_chance,
+                           bool(reset[b]) if reset is not None else False, who)
+            t.path.append(n)
+            t.backup(value, self.discount)
+        self.sim += 1
+
+    def results(self):
+        b_, w = self.batch, self.width
+        visits = np.zeros((b_, w), np.int64)
+        root_values = np.zeros(b_, np.float64)
+        q = np.zeros((b_, w), np.float64)
+        policy = np.zeros((b_, w), np.float64)
+        action = np.zeros(b_, np.int64)
+        for b, t in enumerate(self.trees):
+            most, best = -1, 0
+            for a in range(w):
+                c = t.slots[ROOT][a]
+                visits[b, a] = 0 if c == UNEXPANDED else t.visits[c]
+                q[b, a] = 0.0 if c == UNEXPANDED or t.visits[c] == 0 else t.q(ROOT, c, self.discount)
+                if t.legal[ROOT][a] and visits[b, a] > most:
+                    most, best = int(visits[b, a]), a
+            total = int(visits[b].sum())
+            root_values[b] = t.value(ROOT)
+            if self.gumbel_rule:
+                sigma = self._completed_sigma(t, ROOT)
+                policy[b] = self._softmax_shifted(t, ROOT, sigma)
+                best_score = -INF
+                for a in range(w):
+                    if not t.legal[ROOT][a] or visits[b, a] != most:
+                        continue
+                    s = t.gumbel[a] + t.logit[ROOT][a] + sigma[a]
+                    if s > best_score:
+                        best_score, best = s, a
             else:
-                score += unvisited_score
+                policy[b] = visits[b] / total if total > 0 else 0.0
+            action[b] = best
+        return visits, root_values, q, policy, action
+
+    # selection rules
+
+    def _select(self, t: _Tree, b: int, node: int) -> int:
+        if not t.slots[node]:
+            return -1
+        if t.chance[node]:
+            return self._select_chance(t, node)
+        if self.gumbel_rule:
+            return self._select_gumbel_root(t, b) if node == ROOT else self._select_gumbel_interior(t, node)
+        return self._select_puct(t, node)
+
+    def _select_puct(self, t: _Tree, node: int) -> int:
+        n = float(t.visits[node])
+        pb_c = math.log((n + self.pb_c_base + 1.0) / self.pb_c_base) + self.pb_c_init
+        pb_c *= math.sqrt(n)
+        unvisited = t.minmax.normalize(t.value(node))
+        best, best_score = -1, -INF
+        for a, c in enumerate(t.slots[node]):
+            if not t.legal[node][a]:
+                continue
+            visits = 0 if c == UNEXPANDED else t.visits[c]
+            score = pb_c / (float(visits) + 1.0) * t.prior[node][a]
+            if visits > 0:
+                score += t.minmax.normalize(t.q(node, c, self.discount))
+            else:
+                score += unvisited
             if score > best_score:
-                best, best_score = action, score
+                best, best_score = a, score
         return best
 
-    def expand(self, parent: int, action: int, reward: float, priors: list[float], value: float) -> int:
-        node = len(self.visits)
-        self.children[parent][action] = node
-        self.priors.append(priors)
-        self.predicted.append(value)
-        self.children.append([UNEXPANDED] * len(priors))
-        self.visits.append(0)
-        self.value_sum.append(0.0)
-        self.reward.append(reward)
-        return node
+    def _select_chance(self, t: _Tree, node: int) -> int:
+        best, best_score = -1, -INF
+        for a, c in enumerate(t.slots[node]):
+            if not t.legal[node][a]:
+                continue
+            visits = 0 if c == UNEXPANDED else t.visits[c]
+            score = t.prior[node][a] / (float(visits) + 1.0)
+            if score > best_score:
+                best, best_score = a, score
+        return best
 
-    def backup(self, path: list[int], value: float, discount: float) -> None:
-        for node in reversed(path):
-            self.value_sum[node] += value
-            self.visits[node] += 1
-            self.minmax.update(self.reward[node] + discount * self.value(node))
-            value = self.reward[node] + discount * value
+    def _completed_sigma(self, t: _Tree, node: int) -> list[float]:
+        slots = t.slots[node]
+        w = len(slots)
+        completed = [0.0] * w
+        sum_visits = sum_prior = max_visits = 0.0
+        for a, c in enumerate(slots):
+            if c != UNEXPANDED and t.visits[c] > 0:
+                sum_visits += t.visits[c]
+                sum_prior += t.prior[node][a]
+                max_visits = max(max_visits, float(t.visits[c]))
+        weighted = 0.0
+        for a, c in enumerate(slots):
+            if c != UNEXPANDED and t.visits[c] > 0:
+                weighted += t.prior[node][a] * t.q(node, c, self.discount) / sum_prior
+        mixed = ((t.predicted[node] + sum_visits * weighted) / (sum_visits + 1.0)) if sum_visits > 0.0 else t.predicted[node]
+        lo, hi = INF, -INF
+        for a, c in enumerate(slots):
+            if not t.legal[node][a]:
+                continue
+            completed[a] = t.q(node, c, self.discount) if c != UNEXPANDED and t.visits[c] > 0 else mixed
+            lo = min(lo, completed[a])
+            hi = max(hi, completed[a])
+        scale = (self.maxvisit_init + max_visits) * self.value_scale
+        span = max(hi - lo, 1e-8)
+        return [scale * ((completed[a] - lo) / span) if t.legal[node][a] else 0.0 for a in range(w)]
 
+    @staticmethod
+    def _softmax_shifted(t: _Tree, node: int, sigma: list[float]) -> list[float]:
+        legal, logit = t.legal[node], t.logit[node]
+        top = -INF
+        for a in range(len(legal)):
+            if legal[a]:
+                top = max(top, logit[a] + sigma[a])
+        out = [math.exp(logit[a] + sigma[a] - top) if legal[a] else 0.0 for a in range(len(legal))]
+        total = 0.0
+        for x in out:
+            total += x
+        return [x / total for x in out]
 
-def _softmax(logits: np.ndarray) -> np.ndarray:
-    shifted = logits - logits.max(axis=-1, keepdims=True)
-    e = np.exp(shifted)
-    return e / e.sum(axis=-1, keepdims=True)
+    def _select_gumbel_root(self, t: _Tree, b: int) -> int:
+        schedule = self.schedules[self.considered[b]]
+        target = schedule[min(self.sim, len(schedule) - 1)] if schedule else 0
+        sigma = self._completed_sigma(t, ROOT)
+        best = fallback = -1
+        best_score = fallback_score = -INF
+        for a, c in enumerate(t.slots[ROOT]):
+            if not t.legal[ROOT][a]:
+                continue
+            visits = 0 if c == UNEXPANDED else t.visits[c]
+            score = t.gumbel[a] + t.logit[ROOT][a] + sigma[a]
+            if visits == target and score > best_score:
+                best, best_score = a, score
+            if score > fallback_score:
+                fallback, fallback_score = a, score
+        return best if best >= 0 else fallback
 
-
-def root_priors(logits: np.ndarray, legal_masks: np.ndarray, noise: np.ndarray | None, weight: float) -> np.ndarray:
-    """Returns root priors [B, A]: softmax over legal actions, mixed with noise [B, A] if given."""
-    masked = np.where(legal_masks, logits, -np.inf)
-    priors = _softmax(masked)
-    if noise is not None:
-        priors = np.where(legal_masks, (1.0 - weight) * priors + weight * noise, 0.0)
-    return priors
-
-
-def search(root_latent: np.ndarray, root_logits: np.ndarray, root_values: np.ndarray, legal_masks: np.ndarray,
-           recurrent_fn: RecurrentFn, params: SearchParams, *, noise: np.ndarray | None = None) -> SearchResult:
-    """Runs `params.num_simulations` simulations from B roots and returns visit counts and root values.
-
-    root_latent [B, D], root_logits [B, A], root_values [B] (the network's values at the roots),
-    legal_masks [B, A] bool, noise [B, A] (Dirichlet samples over the legal actions) or None.
-    """
-    batch, num_actions = root_logits.shape
-    priors = root_priors(root_logits, legal_masks, noise, params.dirichlet_weight)
-    trees = [_Tree(priors[b].tolist(), legal_masks[b].tolist(), float(root_values[b])) for b in range(batch)]
-    latents = np.empty((batch, params.num_simulations + 1, root_latent.shape[1]), dtype=root_latent.dtype)
-    latents[:, ROOT] = root_latent
-    rows = np.arange(batch)
-    for sim in range(params.num_simulations):
-        paths, parents, actions = [], np.empty(batch, dtype=np.int64), np.empty(batch, dtype=np.int64)
-        for b, tree in enumerate(trees):
-            node, path = ROOT, [ROOT]
-            while True:
-                action = tree.select_child(node, params)
-                child = tree.children[node][action]
-                if child == UNEXPANDED:
-                    break
-                node = child
-                path.append(node)
-            paths.append(path)
-            parents[b], actions[b] = node, action
-        next_latent, reward, logits, value = recurrent_fn(latents[rows, parents], actions)
-        latents[:, sim + 1] = next_latent
-        leaf_priors = _softmax(logits)
-        for b, tree in enumerate(trees):
-            leaf = tree.expand(int(parents[b]), int(actions[b]), float(reward[b]), leaf_priors[b].tolist(), float(value[b]))
-            paths[b].append(leaf)
-            tree.backup(paths[b], float(value[b]), params.discount)
-    visit_counts = np.zeros((batch, num_actions), dtype=np.int64)
-    values = np.empty(batch, dtype=np.float64)
-    for b, tree in enumerate(trees):
-        for action, child in enumerate(tree.children[ROOT]):
-            if child != UNEXPANDED:
-                visit_counts[b, action] = tree.visits[child]
-        values[b] = tree.value(ROOT)
-    return SearchResult(visit_counts=visit_counts, root_values=values)
+    def _select_gumbel_interior(self, t: _Tree, node: int) -> int:
+        sigma = self._completed_sigma(t, node)
+        probs = self._softmax_shifted(t, node, sigma)
+        total = 0.0
+        for c in t.slots[node]:
+            total += 0.0 if c == UNEXPANDED else float(t.visits[c])
+        best, best_score = -1, -INF
+        for a, c in enumerate(t.slots[node]):
+            if not t.legal[node][a]:
+                continue
+            visits = 0.0 if c == UNEXPANDED else float(t.visits[c])
+            score = probs[a] - visits / (1.0 + total)
+            if score > best_score:
+                best, best_score = a, score
+        return best

@@ -11,7 +11,7 @@ from zenzero.config import AlgorithmConfig
 
 @dataclass(frozen=True)
 class SearchParams:
-    """Knobs of one MuZero search; defaults are the paper's."""
+    """Knobs of one search; defaults are the papers' (MuZero; Gumbel MuZero for the gumbel_* ones)."""
 
     num_simulations: int = 50
     discount: float = 0.997
@@ -19,6 +19,14 @@ class SearchParams:
     pb_c_base: float = 19652.0  # c2
     dirichlet_alpha: float = 0.3
     dirichlet_weight: float = 0.25
+    # Gumbel MuZero: root sequential halving and improved-policy selection inside the tree
+    gumbel: bool = False
+    max_considered: int = 16
+    maxvisit_init: float = 50.0
+    value_scale: float = 0.1
+    gumbel_scale: float = 1.0
+    # EfficientZero: the model predicts value prefixes, reset every `value_prefix_horizon` steps (0: rewards)
+    value_prefix_horizon: int = 0
 
     @classmethod
     def from_config(cls, algo: AlgorithmConfig, num_simulations: int | None = None) -> "SearchParams":
@@ -29,8 +37,11 @@ class SearchParams:
 
 @dataclass(frozen=True)
 class SearchResult:
-    visit_counts: np.ndarray  # [B, A] int64: visits of each root child
+    visit_counts: np.ndarray  # [B, W] int64: visits of each root child
     root_values: np.ndarray   # [B] float64: mean backed-up value at each root
+    q_values: np.ndarray      # [B, W] float64: Q of each visited root child (0 where unvisited)
+    policy: np.ndarray        # [B, W] float64: training target (Gumbel: improved policy; else visit shares)
+    action: np.ndarray        # [B] int64: Gumbel's chosen action, else the most visited
 
 
 def dirichlet_noise(rng: np.random.Generator, legal_masks: np.ndarray, alpha: float) -> np.ndarray:

@@ -13,7 +13,7 @@ from zenzero import bus as topics
 from zenzero.config import Config, temperature_at
 from zenzero.envs import EnvBatch
 from zenzero.model import InferenceModel, MuZeroNet
-from zenzero.search import IMPLEMENTATION, SearchParams
+from zenzero.search import SearchParams, default_implementation
 from zenzero.selfplay import SearchAgent, SegmentBuilder
 from zenzero.service import ServiceRuntime
 from zenzero.weights import WeightsFollower
@@ -32,7 +32,7 @@ def run(config: Config, ident: str | None, connect: list[str] | None) -> int:
         builder = SegmentBuilder(runtime.ident, len(envs.envs), config.collector.segment_length,
                                  tail=algo.unroll_steps + algo.td_steps)
         segments = runtime.bus.publisher(topics.SEGMENT, runtime.ident, reliable=True)
-        runtime.log.info("search: %s, %d envs of %s", IMPLEMENTATION, len(envs.envs), config.env.id)
+        runtime.log.info("search: %s, %d envs of %s", default_implementation(), len(envs.envs), config.env.id)
         if not runtime.wait_for_member("arranger", "the arranger") or not follower.wait_initial():
             return 0
         runtime.log.info("weights version %d loaded; collecting", model.version)

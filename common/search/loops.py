@@ -1,0 +1,206 @@
+"""The search loops: traverse (trees) -> one batched network or simulator call (Python) -> expand (trees).
+
+Each variant is a loop over the same `SearchTrees`; they differ only in how a leaf is evaluated:
+- `muzero_search`: a learned model, `recurrent_fn(latent, action)`; MuZero, EfficientZero (value prefix)
+  and Gumbel MuZero by `SearchParams`;
+- `sampled_search`: K actions sampled per node from the policy (Sampled MuZero);
+- `stochastic_search`: afterstates and chance outcomes (Stochastic MuZero);
+- `alphazero_search`: a real simulator, `game.clone()` and `game.step(action)` (AlphaZero).
+"""
+
+from __future__ import annotations
+
+from typing import Callable, Protocol, Sequence
+
+import numpy as np
+
+from zenzero.search.trees import SearchTrees
+from zenzero.search.types import SearchParams, SearchResult
+
+# recurrent_fn(latent [N, D], actions [N]) -> (next latent [N, D], reward or value prefix [N], logits [N, A], value [N])
+RecurrentFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
+
+
+def mix_noise(logits: np.ndarray, legal: np.ndarray, noise: np.ndarray | None, weight: float) -> np.ndarray:
+    """Returns float32 logits whose softmax over the legal actions is (1 - w) softmax(logits) + w noise."""
+    logits = np.where(legal, logits, -np.inf).astype(np.float64)
+    if noise is None:
+        return logits.astype(np.float32)
+    shifted = np.exp(logits - logits.max(axis=1, keepdims=True))
+    priors = shifted / shifted.sum(axis=1, keepdims=True)
+    mixed = (1.0 - weight) * priors + weight * noise
+    with np.errstate(divide="ignore"):
+        return np.where(legal, np.log(np.maximum(mixed, 1e-30)), -np.inf).astype(np.float32)
+
+
+def _result(trees: SearchTrees) -> SearchResult:
+    visits, values, q, policy, action = trees.results()
+    return SearchResult(visit_counts=visits, root_values=values, q_values=q, policy=policy, action=action)
+
+
+def _f32(x) -> np.ndarray:
+    return np.ascontiguousarray(x, dtype=np.float32)
+
+
+def muzero_search(root_latent: np.ndarray, root_logits: np.ndarray, root_values: np.ndarray, legal: np.ndarray,
+                  recurrent_fn: RecurrentFn, params: SearchParams, *, noise: np.ndarray | None = None,
+                  gumbel: np.ndarray | None = None, to_play: np.ndarray | None = None,
+                  implementation: str | None = None) -> SearchResult:
+    """Searches B roots with a learned model. root_latent [B, D], root_logits [B, A], root_values [B],
+    legal [B, A] bool; noise [B, A] (Dirichlet, mixed into the root priors), gumbel [B, A] (Gumbel rule),
+    to_play [B] int8 for two-player games."""
+    batch, width = root_logits.shape
+    trees = SearchTrees(batch, width, params, implementation=implementation)
+    trees.reset(mix_noise(root_logits, legal, noise, params.dirichlet_weight), _f32(root_values), legal, to_play,
+                None if gumbel is None else _f32(gumbel))
+    latents = np.empty((batch, params.num_simulations + 1, root_latent.shape[1]), dtype=root_latent.dtype)
+    latents[:, 0] = root_latent
+    rows = np.arange(batch)
+    horizon = params.value_prefix_horizon
+    for _ in range(params.num_simulations):
+        trees.traverse()
+        next_latent, reward, logits, value = recurrent_fn(latents[rows, trees.leaf_parent],
+                                                          np.maximum(trees.leaf_slot, 0))
+        latents[rows, trees.new_node] = next_latent
+        reset = (trees.depth % horizon == 0) if horizon else None
+        trees.expand(_f32(logits), _f32(value), _f32(reward), reset=reset)
+    return _result(trees)
+
+
+class ActionSampler(Protocol):
+    def sample(self, policy: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Returns K sampled actions per row [N, K, ...], their prior logits [N, K] and legal [N, K]."""
+
+
+def sampled_search(root_latent: np.ndarray, root_policy: np.ndarray, root_values: np.ndarray,
+                   recurrent_fn: Callable, sampler: ActionSampler, params: SearchParams, rng: np.random.Generator,
+                   *, to_play: np.ndarray | None = None, implementation: str | None = None):
+    """Sampled MuZero: each node's children are K actions sampled from its policy; the trees see their
+    prior logits log(beta_hat * pi / beta). recurrent_fn(latent, actions [N, ...]) returns
+    (next latent, reward, policy parameters, value). Returns (SearchResult, root actions [B, K, ...])."""
+    batch = root_latent.shape[0]
+    root_actions, root_logits, root_legal = sampler.sample(root_policy, rng)
+    k = root_logits.shape[1]
+    trees = SearchTrees(batch, k, params, implementation=implementation)
+    trees.reset(_f32(root_logits), _f32(root_values), root_legal, to_play)
+    latents = np.empty((batch, params.num_simulations + 1, root_latent.shape[1]), dtype=root_latent.dtype)
+    latents[:, 0] = root_latent
+    actions = np.empty((batch, params.num_simulations + 1, *root_actions.shape[1:]), dtype=root_actions.dtype)
+    actions[:, 0] = root_actions
+    rows = np.arange(batch)
+    for _ in range(params.num_simulations):
+        trees.traverse()
+        parents, slots = trees.leaf_parent, np.maximum(trees.leaf_slot, 0)
+        next_latent, reward, policy, value = recurrent_fn(latents[rows, parents], actions[rows, parents, slots])
+        latents[rows, trees.new_node] = next_latent
+        node_actions, logits, legal = sampler.sample(policy, rng)
+        actions[rows, trees.new_node] = node_actions
+        trees.expand(_f32(logits), _f32(value), _f32(reward), legal=legal)
+    return _result(trees), root_actions
+
+
+def stochastic_search(root_latent: np.ndarray, root_logits: np.ndarray, root_values: np.ndarray, legal: np.ndarray,
+                      afterstate_fn: Callable, dynamics_fn: Callable, num_chances: int, params: SearchParams, *,
+                      noise: np.ndarray | None = None, to_play: np.ndarray | None = None,
+                      implementation: str | None = None) -> SearchResult:
+    """Stochastic MuZero. afterstate_fn(latent, action) -> (afterstate, chance logits [N, C], Q [N]);
+    dynamics_fn(afterstate, outcome) -> (latent, reward, logits [N, A], value [N]). Results cover the
+    A actions of the roots."""
+    batch, num_actions = root_logits.shape
+    width = max(num_actions, num_chances)
+    pad = width - num_actions
+    trees = SearchTrees(batch, width, params, stochastic=True, implementation=implementation)
+    root = mix_noise(root_logits, legal, noise, params.dirichlet_weight)
+    trees.reset(np.pad(root, ((0, 0), (0, pad)), constant_values=-np.inf), _f32(root_values),
+                np.pad(legal, ((0, 0), (0, pad))), to_play)
+    latents = np.empty((batch, params.num_simulations + 1, root_latent.shape[1]), dtype=root_latent.dtype)
+    latents[:, 0] = root_latent
+    action_legal = np.zeros(width, bool)
+    action_legal[:num_actions] = True
+    chance_legal = np.zeros(width, bool)
+    chance_legal[:num_chances] = True
+    for _ in range(params.num_simulations):
+        trees.traverse()
+        logits = np.full((batch, width), -np.inf, np.float32)
+        values = np.zeros(batch, np.float32)
+        rewards = np.zeros(batch, np.float32)
+        legal_out = np.zeros((batch, width), bool)
+        slots = np.maximum(trees.leaf_slot, 0)
+        chance_parent = trees.parent_chance & trees.needs_eval
+        decision_parent = ~trees.parent_chance & trees.needs_eval
+        for rows, is_chance_parent in ((np.flatnonzero(decision_parent), False), (np.flatnonzero(chance_parent), True)):
+            if rows.size == 0:
+                continue
+            parent_latent = latents[rows, trees.leaf_parent[rows]]
+            if is_chance_parent:
+                latent, reward, out_logits, value = dynamics_fn(parent_latent, slots[rows])
+                logits[rows, :num_actions] = out_logits
+                rewards[rows] = reward
+                legal_out[rows] = action_legal
+            else:
+                latent, out_logits, value = afterstate_fn(parent_latent, slots[rows])
+                logits[rows, :num_chances] = out_logits
+                legal_out[rows] = chance_legal
+            values[rows] = value
+            latents[rows, trees.new_node[rows]] = latent
+        trees.expand(logits, values, rewards, legal=legal_out)
+    result = _result(trees)
+    return SearchResult(visit_counts=result.visit_counts[:, :num_actions], root_values=result.root_values,
+                        q_values=result.q_values[:, :num_actions], policy=result.policy[:, :num_actions],
+                        action=result.action)
+
+
+class Game(Protocol):
+    """What AlphaZero search needs of a game: a copyable simulator."""
+
+    def clone(self) -> "Game": ...
+    def step(self, action: int) -> float: ...          # returns the reward of the player who acted
+    def legal_mask(self) -> np.ndarray: ...            # [A] bool
+    def is_terminal(self) -> bool: ...
+    def terminal_value(self) -> float: ...             # outcome seen from the player to move at the end
+    def to_play(self) -> int: ...                      # -1 in one-player games, else 0 or 1
+
+
+def alphazero_search(games: Sequence[Game], evaluate_fn: Callable, params: SearchParams, *,
+                     noise: np.ndarray | None = None, gumbel: np.ndarray | None = None,
+                     implementation: str | None = None) -> SearchResult:
+    """AlphaZero: leaves are reached by playing the tree's action path on a copy of each root game;
+    evaluate_fn(games) -> (logits [N, A], values [N]) seen from each game's player to move; terminal
+    leaves back up their true outcome."""
+    batch = len(games)
+    root_logits, root_values = evaluate_fn(list(games))
+    legal = np.stack([g.legal_mask() for g in games]).astype(bool)
+    to_play = np.array([g.to_play() for g in games], dtype=np.int8)
+    width = legal.shape[1]
+    trees = SearchTrees(batch, width, params, implementation=implementation)
+    trees.reset(mix_noise(root_logits, legal, noise, params.dirichlet_weight), _f32(root_values), legal, to_play,
+                None if gumbel is None else _f32(gumbel))
+    max_depth = params.num_simulations + 1
+    for _ in range(params.num_simulations):
+        trees.traverse()
+        paths = trees.path_slots(max_depth)
+        logits = np.zeros((batch, width), np.float32)
+        values = np.zeros(batch, np.float32)
+        rewards = np.zeros(batch, np.float32)
+        leaf_legal = np.ones((batch, width), bool)
+        terminal = np.zeros(batch, bool)
+        to_evaluate, leaves = [], []
+        for b in np.flatnonzero(trees.needs_eval):
+            game = games[b].clone()
+            for slot in paths[b]:
+                if slot < 0:
+                    break
+                rewards[b] = game.step(int(slot))
+            if game.is_terminal():
+                terminal[b] = True
+                values[b] = game.terminal_value()
+            else:
+                leaf_legal[b] = game.legal_mask()
+                to_evaluate.append(b)
+                leaves.append(game)
+        if leaves:
+            leaf_logits, leaf_values = evaluate_fn(leaves)
+            logits[to_evaluate] = leaf_logits
+            values[to_evaluate] = leaf_values
+        trees.expand(logits, values, rewards, legal=leaf_legal, terminal=terminal)
+    return _result(trees)
