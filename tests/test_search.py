@@ -1,58 +1,227 @@
-"""The Python reference search on models whose answer is known."""
+"""Search on problems whose answer is known, with the C++ core and the Python reference."""
+
+from __future__ import annotations
+
+import functools
 
 import numpy as np
+import pytest
 
-from zenzero.search import SearchParams, dirichlet_noise, sample_actions, search, visit_policy
+from zenzero.games.tictactoe import TicTacToe
+from zenzero.search import (SearchParams, SearchTrees, alphazero_search, dirichlet_noise, muzero_search,
+                            sample_actions, stochastic_search, visit_policy)
+
+IMPLEMENTATIONS = ["core", "reference"]
 
 
 def bandit(arm_rewards: np.ndarray):
-    """A model of a one-step bandit: latent [arm taken + 1] (0 at the root); reward of the arm, then 0."""
-    batch, arms = arm_rewards.shape
+    """A learned-model stand-in for B one-step bandits: latent [depth marker, bandit index]."""
+    arms = arm_rewards.shape[1]
 
     def recurrent(latent, actions):
         at_root = latent[:, 0] == 0
-        reward = np.where(at_root, arm_rewards[np.arange(len(actions)) % batch, actions], 0.0)
+        reward = np.where(at_root, arm_rewards[latent[:, 1].astype(int), actions], 0.0)
         next_latent = np.stack([actions + 1.0, latent[:, 1]], axis=1).astype(np.float32)
         return next_latent, reward, np.zeros((len(actions), arms)), np.zeros(len(actions))
 
     return recurrent
 
 
-def test_bandit_best_arm_gets_the_most_visits():
+def _roots(batch: int) -> np.ndarray:
+    return np.stack([np.zeros(batch), np.arange(batch)], axis=1).astype(np.float32)
+
+
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+def test_bandit_best_arm_gets_the_most_visits(implementation):
     rng = np.random.default_rng(0)
     arm_rewards = rng.uniform(0, 1, size=(64, 5))
-    root_latent = np.stack([np.zeros(64), np.arange(64)], axis=1).astype(np.float32)
-    result = search(root_latent, np.zeros((64, 5)), np.zeros(64), np.ones((64, 5), bool), bandit(arm_rewards),
-                    SearchParams(num_simulations=50, discount=1.0))
+    result = muzero_search(_roots(64), np.zeros((64, 5), np.float32), np.zeros(64, np.float32), np.ones((64, 5), bool),
+                           bandit(arm_rewards), SearchParams(num_simulations=50, discount=1.0),
+                           implementation=implementation)
     assert np.array_equal(result.visit_counts.argmax(1), arm_rewards.argmax(1))
     assert (result.visit_counts.sum(1) == 50).all()
-    # the root value is a visit-weighted mean of arm rewards: below the best, above the mean
+    assert np.allclose(result.q_values, arm_rewards)  # every arm visited; Q is its reward
     assert (result.root_values <= arm_rewards.max(1) + 1e-9).all()
     assert (result.root_values >= arm_rewards.mean(1)).all()
 
 
-def test_illegal_root_actions_are_never_visited():
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+def test_illegal_root_actions_are_never_visited(implementation):
     arm_rewards = np.array([[0.1, 0.9, 0.5, 0.2]])
     legal = np.array([[True, False, True, True]])
-    result = search(np.zeros((1, 2), np.float32), np.zeros((1, 4)), np.zeros(1), legal, bandit(arm_rewards),
-                    SearchParams(num_simulations=30, discount=1.0))
-    assert result.visit_counts[0, 1] == 0
+    result = muzero_search(_roots(1), np.zeros((1, 4), np.float32), np.zeros(1, np.float32), legal,
+                           bandit(arm_rewards), SearchParams(num_simulations=30, discount=1.0),
+                           implementation=implementation)
+    assert result.visit_counts[0, 1] == 0 and result.visit_counts[0].argmax() == 2
+
+
+def test_gumbel_beats_puct_with_few_simulations():
+    """Gumbel MuZero with 2-8 simulations picks the best of 16 arms more often than pUCT."""
+    batch, arms = 4000, 16
+    rng = np.random.default_rng(1)
+    arm_rewards = rng.uniform(0, 1, (batch, arms))
+    logits = (2 * arm_rewards + rng.normal(size=(batch, arms))).astype(np.float32)  # informative, noisy priors
+    best = arm_rewards.argmax(1)
+    args = (_roots(batch), logits, np.zeros(batch, np.float32), np.ones((batch, arms), bool), bandit(arm_rewards))
+    for sims in range(2, 9):
+        puct = muzero_search(*args, SearchParams(num_simulations=sims, discount=1.0))
+        rates = {"puct": (puct.visit_counts.argmax(1) == best).mean()}
+        for scale in (1.0, 0.0):
+            gumbel = (rng.gumbel(size=(batch, arms)) * scale).astype(np.float32)
+            result = muzero_search(*args, SearchParams(num_simulations=sims, discount=1.0, gumbel=True), gumbel=gumbel)
+            rates[scale] = (result.action == best).mean()
+        assert rates[1.0] > rates["puct"], (sims, rates)
+        assert rates[0.0] > rates["puct"] + 0.1, (sims, rates)
+
+
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+def test_gumbel_improved_policy_is_a_distribution_favouring_the_best_arm(implementation):
+    rng = np.random.default_rng(3)
+    arm_rewards = rng.uniform(0, 1, (32, 6))
+    result = muzero_search(_roots(32), np.zeros((32, 6), np.float32), np.zeros(32, np.float32), np.ones((32, 6), bool),
+                           bandit(arm_rewards), SearchParams(num_simulations=24, discount=1.0, gumbel=True),
+                           gumbel=rng.gumbel(size=(32, 6)).astype(np.float32), implementation=implementation)
+    assert np.allclose(result.policy.sum(1), 1.0)
+    assert (result.policy.argmax(1) == arm_rewards.argmax(1)).mean() > 0.9
+
+
+PROBS = np.array([0.05, 0.1, 0.15, 0.2, 0.3, 0.2])  # a loaded die
+FACES = np.arange(1, 7, dtype=np.float64)
+
+
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+def test_stochastic_search_gets_the_expected_value_of_a_dice_game(implementation):
+    """Action 0 rolls the die and pays the face; action 1 pays 3 for sure; then the game is over."""
+
+    # latent [phase, action]: phase 0 at the root, 1 after its action, 9 once the game is over
+    def afterstate(latent, actions):
+        first = latent[:, 0] == 0
+        roll = first & (actions == 0)
+        logits = np.where(roll[:, None], np.log(PROBS)[None, :], np.where(np.arange(6) == 0, 0.0, -np.inf))
+        phase = np.where(first, 1.0, 9.0)
+        return np.stack([phase, actions], 1).astype(np.float32), logits, np.zeros(len(actions))
+
+    def dynamics(afterstate_latent, outcomes):
+        paid = afterstate_latent[:, 0] == 1
+        reward = np.where(paid, np.where(afterstate_latent[:, 1] == 0, FACES[outcomes], 3.0), 0.0)
+        next_latent = np.stack([np.full(len(outcomes), 9.0), np.zeros(len(outcomes))], 1).astype(np.float32)
+        return next_latent, reward, np.zeros((len(outcomes), 2)), np.zeros(len(outcomes))
+
+    result = stochastic_search(np.zeros((1, 2), np.float32), np.zeros((1, 2), np.float32), np.zeros(1, np.float32),
+                               np.ones((1, 2), bool), afterstate, dynamics, 6,
+                               SearchParams(num_simulations=200, discount=1.0), implementation=implementation)
+    # the model says nothing of the value (0 everywhere): the expectation comes from the outcomes searched
+    expected = float(PROBS @ FACES)
+    assert abs(result.q_values[0, 0] - expected) <= 0.01 * expected
+    assert result.q_values[0, 1] < result.q_values[0, 0]
+    assert result.visit_counts[0].argmax() == 0
+
+
+@functools.lru_cache(maxsize=None)
+def _solve(board: bytes, player: int) -> float:
+    """Exact value of a TicTacToe position for the player to move (negamax)."""
+    game = TicTacToe(np.frombuffer(board, np.int8), player)
+    if game.is_terminal():
+        return game.terminal_value()
+    best = -1.0
+    for action in np.flatnonzero(game.legal_mask()):
+        child = game.clone()
+        child.step(int(action))
+        best = max(best, -_solve(child.board.tobytes(), child.player))
+    return best
+
+
+def _forced_win_positions() -> list[TicTacToe]:
+    seen, out, frontier = set(), [], [TicTacToe()]
+    while frontier:
+        game = frontier.pop()
+        key = (game.board.tobytes(), game.player)
+        if key in seen or game.is_terminal():
+            continue
+        seen.add(key)
+        if _solve(*key) == 1.0:
+            out.append(game)
+        for action in np.flatnonzero(game.legal_mask()):
+            child = game.clone()
+            child.step(int(action))
+            frontier.append(child)
+    return out
+
+
+def _exact_evaluator(games):
+    values = np.array([_solve(g.board.tobytes(), g.player) for g in games], np.float32)
+    return np.zeros((len(games), 9), np.float32), values
+
+
+@pytest.mark.parametrize("gumbel", [False, True])
+def test_alphazero_with_exact_values_never_gives_up_a_forced_win(gumbel):
+    positions = _forced_win_positions()
+    assert len(positions) > 1000
+    params = SearchParams(num_simulations=32, discount=1.0, gumbel=gumbel, max_considered=9)
+    result = alphazero_search(positions, _exact_evaluator, params)
+    actions = result.action if gumbel else result.visit_counts.argmax(1)
+    for game, action in zip(positions, actions):
+        child = game.clone()
+        child.step(int(action))
+        assert -_solve(child.board.tobytes(), child.player) == 1.0, (game.board, action)
+
+
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+def test_alphazero_terminal_outcomes_are_backed_up_with_the_right_sign(implementation):
+    # x to move can win at once in cell 2; every other move lets o win or draw
+    game = TicTacToe.from_string("xx.oo....")
+    result = alphazero_search([game], lambda gs: (np.zeros((len(gs), 9), np.float32), np.zeros(len(gs), np.float32)),
+                              SearchParams(num_simulations=60, discount=1.0), implementation=implementation)
     assert result.visit_counts[0].argmax() == 2
+    assert result.q_values[0, 2] == 1.0
 
 
-def test_deeper_reward_is_found_through_the_tree():
-    """Two actions: action 1 gives 0 now but 1 at the next step; action 0 gives 0.5 once."""
+BAD_INPUTS = [
+    ("logits", dict(logits=np.zeros((2, 3), np.float64)), "logits: expected dtype float32"),
+    ("logits", dict(logits=np.zeros((2, 4), np.float32)), "logits: expected shape (2, 3)"),
+    ("logits", dict(logits=np.array([[0, np.nan, 0], [0, 0, 0]], np.float32)), "logits: contains NaN"),
+    ("values", dict(values=np.array([0, np.inf], np.float32)), "values: contains NaN or infinite"),
+    ("values", dict(values=[0.0, 0.0]), "values: expected a numpy array"),
+    ("legal", dict(legal=np.ones((2, 3), np.int8)), "legal: expected dtype bool"),
+    ("legal", dict(legal=np.zeros((2, 3), bool)), "legal: every root needs at least one legal action"),
+    ("to_play", dict(to_play=np.array([0, 5], np.int8)), "to_play: expected -1"),
+]
 
-    def recurrent(latent, actions):
-        depth = latent[:, 0]
-        first = latent[:, 1]
-        branch = np.where(depth == 0, actions, first)
-        reward = np.where((depth == 0) & (actions == 0), 0.5, np.where((depth == 1) & (branch == 1), 1.0, 0.0))
-        return np.stack([depth + 1, branch], axis=1).astype(np.float32), reward, np.zeros((len(actions), 2)), np.zeros(len(actions))
 
-    result = search(np.zeros((1, 2), np.float32), np.zeros((1, 2)), np.zeros(1), np.ones((1, 2), bool), recurrent,
-                    SearchParams(num_simulations=40, discount=0.99))
-    assert result.visit_counts[0].argmax() == 1
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+@pytest.mark.parametrize("name, change, message", BAD_INPUTS)
+def test_bad_input_raises_value_error_naming_the_argument(implementation, name, change, message):
+    trees = SearchTrees(2, 3, SearchParams(num_simulations=4), implementation=implementation)
+    args = dict(logits=np.zeros((2, 3), np.float32), values=np.zeros(2, np.float32), legal=np.ones((2, 3), bool),
+                to_play=np.full(2, -1, np.int8))
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        trees.reset(**{**args, **change})
+
+
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+def test_bad_expand_input_and_misuse_raise_value_error(implementation):
+    trees = SearchTrees(2, 3, SearchParams(num_simulations=1), implementation=implementation)
+    with pytest.raises(ValueError, match="traverse: no simulation left"):
+        trees.traverse()
+    trees.reset(np.zeros((2, 3), np.float32), np.zeros(2, np.float32), np.ones((2, 3), bool))
+    trees.traverse()
+    with pytest.raises(ValueError, match="rewards: contains NaN"):
+        trees.expand(np.zeros((2, 3), np.float32), np.zeros(2, np.float32), np.array([np.nan, 0], np.float32))
+    with pytest.raises(ValueError, match="terminal: expected dtype bool"):
+        trees.expand(np.zeros((2, 3), np.float32), np.zeros(2, np.float32), np.zeros(2, np.float32),
+                     terminal=np.zeros(2, np.float32))
+    with pytest.raises(ValueError, match="batch: expected an integer >= 1"):
+        SearchTrees(0, 3, SearchParams(), implementation=implementation)
+
+
+def test_the_compiled_core_rejects_wrong_shapes_without_crashing():
+    from zenzero.search import _core
+
+    batch = _core.Batch(2, 3, 4, 1.0, 1.25, 19652.0, False, 16, 50.0, 0.1, False, False)
+    with pytest.raises(ValueError, match="logits"):
+        batch.reset(np.zeros((2, 4), np.float32), np.zeros(2, np.float32), np.ones((2, 3), bool), np.zeros(2, np.int8))
+    with pytest.raises(TypeError):
+        batch.reset(np.zeros((2, 3)), np.zeros(2, np.float32), np.ones((2, 3), bool), np.zeros(2, np.int8))
 
 
 def test_noise_and_sampling_helpers():
