@@ -234,3 +234,54 @@ def test_noise_and_sampling_helpers():
     assert np.allclose(visit_policy(counts, 0.5), [[0, 0.1, 0.9], [1, 0, 0]])
     draws = np.stack([sample_actions(rng, counts, 1.0) for _ in range(4000)])
     assert set(draws[:, 1]) == {0} and 0.70 < (draws[:, 0] == 2).mean() < 0.80 and not (draws[:, 0] == 0).any()
+
+
+def test_discrete_sampler_merges_draws_and_corrects_for_temperature():
+    from zenzero.search import DiscreteSampler
+
+    rng = np.random.default_rng(0)
+    logits = np.log(np.array([[0.7, 0.2, 0.1]]))
+    actions, prior_logits, legal = DiscreteSampler(k=4000, temperature=1.0).sample(logits, rng)
+    m = legal[0].sum()
+    assert m == 3 and sorted(actions[0, :m]) == [0, 1, 2]
+    priors = np.exp(prior_logits[0, :m]) / np.exp(prior_logits[0, :m]).sum()
+    assert np.allclose(priors[np.argsort(actions[0, :m])], [0.7, 0.2, 0.1], atol=0.03)  # beta_hat ~ pi
+    # sampling flatter (temperature 4) and correcting by pi / beta gives the policy back
+    actions, prior_logits, legal = DiscreteSampler(k=4000, temperature=4.0).sample(logits, rng)
+    priors = np.exp(prior_logits[0, :3]) / np.exp(prior_logits[0, :3]).sum()
+    assert np.allclose(priors[np.argsort(actions[0, :3])], [0.7, 0.2, 0.1], atol=0.03)
+
+
+def test_factored_sampler_draws_tuples():
+    from zenzero.search import FactoredSampler
+
+    rng = np.random.default_rng(0)
+    logits = np.zeros((5, 2 * 3))
+    actions, prior_logits, legal = FactoredSampler(k=8, dims=2, bins=3).sample(logits, rng)
+    assert actions.shape == (5, 8, 2) and ((actions >= 0) & (actions < 3)).all()
+    for i in range(5):
+        used = {tuple(a) for a in actions[i, legal[i]]}
+        assert len(used) == legal[i].sum()  # one slot per distinct tuple
+
+
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+def test_sampled_search_finds_the_best_sampled_continuous_action(implementation):
+    from zenzero.search import GaussianSampler, sampled_search
+
+    batch, dims = 200, 2
+    rng = np.random.default_rng(5)
+    target = rng.uniform(-1, 1, (batch, dims)).astype(np.float32)
+
+    def recurrent(latent, actions):  # latent [depth, bandit index]; reward -|a - target|^2 once
+        at_root = latent[:, 0] == 0
+        reward = np.where(at_root, -((actions - target[latent[:, 1].astype(int)]) ** 2).sum(-1), 0.0)
+        next_latent = np.stack([np.ones(len(latent)), latent[:, 1]], 1).astype(np.float32)
+        return next_latent, reward, np.zeros((len(latent), 2 * dims)), np.zeros(len(latent))
+
+    result, root_actions = sampled_search(_roots(batch), np.zeros((batch, 2 * dims)), np.zeros(batch, np.float32),
+                                          recurrent, GaussianSampler(k=8, dims=dims), SearchParams(num_simulations=40,
+                                                                                                  discount=1.0),
+                                          rng, implementation=implementation)
+    rewards = -((root_actions - target[:, None, :]) ** 2).sum(-1)
+    chosen = result.visit_counts.argmax(1)
+    assert (chosen == rewards.argmax(1)).mean() > 0.9

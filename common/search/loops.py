@@ -53,18 +53,26 @@ def muzero_search(root_latent: np.ndarray, root_logits: np.ndarray, root_values:
     trees = SearchTrees(batch, width, params, implementation=implementation)
     trees.reset(mix_noise(root_logits, legal, noise, params.dirichlet_weight), _f32(root_values), legal, to_play,
                 None if gumbel is None else _f32(gumbel))
-    latents = np.empty((batch, params.num_simulations + 1, root_latent.shape[1]), dtype=root_latent.dtype)
-    latents[:, 0] = root_latent
-    rows = np.arange(batch)
+    latents = _node_table(root_latent, params.num_simulations)
     horizon = params.value_prefix_horizon
-    for _ in range(params.num_simulations):
-        trees.traverse()
-        next_latent, reward, logits, value = recurrent_fn(latents[rows, trees.leaf_parent],
-                                                          np.maximum(trees.leaf_slot, 0))
-        latents[rows, trees.new_node] = next_latent
-        reset = (trees.depth % horizon == 0) if horizon else None
-        trees.expand(_f32(logits), _f32(value), _f32(reward), reset=reset)
+    traverse, expand = trees.traverse, trees.expand
+    # No terminal nodes and every interior action legal: simulation s ends at a new leaf in every tree,
+    # node s + 1, so its latents fill rows (s + 1) * B .. (s + 2) * B of the table, and leaf_slot is an
+    # action (a view that the next traverse overwrites: recurrent_fn must not keep it).
+    for s in range(params.num_simulations):
+        traverse()
+        next_latent, reward, logits, value = recurrent_fn(latents[trees.leaf_parent_row], trees.leaf_slot)
+        latents[(s + 1) * batch:(s + 2) * batch] = next_latent
+        expand(_f32(logits), _f32(value), _f32(reward), None, None, (trees.depth % horizon == 0) if horizon else None)
     return _result(trees)
+
+
+def _node_table(root_latent: np.ndarray, num_simulations: int) -> np.ndarray:
+    """Returns the latent of every node, node-major [(num_simulations + 1) * B, D], the roots' filled in."""
+    batch = root_latent.shape[0]
+    table = np.empty(((num_simulations + 1) * batch, *root_latent.shape[1:]), dtype=root_latent.dtype)
+    table[:batch] = root_latent
+    return table
 
 
 class ActionSampler(Protocol):

@@ -46,6 +46,14 @@ def considered_visits(num_considered: int, num_simulations: int) -> list[int]:
     return seq[:num_simulations]
 
 
+def _check_finite(name: str, array: np.ndarray, allow_neg_inf: bool = False) -> None:
+    if allow_neg_inf:
+        if np.isnan(array).any() or np.isposinf(array).any():
+            raise ValueError(f"{name}: contains NaN or +inf values")
+    elif not np.isfinite(array).all():
+        raise ValueError(f"{name}: contains NaN or infinite values")
+
+
 class _MinMax:
     def __init__(self) -> None:
         self.low = INF
@@ -157,15 +165,23 @@ class ReferenceBatch:
         self.value_prefix, self.stochastic = value_prefix, stochastic
         self.trees: list[_Tree] = []
         self.sim = 0
+        self.ready = self.traversed = False
         self.leaf_parent = np.zeros(batch, np.int64)
         self.leaf_slot = np.zeros(batch, np.int64)
         self.new_node = np.zeros(batch, np.int64)
         self.needs_eval = np.zeros(batch, bool)
         self.parent_chance = np.zeros(batch, bool)
         self.depth = np.zeros(batch, np.int32)
+        self.leaf_parent_row = np.zeros(batch, np.int64)
+        self.new_node_row = np.zeros(batch, np.int64)
 
     def reset(self, logits, values, legal, to_play, gumbel=None) -> None:
+        _check_finite("logits", logits, allow_neg_inf=True)
+        _check_finite("values", values)
+        if gumbel is not None:
+            _check_finite("gumbel", gumbel)
         self.sim = 0
+        self.ready, self.traversed = True, False
         self.trees, self.considered, self.schedules = [], [], {}
         for b in range(self.batch):
             t = _Tree()
@@ -180,8 +196,11 @@ class ReferenceBatch:
             self.trees.append(t)
 
     def traverse(self) -> None:
-        if self.sim >= self.num_simulations:
-            raise RuntimeError("all simulations of this search are done")
+        if not self.ready or self.sim >= self.num_simulations:
+            raise ValueError("traverse: no simulation left (call reset first)")
+        if self.traversed:
+            raise ValueError("traverse: call expand after each traverse")
+        self.traversed = True
         for b, t in enumerate(self.trees):
             t.path = [ROOT]
             t.revisit = UNEXPANDED
@@ -207,8 +226,13 @@ class ReferenceBatch:
             self.new_node[b] = len(t.visits)
             self.parent_chance[b] = t.chance[self.leaf_parent[b]]
             self.depth[b] = len(t.path) - (0 if fresh else 1)
+        rows = np.arange(self.batch, dtype=np.int64)
+        self.leaf_parent_row[:] = self.leaf_parent * self.batch + rows
+        self.new_node_row[:] = self.new_node * self.batch + rows
 
     def path_slots(self, max_depth: int) -> np.ndarray:
+        if not self.ready:
+            raise ValueError("path_slots: call reset first")
         out = np.full((self.batch, max_depth), -1, np.int64)
         for b, t in enumerate(self.trees):
             slots = [t.slots[t.parent[n]].index(n) for n in t.path[1:]]
@@ -218,6 +242,12 @@ class ReferenceBatch:
         return out
 
     def expand(self, logits, values, rewards, legal=None, terminal=None, reset=None) -> None:
+        _check_finite("logits", logits, allow_neg_inf=True)
+        _check_finite("values", values)
+        _check_finite("rewards", rewards)
+        if not self.traversed:
+            raise ValueError("expand: call traverse first")
+        self.traversed = False
         for b, t in enumerate(self.trees):
             if t.revisit != UNEXPANDED:
                 t.backup(t.value(t.revisit), self.discount)
@@ -240,6 +270,8 @@ class ReferenceBatch:
         self.sim += 1
 
     def results(self):
+        if not self.ready:
+            raise ValueError("results: call reset first")
         b_, w = self.batch, self.width
         visits = np.zeros((b_, w), np.int64)
         root_values = np.zeros(b_, np.float64)

@@ -32,24 +32,16 @@ def default_implementation() -> str:
     return "core" if _core is not None else "reference"
 
 
-def _check(name: str, value, dtype, shape: tuple, *, finite: bool = False) -> np.ndarray:
+def _check(name: str, value, dtype, shape: tuple) -> np.ndarray:
+    """Checks type, dtype and shape; both implementations check finiteness themselves (logits may be -inf,
+    an impossible slot; nothing may be NaN)."""
     if not isinstance(value, np.ndarray):
         raise ValueError(f"{name}: expected a numpy array of {np.dtype(dtype)}, got {type(value).__name__}")
     if value.dtype != dtype:
         raise ValueError(f"{name}: expected dtype {np.dtype(dtype)}, got {value.dtype}")
     if value.shape != shape:
         raise ValueError(f"{name}: expected shape {shape}, got {value.shape}")
-    if finite and not np.isfinite(value).all():
-        raise ValueError(f"{name}: contains NaN or infinite values")
-    return np.ascontiguousarray(value)
-
-
-def _check_logits(name: str, value, shape: tuple) -> np.ndarray:
-    """Logits may be -inf (an impossible slot) but never NaN or +inf."""
-    value = _check(name, value, np.float32, shape)
-    if np.isnan(value).any() or np.isposinf(value).any():
-        raise ValueError(f"{name}: contains NaN or +inf values")
-    return value
+    return value if value.flags.c_contiguous else np.ascontiguousarray(value)
 
 
 class SearchTrees:
@@ -82,19 +74,24 @@ class SearchTrees:
         self.needs_eval = self._trees.needs_eval
         self.parent_chance = self._trees.parent_chance
         self.depth = self._trees.depth
-        self._simulations_left = 0
+        # the same nodes as rows of a node-major [(num_simulations + 1) * B] table: node * B + b
+        self.leaf_parent_row = self._trees.leaf_parent_row
+        self.new_node_row = self._trees.new_node_row
+        if implementation == "core":  # the core checks these arguments itself, with the same messages
+            self.traverse = self._trees.traverse
+            self.expand = self._trees.expand
 
     def reset(self, logits: np.ndarray, values: np.ndarray, legal: np.ndarray, to_play: np.ndarray | None = None,
               gumbel: np.ndarray | None = None) -> None:
         """Starts new searches: logits [B, W] float32, values [B] float32, legal [B, W] bool,
         to_play [B] int8 (-1 one player, else 0 or 1), gumbel [B, W] float32 (Gumbel rule)."""
         b, w = self.batch, self.width
-        logits = _check_logits("logits", logits, (b, w))
-        values = _check("values", values, np.float32, (b,), finite=True)
+        logits = _check("logits", logits, np.float32, (b, w))
+        values = _check("values", values, np.float32, (b,))
         legal = _check("legal", legal, np.bool_, (b, w))
         if not legal.any(axis=1).all():
             raise ValueError("legal: every root needs at least one legal action")
-        if np.isneginf(logits).any() and not np.isfinite(np.where(legal, logits, 0.0)).all():
+        if np.isneginf(logits[legal]).any():
             raise ValueError("logits: -inf on a legal action")
         if to_play is None:
             to_play = np.full(b, -1, np.int8)
@@ -102,28 +99,21 @@ class SearchTrees:
         if ((to_play < -1) | (to_play > 1)).any():
             raise ValueError("to_play: expected -1 (one player), 0 or 1")
         if gumbel is not None:
-            gumbel = _check("gumbel", gumbel, np.float32, (b, w), finite=True)
+            gumbel = _check("gumbel", gumbel, np.float32, (b, w))
         self._trees.reset(logits, values, legal, to_play, gumbel)
-        self._simulations_left = self.params.num_simulations
 
     def traverse(self) -> None:
         """Walks every tree to a leaf; the views leaf_parent, leaf_slot, ... then describe the leaves."""
-        if self._simulations_left <= 0:
-            raise ValueError("traverse: no simulation left (call reset first)")
         self._trees.traverse()
-
-    def path_slots(self, max_depth: int) -> np.ndarray:
-        """Returns the slots chosen from each root to its leaf [B, max_depth], padded with -1."""
-        return self._trees.path_slots(int(max_depth))
 
     def expand(self, logits: np.ndarray, values: np.ndarray, rewards: np.ndarray, legal: np.ndarray | None = None,
                terminal: np.ndarray | None = None, reset: np.ndarray | None = None) -> None:
         """Adds the evaluated leaves and backs up: logits [B, W] float32, values and rewards (value
         prefixes with a value-prefix horizon) [B] float32, legal [B, W] / terminal [B] / reset [B] bool."""
         b, w = self.batch, self.width
-        logits = _check_logits("logits", logits, (b, w))
-        values = _check("values", values, np.float32, (b,), finite=True)
-        rewards = _check("rewards", rewards, np.float32, (b,), finite=True)
+        logits = _check("logits", logits, np.float32, (b, w))
+        values = _check("values", values, np.float32, (b,))
+        rewards = _check("rewards", rewards, np.float32, (b,))
         if legal is not None:
             legal = _check("legal", legal, np.bool_, (b, w))
         if terminal is not None:
@@ -131,7 +121,10 @@ class SearchTrees:
         if reset is not None:
             reset = _check("reset", reset, np.bool_, (b,))
         self._trees.expand(logits, values, rewards, legal, terminal, reset)
-        self._simulations_left -= 1
+
+    def path_slots(self, max_depth: int) -> np.ndarray:
+        """Returns the slots chosen from each root to its leaf [B, max_depth], padded with -1."""
+        return self._trees.path_slots(int(max_depth))
 
     def results(self):
         """Returns (visit counts [B, W], root values [B], root Q [B, W], policy [B, W], action [B])."""

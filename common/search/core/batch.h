@@ -16,6 +16,8 @@ class Batch {
     if (width < 1) throw std::invalid_argument("width must be >= 1");
     if (params.num_simulations < 1) throw std::invalid_argument("num_simulations must be >= 1");
     leaf_parent_.assign(batch, 0);
+    leaf_parent_row_.assign(batch, 0);
+    new_node_row_.assign(batch, 0);
     leaf_slot_.assign(batch, 0);
     new_node_.assign(batch, 0);
     needs_eval_.assign(batch, 0);
@@ -33,6 +35,8 @@ class Batch {
   void reset(const float* logits, const float* values, const uint8_t* legal, const int8_t* to_play,
              const float* gumbel) {
     sim_ = 0;
+    ready_ = true;
+    traversed_ = false;
     int max_considered = 0;
     for (int b = 0; b < batch(); ++b) {
       Tree& t = trees_[b];
@@ -49,6 +53,12 @@ class Batch {
       considered_[b] = std::min(params_.max_considered, num_legal);
       max_considered = std::max(max_considered, considered_[b]);
     }
+    // pUCT's exploration factor by parent visit count, (log((N + c2 + 1) / c2) + c1) * sqrt(N), computed once
+    pb_c_.resize(params_.num_simulations + 1);
+    for (int n = 0; n <= params_.num_simulations; ++n) {
+      double pb_c = std::log((double(n) + params_.pb_c_base + 1.0) / params_.pb_c_base) + params_.pb_c_init;
+      pb_c_[n] = pb_c * std::sqrt(double(n));
+    }
     schedules_.assign(max_considered + 1, {});
     for (int b = 0; b < batch(); ++b)
       if (schedules_[considered_[b]].empty())
@@ -57,7 +67,10 @@ class Batch {
 
   // Walks every tree to its leaf; fills leaf_parent, leaf_slot, new_node, needs_eval, parent_chance, depth.
   void traverse() {
-    if (sim_ >= params_.num_simulations) throw std::logic_error("all simulations of this search are done");
+    if (!ready_ || sim_ >= params_.num_simulations)
+      throw std::invalid_argument("traverse: no simulation left (call reset first)");
+    if (traversed_) throw std::invalid_argument("traverse: call expand after each traverse");
+    traversed_ = true;
     for (int b = 0; b < batch(); ++b) {
       Tree& t = trees_[b];
       t.path.assign(1, kRoot);
@@ -88,11 +101,14 @@ class Batch {
       new_node_[b] = int64_t(t.visits.size());
       parent_chance_[b] = t.chance[leaf_parent_[b]];
       depth_[b] = int32_t(t.path.size()) - (t.revisit == kUnexpanded ? 0 : 1);
+      leaf_parent_row_[b] = leaf_parent_[b] * batch() + b;
+      new_node_row_[b] = new_node_[b] * batch() + b;
     }
   }
 
   // Slots chosen from the root to the leaf of the last traversal, [B, max_depth], padded with -1.
   void path_slots(int64_t* out, int max_depth) const {
+    if (!ready_) throw std::invalid_argument("path_slots: call reset first");
     for (int b = 0; b < batch(); ++b) {
       const Tree& t = trees_[b];
       int64_t* row = out + size_t(b) * max_depth;
@@ -108,6 +124,8 @@ class Batch {
   // terminal, reset: [B] or null.
   void expand(const float* logits, const float* values, const float* rewards, const uint8_t* legal,
               const uint8_t* terminal, const uint8_t* reset) {
+    if (!traversed_) throw std::invalid_argument("expand: call traverse first");
+    traversed_ = false;
     std::vector<uint8_t> ones;
     if (!legal) ones.assign(width_, 1);
     for (int b = 0; b < batch(); ++b) {
@@ -140,6 +158,7 @@ class Batch {
   // visits, q: [B, W]; root_values: [B]; policy: [B, W] (Gumbel: the improved policy, pUCT: visit shares);
   // action: [B] (Gumbel: the chosen action; pUCT: the most visited).
   void results(int64_t* visits, double* root_values, double* q, double* policy, int64_t* action) const {
+    if (!ready_) throw std::invalid_argument("results: call reset first");
     for (int b = 0; b < batch(); ++b) {
       const Tree& t = trees_[b];
       size_t first = size_t(t.first_slot[kRoot]);
@@ -179,6 +198,8 @@ class Batch {
   }
 
   std::vector<int64_t> leaf_parent_, leaf_slot_, new_node_;
+  // the same nodes as rows of a node-major [(num_simulations + 1) * B] table (node * B + b)
+  std::vector<int64_t> leaf_parent_row_, new_node_row_;
   std::vector<uint8_t> needs_eval_, parent_chance_;
   std::vector<int32_t> depth_;
 
@@ -199,9 +220,7 @@ class Batch {
   }
 
   int select_puct(const Tree& t, int32_t node) const {
-    double n = double(t.visits[node]);
-    double pb_c = std::log((n + params_.pb_c_base + 1.0) / params_.pb_c_base) + params_.pb_c_init;
-    pb_c *= std::sqrt(n);
+    double pb_c = pb_c_[t.visits[node]];
     double unvisited = t.minmax.normalize(t.value(node));
     size_t first = size_t(t.first_slot[node]);
     int best = -1;
@@ -344,8 +363,10 @@ class Batch {
   int width_;
   bool stochastic_;
   int sim_ = 0;
+  bool ready_ = false, traversed_ = false;
   std::vector<Tree> trees_;
   std::vector<int> considered_;
+  std::vector<double> pb_c_;
   std::vector<std::vector<int>> schedules_;
 };
 

@@ -1,10 +1,14 @@
 // pybind11 bindings of the search core: numpy arrays in, numpy views out, the GIL released around work.
-// Python (zenzero/search/core.py) validates dtypes, shapes and values first and explains what is wrong;
-// the checks here only keep a wrong call from touching memory it should not.
+// The arguments of the per-simulation calls are checked here, where it costs nothing, with the same
+// messages as zenzero.search.trees gives for the Python reference; SearchTrees checks the rest.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <cmath>
+#include <limits>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "batch.h"
 
@@ -18,23 +22,47 @@ using Array = py::array_t<T, py::array::c_style>;
 
 namespace {
 
-void check(const py::array& a, const char* name, std::initializer_list<py::ssize_t> shape) {
-  if (a.ndim() != py::ssize_t(shape.size()))
-    throw py::value_error(std::string(name) + ": expected " + std::to_string(shape.size()) + " dimensions");
-  size_t i = 0;
-  for (py::ssize_t s : shape) {
-    if (a.shape(i) != s) throw py::value_error(std::string(name) + ": wrong shape");
-    ++i;
-  }
+std::string shape_text(const std::vector<py::ssize_t>& shape) {
+  std::string out = "(";
+  for (size_t i = 0; i < shape.size(); ++i) out += (i ? ", " : "") + std::to_string(shape[i]);
+  return out + (shape.size() == 1 ? ",)" : ")");
 }
 
+// An argument checked for type, dtype, shape and (for floats) finiteness, with the errors of
+// zenzero.search.trees (the same messages for the core and the Python reference).
 template <typename T>
-const T* optional_data(const py::object& obj, const char* name, std::initializer_list<py::ssize_t> shape) {
-  if (obj.is_none()) return nullptr;
-  auto a = obj.cast<Array<T>>();
-  check(a, name, shape);
-  return a.data();
-}
+struct Input {
+  py::array array;
+  const T* data = nullptr;
+
+  Input(py::handle obj, const char* name, std::vector<py::ssize_t> shape, bool allow_neg_inf = false) {
+    if (obj.is_none()) return;
+    if (!py::isinstance<py::array>(obj))
+      throw py::value_error(std::string(name) + ": expected a numpy array of " + dtype_name() + ", got " +
+                            std::string(py::str(obj.get_type().attr("__name__"))));
+    array = py::reinterpret_borrow<py::array>(obj);
+    if (!array.dtype().is(py::dtype::of<T>()))
+      throw py::value_error(std::string(name) + ": expected dtype " + dtype_name() + ", got " +
+                            std::string(py::str(array.dtype())));
+    std::vector<py::ssize_t> got(array.shape(), array.shape() + array.ndim());
+    if (got != shape)
+      throw py::value_error(std::string(name) + ": expected shape " + shape_text(shape) + ", got " + shape_text(got));
+    if (!(array.flags() & py::array::c_style)) array = Array<T>::ensure(array);
+    data = static_cast<const T*>(array.data());
+    if constexpr (std::is_same_v<T, float>) {
+      for (py::ssize_t i = 0, n = array.size(); i < n; ++i) {
+        float x = data[i];
+        if (std::isnan(x) || x == std::numeric_limits<float>::infinity() || (!allow_neg_inf && std::isinf(x)))
+          throw py::value_error(std::string(name) + (allow_neg_inf ? ": contains NaN or +inf values"
+                                                                   : ": contains NaN or infinite values"));
+      }
+    }
+  }
+
+  static std::string dtype_name() { return std::string(py::str(py::dtype::of<T>())); }
+};
+
+const uint8_t* bytes(const Input<bool>& in) { return reinterpret_cast<const uint8_t*>(in.data); }
 
 template <typename T>
 py::array view(std::vector<T>& v, py::handle owner) {
@@ -67,19 +95,18 @@ PYBIND11_MODULE(_core, m) {
            py::arg("value_scale"), py::arg("value_prefix"), py::arg("stochastic"))
       .def(
           "reset",
-          [](Batch& self, Array<float> logits, Array<float> values, Array<bool> legal, Array<int8_t> to_play,
-             py::object gumbel) {
+          [](Batch& self, py::handle logits, py::handle values, py::handle legal, py::handle to_play,
+             py::handle gumbel) {
             py::ssize_t b = self.batch(), w = self.width();
-            check(logits, "logits", {b, w});
-            check(values, "values", {b});
-            check(legal, "legal", {b, w});
-            check(to_play, "to_play", {b});
-            const float* g = optional_data<float>(gumbel, "gumbel", {b, w});
+            Input<float> l(logits, "logits", {b, w}, true), v(values, "values", {b});
+            Input<bool> m(legal, "legal", {b, w});
+            Input<int8_t> p(to_play, "to_play", {b});
+            Input<float> g(gumbel, "gumbel", {b, w});
+            if (!l.data || !v.data || !m.data || !p.data) throw py::value_error("logits, values, legal and to_play are required");
             py::gil_scoped_release release;
-            self.reset(logits.data(), values.data(), reinterpret_cast<const uint8_t*>(legal.data()), to_play.data(), g);
+            self.reset(l.data, v.data, bytes(m), p.data, g.data);
           },
-          py::arg("logits").noconvert(), py::arg("values").noconvert(), py::arg("legal").noconvert(),
-          py::arg("to_play").noconvert(), py::arg("gumbel") = py::none())
+          py::arg("logits"), py::arg("values"), py::arg("legal"), py::arg("to_play"), py::arg("gumbel") = py::none())
       .def("traverse",
            [](Batch& self) {
              py::gil_scoped_release release;
@@ -87,21 +114,17 @@ PYBIND11_MODULE(_core, m) {
            })
       .def(
           "expand",
-          [](Batch& self, Array<float> logits, Array<float> values, Array<float> rewards, py::object legal,
-             py::object terminal, py::object reset) {
+          [](Batch& self, py::handle logits, py::handle values, py::handle rewards, py::handle legal,
+             py::handle terminal, py::handle reset) {
             py::ssize_t b = self.batch(), w = self.width();
-            check(logits, "logits", {b, w});
-            check(values, "values", {b});
-            check(rewards, "rewards", {b});
-            const bool* l = optional_data<bool>(legal, "legal", {b, w});
-            const bool* t = optional_data<bool>(terminal, "terminal", {b});
-            const bool* r = optional_data<bool>(reset, "reset", {b});
+            Input<float> l(logits, "logits", {b, w}, true), v(values, "values", {b}), r(rewards, "rewards", {b});
+            Input<bool> m(legal, "legal", {b, w}), t(terminal, "terminal", {b}), s(reset, "reset", {b});
+            if (!l.data || !v.data || !r.data) throw py::value_error("logits, values and rewards are required");
             py::gil_scoped_release release;
-            self.expand(logits.data(), values.data(), rewards.data(), reinterpret_cast<const uint8_t*>(l),
-                        reinterpret_cast<const uint8_t*>(t), reinterpret_cast<const uint8_t*>(r));
+            self.expand(l.data, v.data, r.data, bytes(m), bytes(t), bytes(s));
           },
-          py::arg("logits").noconvert(), py::arg("values").noconvert(), py::arg("rewards").noconvert(),
-          py::arg("legal") = py::none(), py::arg("terminal") = py::none(), py::arg("reset") = py::none())
+          py::arg("logits"), py::arg("values"), py::arg("rewards"), py::arg("legal") = py::none(),
+          py::arg("terminal") = py::none(), py::arg("reset") = py::none())
       .def("path_slots",
            [](const Batch& self, int max_depth) {
              Array<int64_t> out({py::ssize_t(self.batch()), py::ssize_t(max_depth)});
@@ -139,6 +162,10 @@ PYBIND11_MODULE(_core, m) {
                              [](py::object self) { return view(self.cast<Batch&>().needs_eval_, self).view("bool"); })
       .def_property_readonly("parent_chance",
                              [](py::object self) { return view(self.cast<Batch&>().parent_chance_, self).view("bool"); })
+      .def_property_readonly("leaf_parent_row",
+                             [](py::object self) { return view(self.cast<Batch&>().leaf_parent_row_, self); })
+      .def_property_readonly("new_node_row",
+                             [](py::object self) { return view(self.cast<Batch&>().new_node_row_, self); })
       .def_property_readonly("depth", [](py::object self) { return view(self.cast<Batch&>().depth_, self); })
       .def_property_readonly("batch", &Batch::batch)
       .def_property_readonly("width", &Batch::width);
