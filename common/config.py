@@ -76,6 +76,9 @@ class AlgorithmConfig:
     pb_c_base: float = option(19652.0, "pUCT c2", min=1.0)
     dirichlet_alpha: float = option(0.3, "Dirichlet noise alpha at the root", min=0.0, min_exclusive=True)
     dirichlet_weight: float = option(0.25, "weight of the Dirichlet noise in the root priors", min=0.0, max=1.0)
+    gumbel: bool = option(False, "Gumbel MuZero search: sequential halving at the root, improved-policy targets")
+    max_considered_actions: int = option(16, "Gumbel: actions considered at the root", min=1)
+    gumbel_scale: float = option(1.0, "Gumbel: scale of the Gumbel noise when collecting (0 in evaluation)", min=0.0)
     # exploration: [learner step, temperature] pairs; the last pair whose step is reached applies
     temperature_schedule: list = option([[0, 1.0], [500000, 0.5], [750000, 0.25]],
                                         "visit-count softmax temperature by learner step: [[step, temperature], ...]")

@@ -8,13 +8,13 @@ import numpy as np
 
 from zenzero.messages import Segment
 from zenzero.model import InferenceModel
-from zenzero.search import SearchParams, dirichlet_noise, muzero_search, sample_actions, visit_policy
+from zenzero.search import SearchParams, dirichlet_noise, muzero_search, sample_actions
 
 
 @dataclass
 class Decision:
     actions: np.ndarray       # [N] int64
-    visit_counts: np.ndarray  # [N, A] int64
+    policy: np.ndarray        # [N, A] float64: the search policy, the training target
     root_values: np.ndarray   # [N] float64
 
 
@@ -27,17 +27,27 @@ class SearchAgent:
         self.rng = rng
 
     def act(self, obs: np.ndarray, legal_masks: np.ndarray, *, temperature: float | None) -> Decision:
-        """Searches from each observation; samples at `temperature` with root noise, or argmax if None."""
+        """Searches from each observation and returns the actions to play.
+
+        Exploring (temperature given): pUCT samples from the visit counts at the temperature with Dirichlet
+        noise at the root; Gumbel plays its chosen action with Gumbel noise. Evaluating (temperature None):
+        the most visited action, or Gumbel's choice without noise.
+        """
         latent, logits, values = self.model.initial(obs)
-        noise = None
-        if temperature is not None:
-            noise = dirichlet_noise(self.rng, legal_masks, self.params.dirichlet_alpha)
+        explore = temperature is not None
+        if self.params.gumbel:
+            scale = self.params.gumbel_scale if explore else 0.0
+            gumbel = (self.rng.gumbel(size=legal_masks.shape) * scale).astype(np.float32)
+            result = muzero_search(latent, logits, values, legal_masks, self.model.recurrent, self.params,
+                                   gumbel=gumbel)
+            return Decision(result.action, result.policy, result.root_values)
+        noise = dirichlet_noise(self.rng, legal_masks, self.params.dirichlet_alpha) if explore else None
         result = muzero_search(latent, logits, values, legal_masks, self.model.recurrent, self.params, noise=noise)
-        if temperature is None:
-            actions = result.visit_counts.argmax(axis=1).astype(np.int64)
-        else:
+        if explore:
             actions = sample_actions(self.rng, result.visit_counts, temperature)
-        return Decision(actions, result.visit_counts, result.root_values)
+        else:
+            actions = result.visit_counts.argmax(axis=1).astype(np.int64)
+        return Decision(actions, result.policy, result.root_values)
 
 
 @dataclass
@@ -76,7 +86,7 @@ class SegmentBuilder:
     def add(self, obs: np.ndarray, legal_masks: np.ndarray, decision: Decision, rewards: np.ndarray,
             final_obs: np.ndarray, terminated: np.ndarray, truncated: np.ndarray, model_version: int) -> list[Segment]:
         """Records one step of every env; returns the segments that became complete."""
-        policies = visit_policy(decision.visit_counts).astype(np.float32)
+        policies = decision.policy.astype(np.float32)
         out = []
         for i, p in enumerate(self.pending):
             p.obs.append(obs[i])
