@@ -214,14 +214,25 @@ def test_bad_expand_input_and_misuse_raise_value_error(implementation):
         SearchTrees(0, 3, SearchParams(), implementation=implementation)
 
 
-def test_the_compiled_core_rejects_wrong_shapes_without_crashing():
+def test_the_compiled_core_rejects_misuse_without_crashing():
     from zenzero.search import _core
 
     batch = _core.Batch(2, 3, 4, 1.0, 1.25, 19652.0, False, 16, 50.0, 0.1, False, False)
-    with pytest.raises(ValueError, match="logits"):
+    with pytest.raises(ValueError, match="traverse: no simulation left"):
+        batch.traverse()  # before any reset
+    with pytest.raises(ValueError, match="results: call reset first"):
+        batch.results()
+    with pytest.raises(ValueError, match=r"logits: expected shape \(2, 3\), got \(2, 4\)"):
         batch.reset(np.zeros((2, 4), np.float32), np.zeros(2, np.float32), np.ones((2, 3), bool), np.zeros(2, np.int8))
-    with pytest.raises(TypeError):
+    with pytest.raises(ValueError, match="logits: expected dtype float32, got float64"):
         batch.reset(np.zeros((2, 3)), np.zeros(2, np.float32), np.ones((2, 3), bool), np.zeros(2, np.int8))
+    batch.reset(np.zeros((2, 3), np.float32), np.zeros(2, np.float32), np.ones((2, 3), bool), np.zeros(2, np.int8))
+    with pytest.raises(ValueError, match="expand: call traverse first"):
+        batch.expand(np.zeros((2, 3), np.float32), np.zeros(2, np.float32), np.zeros(2, np.float32))
+    batch.traverse()
+    with pytest.raises(ValueError, match="legal: expected dtype bool, got int64"):
+        batch.expand(np.zeros((2, 3), np.float32), np.zeros(2, np.float32), np.zeros(2, np.float32),
+                     np.ones((2, 3), np.int64))
 
 
 def test_noise_and_sampling_helpers():
