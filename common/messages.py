@@ -83,13 +83,15 @@ class Segment(Message):
     root_values  [T] float32: search value at each position
     policies     [T, A] float32: search visit distribution at each position
     legal_masks  [T, A] bool
-    to_play      [T] int8: player to move (0 in single-player games)
+    to_play      [T+1] int8: player to move at each observation (0 in single-player games)
     terminated   the episode ended at o_T by reaching a terminal state (values beyond are 0)
+    incarnation  random per collector process start: (collector_id, incarnation, seq) names a segment
     """
 
     KIND: ClassVar[str] = "segment"
 
     collector_id: str
+    incarnation: int
     seq: int
     model_version: int
     obs: np.ndarray
@@ -109,6 +111,7 @@ class Segment(Message):
     def validate(self, spec: EnvSpec | None = None) -> None:
         super().validate(spec)
         _check_str("collector_id", self.collector_id)
+        _check_int("incarnation", self.incarnation)
         _check_int("seq", self.seq)
         _check_int("model_version", self.model_version)
         _check_array("actions", self.actions, "int64", (None,))
@@ -121,7 +124,7 @@ class Segment(Message):
         _check_array("root_values", self.root_values, "float32", (steps,), finite=True)
         _check_array("policies", self.policies, "float32", (steps, num_actions), finite=True)
         _check_array("legal_masks", self.legal_masks, "bool", (steps, self.policies.shape[1]))
-        _check_array("to_play", self.to_play, "int8", (steps,))
+        _check_array("to_play", self.to_play, "int8", (steps + 1,))
         _require(bool((self.policies >= 0).all()) and bool(np.allclose(self.policies.sum(axis=1), 1.0, atol=1e-3)),
                  "policies: each row must be a probability distribution")
         _require(bool(((self.actions >= 0) & (self.actions < self.policies.shape[1])).all()),
@@ -183,6 +186,7 @@ class Batch(Message):
     bootstrap_discount  [B, K+1] float32: discount applied to that value (0: no bootstrap)
     value_weights       [B, K+1] float32
     positions           [B] int64: replay position ids, for priority updates
+    weights             [B] float32: importance weights of prioritized sampling (1 when uniform)
     """
 
     KIND: ClassVar[str] = "batch"
@@ -199,6 +203,7 @@ class Batch(Message):
     bootstrap_discount: np.ndarray
     value_weights: np.ndarray
     positions: np.ndarray
+    weights: np.ndarray
 
     def validate(self, spec: EnvSpec | None = None) -> None:
         super().validate(spec)
@@ -215,8 +220,76 @@ class Batch(Message):
             _check_array(name, getattr(self, name), "float32", (b, k + 1), finite=True)
         _check_array("bootstrap_obs", self.bootstrap_obs, "float32", (b, k + 1, *obs_shape), finite=True)
         _check_array("positions", self.positions, "int64", (b,))
+        _check_array("weights", self.weights, "float32", (b,), finite=True)
+        _require(bool((self.weights >= 0).all()), "weights: must be >= 0")
         _require(bool(((self.actions >= 0) & (self.actions < self.target_policies.shape[2])).all()),
                  "actions: out of the action range")
+
+
+@dataclass(frozen=True)
+class SegmentAck(Message):
+    """The arranger has stored (durably) every segment of a collector incarnation up to `seq`."""
+
+    KIND: ClassVar[str] = "segment-ack"
+
+    collector_id: str
+    incarnation: int
+    seq: int
+
+    def validate(self, spec: EnvSpec | None = None) -> None:
+        super().validate(spec)
+        _check_str("collector_id", self.collector_id)
+        _check_int("incarnation", self.incarnation)
+        _require(isinstance(self.seq, int) and not isinstance(self.seq, bool) and self.seq >= -1,
+                 f"seq: expected an integer >= -1, got {self.seq!r}")
+
+
+@dataclass(frozen=True)
+class Priorities(Message):
+    """New priorities from the learner for positions of a batch.
+
+    positions   [N] int64: replay position ids (from Batch.positions)
+    priorities  [N] float32: non-negative
+    """
+
+    KIND: ClassVar[str] = "priorities"
+
+    batch_id: int
+    positions: np.ndarray
+    priorities: np.ndarray
+
+    def validate(self, spec: EnvSpec | None = None) -> None:
+        super().validate(spec)
+        _check_int("batch_id", self.batch_id)
+        _check_array("positions", self.positions, "int64", (None,))
+        _check_array("priorities", self.priorities, "float32", (self.positions.shape[0],), finite=True)
+        _require(bool((self.priorities >= 0).all()), "priorities: must be >= 0")
+
+
+@dataclass(frozen=True)
+class LimiterState(Message):
+    """The arranger's rate limiter: counts in transitions, and whether inserts and samples are open."""
+
+    KIND: ClassVar[str] = "limiter"
+
+    inserts: int
+    samples: int
+    size: int
+    samples_per_insert: float
+    ratio: float
+    insert_open: bool
+    sample_open: bool
+
+    def validate(self, spec: EnvSpec | None = None) -> None:
+        super().validate(spec)
+        for name in ("inserts", "samples", "size"):
+            _check_int(name, getattr(self, name))
+        for name in ("samples_per_insert", "ratio"):
+            value = getattr(self, name)
+            _require(isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value),
+                     f"{name}: expected a finite number, got {value!r}")
+        for name in ("insert_open", "sample_open"):
+            _require(isinstance(getattr(self, name), bool), f"{name}: expected a bool")
 
 
 @dataclass(frozen=True)
@@ -255,7 +328,8 @@ class Control(Message):
                  f"command: expected one of {', '.join(CONTROL_COMMANDS)}, got {self.command!r}")
 
 
-_KINDS = {cls.KIND: cls for cls in (Segment, Weights, BatchRequest, Batch, Metrics, Control)}
+_KINDS = {cls.KIND: cls for cls in (Segment, SegmentAck, Weights, BatchRequest, Batch, Priorities, LimiterState,
+                                     Metrics, Control)}
 
 
 def decode_message(payload: bytes, expected: type[Message], spec: EnvSpec | None = None) -> Message:
@@ -279,5 +353,5 @@ def decode_message(payload: bytes, expected: type[Message], spec: EnvSpec | None
     return message
 
 
-__all__ = ["SCHEMA_VERSION", "MessageError", "EnvSpec", "Segment", "Weights", "BatchRequest", "Batch",
-           "Metrics", "Control", "decode_message"]
+__all__ = ["SCHEMA_VERSION", "MessageError", "EnvSpec", "Segment", "SegmentAck", "Weights", "BatchRequest", "Batch",
+           "Priorities", "LimiterState", "Metrics", "Control", "decode_message"]

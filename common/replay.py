@@ -1,8 +1,14 @@
-"""Replay of game segments and the MuZero training targets built from it.
+"""Replay of game segments with priorities, and the MuZero training targets built from it.
 
-Segments are stored back to back in flat arrays: a segment of T steps takes T + 1 rows, the last one
-holding its final observation o_T. Every row knows the row of its segment's o_T (`end`) and whether
-the episode terminated there, so targets for any sampled position are gathered with array indexing.
+Segments are written one after the other into a ring of rows: a segment of T steps takes T + 1 rows,
+the last holding its final observation o_T, and never wraps (if it does not fit before the end of the
+ring, writing starts again at row 0). Every row knows the row of its segment's o_T (`end`), so targets
+for any sampled position are gathered with array indexing. The oldest segments are evicted first, when
+the positions stored would exceed `capacity` or the ring needs their rows.
+
+Each sampleable position has a priority; sampling is proportional to priority^alpha through a sum tree
+(uniform when priorities are off), with importance weights (N P(i))^-beta normalised by the batch's
+largest. A position's id is `lap * rows + row`, so updates for evicted positions are recognised.
 """
 
 from __future__ import annotations
@@ -12,94 +18,110 @@ from collections import deque
 import numpy as np
 
 from zenzero.messages import Batch, EnvSpec, Segment
+from zenzero.sumtree import SumTree
+
+PRIORITY_EPS = 1e-6
+_ROW_FIELDS = ("obs", "actions", "rewards", "policies", "to_play", "end", "terminated", "ids")
 
 
 class Replay:
-    """Flat storage of segments with uniform sampling of positions and oldest-first eviction."""
-
     def __init__(self, spec: EnvSpec, *, capacity: int, discount: float, unroll_steps: int, td_steps: int,
-                 rng: np.random.Generator):
+                 rng: np.random.Generator, prioritized: bool = False, alpha: float = 0.6):
         self.spec = spec
         self.capacity = capacity
         self.discount = discount
         self.unroll_steps = unroll_steps
         self.td_steps = td_steps
         self.rng = rng
-        size = 1024
-        self.obs = np.zeros((size, *spec.obs_shape), dtype=np.float32)
-        self.actions = np.zeros(size, dtype=np.int64)
-        self.rewards = np.zeros(size, dtype=np.float32)
-        self.policies = np.zeros((size, spec.num_actions), dtype=np.float32)
-        self.end = np.zeros(size, dtype=np.int64)          # row of the segment's final observation
-        self.terminated = np.zeros(size, dtype=bool)       # the segment's episode terminated at `end`
-        self.ids = np.zeros(size, dtype=np.int64)          # global position id of each row
-        self.rows = 0                                      # rows in use
+        self.prioritized = prioritized
+        self.alpha = alpha
+        self.rows = 2 * capacity + 1024
+        self.obs = np.zeros((self.rows, *spec.obs_shape), np.float32)
+        self.actions = np.zeros(self.rows, np.int64)
+        self.rewards = np.zeros(self.rows, np.float32)
+        self.policies = np.zeros((self.rows, spec.num_actions), np.float32)
+        self.to_play = np.zeros(self.rows, np.int8)
+        self.end = np.zeros(self.rows, np.int64)       # row of the segment's final observation
+        self.terminated = np.zeros(self.rows, bool)    # the segment's episode terminated at `end`
+        self.ids = np.full(self.rows, -1, np.int64)    # position id of each row (-1: never written)
+        self.tree = SumTree(self.rows)
         self.segments: deque[tuple[int, int, int]] = deque()  # (first row, rows, sampleable positions)
-        self.sampleable = np.zeros(0, dtype=np.int64)       # rows that can be sampled
-        self.num_positions = 0                              # sampleable positions stored
-        self.next_id = 0
-        self.evicted_positions = 0
+        self.head = 0
+        self.lap = 0
+        self.num_positions = 0
+        self.max_priority = 1.0
         self.inserted_positions = 0
+        self.evicted_positions = 0
 
     def insert(self, segment: Segment) -> int:
         """Stores a validated segment; returns the number of sampleable positions it added."""
-        steps = segment.num_steps
-        n_rows = steps + 1
-        self._reserve(self.rows + n_rows)
-        rows = slice(self.rows, self.rows + n_rows)
+        n_rows = segment.num_steps + 1
+        if n_rows > self.rows:
+            raise ValueError(f"a segment of {segment.num_steps} steps does not fit a replay of {self.rows} rows")
+        if self.head + n_rows > self.rows:
+            self._evict_rows(self.head, self.rows)
+            self.head, self.lap = 0, self.lap + 1
+        self._evict_rows(self.head, self.head + n_rows)
+        while self.segments and self.num_positions + segment.num_positions > self.capacity:
+            self._evict_oldest()
+        first = self.head
+        rows = slice(first, first + n_rows)
         self.obs[rows] = segment.obs
         self.actions[rows] = np.append(segment.actions, 0)
         self.rewards[rows] = np.append(segment.rewards, 0.0)
         self.policies[rows] = np.vstack([segment.policies, np.zeros((1, self.spec.num_actions), np.float32)])
-        self.end[rows] = self.rows + steps
+        self.to_play[rows] = segment.to_play
+        self.end[rows] = first + segment.num_steps
         self.terminated[rows] = segment.terminated
-        self.ids[rows] = np.arange(self.next_id, self.next_id + n_rows)
-        self.segments.append((self.rows, n_rows, segment.num_positions))
-        self.sampleable = np.concatenate([self.sampleable, np.arange(self.rows, self.rows + segment.num_positions)])
-        self.rows += n_rows
-        self.next_id += n_rows
+        self.ids[rows] = self.lap * self.rows + np.arange(first, first + n_rows)
+        leaves = np.zeros(n_rows)
+        leaves[: segment.num_positions] = self.max_priority ** self.alpha if self.prioritized else 1.0
+        self.tree.set(np.arange(first, first + n_rows), leaves)
+        self.segments.append((first, n_rows, segment.num_positions))
+        self.head += n_rows
         self.num_positions += segment.num_positions
         self.inserted_positions += segment.num_positions
-        self._evict()
         return segment.num_positions
 
-    def _reserve(self, rows: int) -> None:
-        size = self.obs.shape[0]
-        if rows <= size:
-            return
-        while size < rows:
-            size *= 2
-        for name in ("obs", "actions", "rewards", "policies", "end", "terminated", "ids"):
-            old = getattr(self, name)
-            new = np.zeros((size, *old.shape[1:]), dtype=old.dtype)
-            new[: self.rows] = old[: self.rows]
-            setattr(self, name, new)
+    def _evict_oldest(self) -> None:
+        first, n_rows, positions = self.segments.popleft()
+        self.tree.set(np.arange(first, first + n_rows), np.zeros(n_rows))
+        self.ids[first:first + n_rows] = -1
+        self.num_positions -= positions
+        self.evicted_positions += positions
 
-    def _evict(self) -> None:
-        dropped_rows = 0
-        while self.num_positions > self.capacity and len(self.segments) > 1:
-            _, n_rows, positions = self.segments.popleft()
-            dropped_rows += n_rows
-            self.num_positions -= positions
-            self.evicted_positions += positions
-        if dropped_rows == 0:
-            return
-        for name in ("obs", "actions", "rewards", "policies", "end", "terminated", "ids"):
-            array = getattr(self, name)
-            array[: self.rows - dropped_rows] = array[dropped_rows: self.rows]
-        self.rows -= dropped_rows
-        self.end[: self.rows] -= dropped_rows
-        self.segments = deque((first - dropped_rows, n, p) for first, n, p in self.segments)
-        self.sampleable = self.sampleable[self.sampleable >= dropped_rows] - dropped_rows
+    def _evict_rows(self, start: int, stop: int) -> None:
+        while self.segments and self.segments[0][0] < stop and self.segments[0][0] + self.segments[0][1] > start:
+            self._evict_oldest()
 
-    def sample(self, batch_size: int, batch_id: int, sender: str) -> Batch:
-        """Returns a batch of `batch_size` positions drawn uniformly, with their unrolled targets."""
+    def sample(self, batch_size: int, batch_id: int, sender: str, beta: float = 1.0) -> Batch:
+        """Returns a batch of positions drawn in proportion to priority^alpha, with their targets."""
         if self.num_positions == 0:
             raise ValueError("the replay is empty")
-        rows = self.sampleable[self.rng.integers(0, len(self.sampleable), size=batch_size)]
-        return self.targets(rows, batch_id, sender)
+        total = self.tree.total
+        mass = (np.arange(batch_size) + self.rng.random(batch_size)) * (total / batch_size)  # stratified
+        rows = self.tree.find(np.minimum(mass, np.nextafter(total, 0)))
+        if self.prioritized:
+            probs = self.tree.values(rows) / total
+            weights = (self.num_positions * probs) ** (-beta)
+            weights = (weights / weights.max()).astype(np.float32)
+        else:
+            weights = np.ones(batch_size, np.float32)
+        return self.targets(rows, batch_id, sender, weights)
 
-    def targets(self, start: np.ndarray, batch_id: int, sender: str) -> Batch:
+    def update_priorities(self, ids: np.ndarray, priorities: np.ndarray) -> tuple[int, int]:
+        """Sets the priorities of positions still stored; returns (applied, ignored as evicted)."""
+        if not self.prioritized:
+            return 0, len(ids)
+        rows = ids % self.rows
+        live = (ids >= 0) & (self.ids[rows] == ids) & (self.tree.values(rows) > 0)
+        if live.any():
+            values = np.maximum(priorities[live], 0.0) + PRIORITY_EPS
+            self.tree.set(rows[live], values ** self.alpha)
+            self.max_priority = max(self.max_priority, float(values.max()))
+        return int(live.sum()), int((~live).sum())
+
+    def targets(self, start: np.ndarray, batch_id: int, sender: str, weights: np.ndarray | None = None) -> Batch:
         """Returns the training targets of positions at rows `start` [B] (see `Batch`)."""
         k_steps, n = self.unroll_steps, self.td_steps
         end = self.end[start][:, None]                               # [B, 1]
@@ -116,12 +138,17 @@ class Replay:
         target_policies = self.policies[safe] * inside[..., None]
         policy_weights = inside.astype(np.float32)
 
+        # values seen from the player to move at pos: rewards and the bootstrap of the other player flip sign
+        player = self.to_play[safe]                                  # [B, K+1]
         window = pos[..., None] + np.arange(n)                       # [B, K+1, n]
         in_window = window < end[..., None]
-        gathered = self.rewards[np.minimum(window, end[..., None])] * in_window
+        window_rows = np.minimum(window, end[..., None])
+        sign = np.where(self.to_play[window_rows] == player[..., None], 1.0, -1.0)
+        gathered = self.rewards[window_rows] * in_window * sign
         value_partial = (gathered * self.discount ** np.arange(n)).sum(-1)
         boot = np.minimum(pos + n, end)
-        bootstrap_discount = np.where(inside, self.discount ** (boot - pos).astype(np.float64), 0.0)
+        boot_sign = np.where(self.to_play[boot] == player, 1.0, -1.0)
+        bootstrap_discount = np.where(inside, boot_sign * self.discount ** (boot - pos).astype(np.float64), 0.0)
         bootstrap_discount = np.where(inside & (boot == end) & terminated, 0.0, bootstrap_discount)
         value_weights = (inside | terminated).astype(np.float32)
 
@@ -138,4 +165,33 @@ class Replay:
             bootstrap_discount=bootstrap_discount.astype(np.float32),
             value_weights=value_weights,
             positions=self.ids[start],
+            weights=np.ones(len(start), np.float32) if weights is None else weights,
         )
+
+    # persistence
+
+    def state(self) -> dict:
+        """Returns everything needed to rebuild this replay (arrays and counters)."""
+        used = slice(0, max((f + n for f, n, _ in self.segments), default=0))
+        return {
+            **{name: getattr(self, name)[used] for name in _ROW_FIELDS},
+            "leaves": self.tree.values(np.arange(used.stop)) if used.stop else np.zeros(0),
+            "segments": np.array(list(self.segments), np.int64).reshape(-1, 3),
+            "head": self.head, "lap": self.lap, "num_positions": self.num_positions,
+            "max_priority": self.max_priority, "inserted_positions": self.inserted_positions,
+            "evicted_positions": self.evicted_positions, "rows": self.rows,
+        }
+
+    def load_state(self, state: dict) -> None:
+        """Restores a `state()`; raises ValueError if it does not fit this replay's shapes."""
+        if state["rows"] != self.rows or state["obs"].shape[1:] != self.obs.shape[1:]:
+            raise ValueError(f"the checkpoint's replay ({state['rows']} rows, observations {state['obs'].shape[1:]}) "
+                             f"does not fit this config ({self.rows} rows, {self.obs.shape[1:]})")
+        used = len(state["ids"])
+        for name in _ROW_FIELDS:
+            getattr(self, name)[:used] = state[name]
+        self.tree.set(np.arange(used), state["leaves"]) if used else None
+        self.segments = deque(tuple(int(x) for x in row) for row in state["segments"])
+        for name in ("head", "lap", "num_positions", "inserted_positions", "evicted_positions"):
+            setattr(self, name, int(state[name]))
+        self.max_priority = float(state["max_priority"])

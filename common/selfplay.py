@@ -76,8 +76,9 @@ class SegmentBuilder:
     last position), or when its episode ends; the tail steps are the start of the next segment.
     """
 
-    def __init__(self, collector_id: str, num_envs: int, segment_length: int, tail: int):
+    def __init__(self, collector_id: str, num_envs: int, segment_length: int, tail: int, incarnation: int = 0):
         self.collector_id = collector_id
+        self.incarnation = incarnation
         self.segment_length = segment_length
         self.tail = tail
         self.pending = [_Pending() for _ in range(num_envs)]
@@ -107,7 +108,7 @@ class SegmentBuilder:
               model_version: int) -> Segment:
         steps = len(p)
         segment = Segment(
-            sender=self.collector_id, collector_id=self.collector_id, seq=self.next_seq,
+            sender=self.collector_id, collector_id=self.collector_id, incarnation=self.incarnation, seq=self.next_seq,
             model_version=model_version,
             obs=np.stack([*p.obs, last_obs]).astype(np.float32),
             actions=np.asarray(p.actions, dtype=np.int64),
@@ -115,7 +116,7 @@ class SegmentBuilder:
             root_values=np.asarray(p.root_values, dtype=np.float32),
             policies=np.stack(p.policies).astype(np.float32),
             legal_masks=np.stack(p.legal_masks).astype(bool),
-            to_play=np.zeros(steps, dtype=np.int8),
+            to_play=np.zeros(steps + 1, dtype=np.int8),
             num_positions=positions,
             terminated=terminated,
         )

@@ -25,7 +25,7 @@ def _bad_segments() -> list[bytes]:
     good = dict(sender="evil", collector_id="evil", seq=0, model_version=0,
                 obs=np.zeros((t + 1, 4), np.float32), actions=np.zeros(t, np.int64), rewards=np.ones(t, np.float32),
                 root_values=np.zeros(t, np.float32), policies=np.full((t, 2), 0.5, np.float32),
-                legal_masks=np.ones((t, 2), bool), to_play=np.zeros(t, np.int8), num_positions=t, terminated=True)
+                legal_masks=np.ones((t, 2), bool), to_play=np.zeros(t + 1, np.int8), num_positions=t, terminated=True, incarnation=1)
     nan_obs = np.zeros((t + 1, 4), np.float32)
     nan_obs[2, 1] = np.nan
     variants = [dict(obs=nan_obs), dict(obs=np.zeros((t + 1, 3), np.float32)), dict(actions=np.full(t, 7, np.int64)),
@@ -115,7 +115,7 @@ def test_learner_drops_bad_batches_and_keeps_running(router, tmp_path):
               target_policies=np.full((b, k + 1, 2), 0.5, np.float32), policy_weights=np.ones((b, k + 1), np.float32),
               value_partial=np.zeros((b, k + 1), np.float32), bootstrap_obs=np.zeros((b, k + 1, 4), np.float32),
               bootstrap_discount=np.zeros((b, k + 1), np.float32), value_weights=np.ones((b, k + 1), np.float32),
-              positions=np.zeros(b, np.int64)).to_bytes()]
+              positions=np.zeros(b, np.int64), weights=np.ones(b, np.float32)).to_bytes()]
     learner = start_service("learner", config, "learner", tmp_path)
     try:
         answered = 0

@@ -42,7 +42,7 @@ SPEC = EnvSpec(obs_shape=(1,), num_actions=2)
 G = 0.9
 
 
-def _segment(rewards, *, terminated, positions=None, seq=0):
+def _segment(rewards, *, terminated, positions=None, seq=0, to_play=None):
     t = len(rewards)
     return Segment(
         sender="c", collector_id="c", seq=seq, model_version=0,
@@ -51,7 +51,7 @@ def _segment(rewards, *, terminated, positions=None, seq=0):
         rewards=np.asarray(rewards, np.float32),
         root_values=np.zeros(t, np.float32),
         policies=np.tile(np.array([0.25, 0.75], np.float32), (t, 1)),
-        legal_masks=np.ones((t, 2), bool), to_play=np.zeros(t, np.int8),
+        legal_masks=np.ones((t, 2), bool), to_play=np.zeros(t + 1, np.int8) if to_play is None else np.asarray(to_play, np.int8), incarnation=0,
         num_positions=positions or t, terminated=terminated)
 
 
@@ -128,3 +128,16 @@ def test_eviction_drops_oldest_segments():
     assert replay.num_positions <= 5 and replay.evicted_positions == 12 - replay.num_positions
     batch = replay.sample(64, 0, "a")
     assert replay.num_positions == 3 and batch.obs.min() >= 300  # only the newest segment (seq 3) remains
+
+
+def test_two_player_targets_flip_the_sign_of_the_other_players_rewards():
+    replay = _replay(unroll=1, td=3)
+    # players alternate 0, 1, 0, 1; o_4 is terminal, to move: 0
+    replay.insert(_segment([1, 2, 3, 4], terminated=True, to_play=[0, 1, 0, 1, 0]))
+    b = replay.targets(np.array([0]), 0, "a")
+    # seen from player 0 at position 0: r0 - G r1 + G^2 r2, then o_3 (player 1's move) bootstraps with -G^3
+    assert np.allclose(b.value_partial[0, 0], 1 - G * 2 + G**2 * 3)
+    assert np.allclose(b.bootstrap_discount[0, 0], -(G**3))
+    # from player 1 at position 1: r1 - G r2 + G^2 r3, window reaches the terminal o_4: no bootstrap
+    assert np.allclose(b.value_partial[0, 1], 2 - G * 3 + G**2 * 4)
+    assert b.bootstrap_discount[0, 1] == 0

@@ -1,0 +1,74 @@
+"""The samples-per-insert rate limiter, with DeepMind Reverb's `SampleToInsertRatio` rules.
+
+Counts are in transitions (positions). With `spi` samples per insert, the error is
+`inserts * spi - samples`:
+- a sample of n is allowed while the replay holds at least `min_size` and `error - n >= min_diff`;
+- an insert of n is allowed while `size + n <= min_size` (filling up to the minimum is always allowed),
+  or while `error + n * spi <= max_diff`.
+With a single `error_buffer` the band is `min_size * spi -/+ error_buffer`, as in Reverb.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+class LimiterError(ValueError):
+    """A limiter setting that could deadlock or is out of range; the message says why."""
+
+
+@dataclass
+class SampleToInsertRatio:
+    samples_per_insert: float
+    min_size: int
+    min_diff: float
+    max_diff: float
+    inserts: int = 0
+    samples: int = 0
+
+    @classmethod
+    def build(cls, samples_per_insert: float, min_size: int, error_buffer: float, *, max_insert: int = 1,
+              max_sample: int = 1) -> "SampleToInsertRatio":
+        """Returns a limiter, refusing settings that would deadlock.
+
+        `max_insert` and `max_sample` are the largest single insert (a segment's positions) and sample
+        (a batch's positions): the band must hold both, or a segment could never be inserted once the
+        learner has caught up, nor a batch sampled before the collectors do.
+        """
+        if min_size < 1:
+            raise LimiterError(f"min_size ({min_size}) must be a positive integer")
+        if samples_per_insert <= 0:
+            raise LimiterError(f"samples_per_insert ({samples_per_insert}) must be > 0")
+        offset = samples_per_insert * min_size
+        min_diff, max_diff = offset - error_buffer, offset + error_buffer
+        needed = max(2.0 * max(1.0, samples_per_insert), samples_per_insert * max_insert + max_sample)
+        if max_diff - min_diff < needed:
+            raise LimiterError(
+                f"error_buffer {error_buffer:g} gives a band of {max_diff - min_diff:g} sampled transitions, but a "
+                f"segment of {max_insert} positions at {samples_per_insert:g} samples per insert plus a batch of "
+                f"{max_sample} needs {needed:g}: inserts or samples could block each other for ever; use an "
+                f"error_buffer of at least {needed / 2:g}")
+        return cls(samples_per_insert, min_size, min_diff, max_diff)
+
+    @property
+    def error(self) -> float:
+        return self.inserts * self.samples_per_insert - self.samples
+
+    def can_insert(self, n: int, size: int) -> bool:
+        """Returns whether n more transitions may be inserted into a replay of `size`."""
+        return size + n <= self.min_size or self.error + n * self.samples_per_insert <= self.max_diff
+
+    def can_sample(self, n: int, size: int) -> bool:
+        """Returns whether n transitions may be sampled from a replay of `size`."""
+        return size >= self.min_size and self.error - n >= self.min_diff
+
+    def insert(self, n: int) -> None:
+        self.inserts += n
+
+    def sample(self, n: int) -> None:
+        self.samples += n
+
+    def ratio(self) -> float:
+        """Returns the samples per insert measured since the replay reached the minimum size."""
+        past_min = self.inserts - self.min_size
+        return self.samples / past_min if past_min > 0 else 0.0
