@@ -14,6 +14,9 @@ import zenoh
 
 # topic names under zenzero/<run>/ (see DESIGN.md, "Processes and topics")
 SEGMENT = "segment"
+SEGMENT_ACK = "segment-ack"
+PRIORITIES = "priorities"
+LIMITER = "limiter"
 WEIGHTS = "weights"
 WEIGHTS_LATEST = "weights/latest"
 BATCH = "batch"

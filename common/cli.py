@@ -27,7 +27,7 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument("--connect", action="append", default=None, metavar="ENDPOINT",
                        help="router endpoint, e.g. tcp/HEAD:7447 (default: the config's bus.router)")
         p.add_argument("--id", default=None, help="this process's id in the run (default: service-host-pid)")
-        p.add_argument("--run-dir", default=None, help="where to write checkpoints (learner)")
+        p.add_argument("--run-dir", default=None, help="where the learner and arranger keep their checkpoints")
         common(p)
     return parser
 
@@ -43,10 +43,11 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "launch":
         from zenzero.launch import launch
         return launch(config, config_path, args.overrides)
+    if args.command == "arranger":
+        from zenzero.services.arranger.main import run
+        return run(config, args.id, args.connect, args.run_dir)
     if args.command == "collector":
         from zenzero.services.collector.main import run
-    elif args.command == "arranger":
-        from zenzero.services.arranger.main import run
     elif args.command == "evaluator":
         from zenzero.services.evaluator.main import run
     else:

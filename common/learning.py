@@ -48,8 +48,9 @@ class MuZeroTrainer:
         values = support_to_scalar(value_logits, self.algo.value_support_size).reshape(b, k1)
         return _tensor(batch.value_partial) + _tensor(batch.bootstrap_discount) * values
 
-    def train_step(self, batch: Batch) -> dict[str, float]:
-        """Applies one optimisation step; returns the step's losses."""
+    def train_step(self, batch: Batch) -> tuple[dict[str, float], np.ndarray]:
+        """Applies one optimisation step; returns the step's losses and new priorities [B]
+        (|predicted - target| value at the sampled positions)."""
         algo = self.algo
         self.net.train()
         value_target = self.value_targets(batch)
@@ -63,6 +64,9 @@ class MuZeroTrainer:
 
         latent = self.net.represent(_tensor(batch.obs))
         policy_logits, value_logits = self.net.predict(latent)
+        with torch.no_grad():
+            predicted = support_to_scalar(value_logits, algo.value_support_size)
+            priorities = (predicted - value_target[:, 0]).abs().numpy().astype(np.float32)
         policy_loss = _cross_entropy(policy_logits, target_policy[:, 0]) * policy_w[:, 0]
         value_loss = _cross_entropy(value_logits, value_support[:, 0]) * value_w[:, 0]
         reward_loss = torch.zeros_like(value_loss)
@@ -74,8 +78,9 @@ class MuZeroTrainer:
             policy_loss = policy_loss + scale * _cross_entropy(policy_logits, target_policy[:, k]) * policy_w[:, k]
             value_loss = value_loss + scale * _cross_entropy(value_logits, value_support[:, k]) * value_w[:, k]
             reward_loss = reward_loss + scale * _cross_entropy(reward_logits, reward_support[:, k - 1]) * reward_w[:, k - 1]
-        loss = (algo.policy_loss_weight * policy_loss + algo.value_loss_weight * value_loss
-                + algo.reward_loss_weight * reward_loss).mean()
+        per_sample = (algo.policy_loss_weight * policy_loss + algo.value_loss_weight * value_loss
+                      + algo.reward_loss_weight * reward_loss)
+        loss = (per_sample * _tensor(batch.weights)).mean()  # importance weights of prioritized sampling
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         grad_norm = torch.nn.utils.clip_grad_norm_(self.net.parameters(), self.config.grad_clip)
@@ -85,12 +90,13 @@ class MuZeroTrainer:
             self.target_net.load_state_dict(self.net.state_dict())
         return {
             "loss": loss.item(),
+            "priority_mean": float(priorities.mean()),
             "policy_loss": float(policy_loss.mean()),
             "value_loss": float(value_loss.mean()),
             "reward_loss": float(reward_loss.mean()),
             "grad_norm": float(grad_norm),
             "value_target_mean": float(value_target[:, 0].mean()),
-        }
+        }, priorities
 
     def state(self) -> dict:
         """Returns what a checkpoint holds: weights, target weights, optimiser state and step."""

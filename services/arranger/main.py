@@ -1,65 +1,103 @@
-"""Arranger: stores the collectors' segments and answers the learner's batch requests."""
+"""Arranger: stores the collectors' segments exactly once, keeps samples per insert in its band, and
+answers the learner's batch requests; see zenzero.arranger for the logic."""
 
 from __future__ import annotations
 
 import time
+from collections import deque
+from pathlib import Path
 
 import numpy as np
 
 from zenzero import bus as topics
+from zenzero.arranger import Arranger
+from zenzero.arranger_store import ArrangerStore
 from zenzero.config import Config
 from zenzero.envs import env_spec
-from zenzero.messages import BatchRequest, Segment
-from zenzero.replay import Replay
+from zenzero.messages import BatchRequest, LimiterState, Priorities, Segment, SegmentAck
+from zenzero.rate_limiter import LimiterError
 from zenzero.service import ServiceRuntime
 
 MAX_SEGMENTS_PER_TURN = 64
+QUERY_MAX_AGE_S = 30.0
 
 
-def run(config: Config, ident: str | None, connect: list[str] | None) -> int:
+def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: str | None = None) -> int:
+    spec = env_spec(config.env)
+    store = ArrangerStore(Path(run_dir) / "arranger") if run_dir else None
     runtime = ServiceRuntime("arranger", ident, config, connect)
     try:
-        spec = env_spec(config.env)
-        algo = config.algorithm
-        replay = Replay(spec, capacity=config.arranger.capacity, discount=algo.discount,
-                        unroll_steps=algo.unroll_steps, td_steps=algo.td_steps,
-                        rng=np.random.default_rng(config.run.seed + 20_000))
-        segments = runtime.bus.subscriber(topics.SEGMENT, "*", capacity=100_000)
+        try:
+            arranger = Arranger(spec, config, store, log=runtime.log, rng=np.random.default_rng(config.run.seed + 20_000))
+        except LimiterError as exc:
+            runtime.log.error("arranger.samples_per_insert / error_buffer: %s", exc)
+            return 2
+        restored = arranger.restore(spec)
+        if store is not None:
+            runtime.log.info("restored %d positions (%d segments re-read from the log) from %s",
+                             arranger.replay.num_positions, restored, store.dir)
+        acfg = config.arranger
+        segments = runtime.bus.subscriber(topics.SEGMENT, "*", capacity=1024)
+        priorities = runtime.bus.subscriber(topics.PRIORITIES, capacity=4096)
         batches = runtime.bus.queryable(topics.BATCH)
-        served, refused, next_batch_id = 0, 0, 0
-        last_metrics = time.monotonic()
+        limiter_pub = runtime.bus.publisher(topics.LIMITER, reliable=False)
+        ack_pubs: dict[str, object] = {}
+        waiting: deque = deque()  # batch queries held while sampling is closed
+        last_metrics = last_limiter = last_snapshot = time.monotonic()
+        last_flags = None
         while runtime.running:
             busy = False
             for _ in range(MAX_SEGMENTS_PER_TURN):
+                if len(arranger.pending) >= acfg.max_pending_segments:
+                    break  # hold: the zenoh channel fills and the collectors' BLOCK publishers wait
                 sample = segments.try_recv()
                 if sample is None:
                     break
                 busy = True
-                segment = runtime.receive(sample, Segment, spec)
+                payload = sample.payload.to_bytes()
+                segment = runtime.receive_payload(payload, Segment, spec)
                 if segment is not None:
-                    replay.insert(segment)
+                    arranger.offer(segment, payload)
+            arranger.store_pending()
+            for cid, inc, seq in arranger.acks():
+                if cid not in ack_pubs:
+                    ack_pubs[cid] = runtime.bus.publisher(topics.SEGMENT_ACK, cid, reliable=True)
+                ack_pubs[cid].put(SegmentAck(sender=runtime.ident, collector_id=cid, incarnation=inc, seq=seq).to_bytes())
+            while (sample := priorities.try_recv()) is not None:
+                busy = True
+                message = runtime.receive(sample, Priorities)
+                if message is not None:
+                    arranger.update_priorities(message)
             while (query := batches.try_recv()) is not None:
                 busy = True
                 request = runtime.receive_payload(query.payload.to_bytes() if query.payload else b"", BatchRequest)
                 if request is None:
                     query.reply_err(b"malformed batch request")
-                elif replay.num_positions < config.arranger.min_size:
-                    refused += 1
-                    query.reply_err(f"replay holds {replay.num_positions} of the {config.arranger.min_size} "
-                                    "positions needed to sample".encode())
                 else:
-                    batch = replay.sample(request.batch_size, next_batch_id, runtime.ident)
-                    next_batch_id += 1
-                    query.reply(query.key_expr, batch.to_bytes())
-                    served += 1
-            if time.monotonic() - last_metrics >= config.arranger.metrics_interval_s:
-                last_metrics = time.monotonic()
-                runtime.publish_metrics({"replay_positions": replay.num_positions,
-                                         "inserted_positions": replay.inserted_positions,
-                                         "evicted_positions": replay.evicted_positions,
-                                         "batches_served": served, "batches_refused": refused})
+                    waiting.append((query, request, time.monotonic()))
+            while waiting and arranger.can_sample(waiting[0][1].batch_size):
+                query, request, _ = waiting.popleft()
+                query.reply(query.key_expr, arranger.sample(request.batch_size, runtime.ident).to_bytes())
+            while waiting and time.monotonic() - waiting[0][2] > QUERY_MAX_AGE_S:
+                waiting.popleft()[0].reply_err(b"sampling stayed closed")
+            now = time.monotonic()
+            fields = arranger.limiter_fields()
+            flags = (fields["insert_open"], fields["sample_open"])
+            if flags != last_flags or now - last_limiter >= acfg.limiter_interval_s:
+                limiter_pub.put(LimiterState(sender=runtime.ident, **fields).to_bytes())
+                last_flags, last_limiter = flags, now
+            if now - last_metrics >= acfg.metrics_interval_s:
+                runtime.publish_metrics({**arranger.metrics(), "batch_requests_waiting": len(waiting)})
+                last_metrics = now
+            if store is not None and now - last_snapshot >= acfg.snapshot_interval_s:
+                arranger.snapshot()
+                last_snapshot = time.monotonic()
             if not busy:
                 time.sleep(0.002)
+        arranger.snapshot()
+        runtime.publish_metrics(arranger.metrics())
         return 0
     finally:
+        if store is not None:
+            store.close()
         runtime.close()

@@ -9,8 +9,8 @@ import zlib
 import numpy as np
 import torch
 
-from zenzero import bus as topics
 from zenzero.config import Config, temperature_at
+from zenzero.delivery import SegmentSender
 from zenzero.envs import EnvBatch
 from zenzero.model import InferenceModel, MuZeroNet
 from zenzero.search import SearchParams, default_implementation
@@ -29,35 +29,51 @@ def run(config: Config, ident: str | None, connect: list[str] | None) -> int:
         model = InferenceModel(MuZeroNet(envs.spec, algo))
         follower = WeightsFollower(runtime, model)
         agent = SearchAgent(model, SearchParams.from_config(algo), np.random.default_rng(seed))
+        sender = SegmentSender(runtime, config.collector.max_unacked_segments, config.collector.resend_after_s)
         builder = SegmentBuilder(runtime.ident, len(envs.envs), config.collector.segment_length,
-                                 tail=algo.unroll_steps + algo.td_steps)
-        segments = runtime.bus.publisher(topics.SEGMENT, runtime.ident, reliable=True)
+                                 tail=algo.unroll_steps + algo.td_steps, incarnation=sender.incarnation)
         runtime.log.info("search: %s, %d envs of %s", default_implementation(), len(envs.envs), config.env.id)
         if not runtime.wait_for_member("arranger", "the arranger") or not follower.wait_initial():
             return 0
         runtime.log.info("weights version %d loaded; collecting", model.version)
-        env_steps, episodes, recent_returns, sent = 0, 0, [], 0
-        last_metrics = time.monotonic()
+        env_steps, episodes, recent_returns = 0, 0, []
+        last_metrics, pause_logged = time.monotonic(), None
         while runtime.running:
             follower.poll()
+            sender.poll()
+            if time.monotonic() - last_metrics >= config.collector.metrics_interval_s:
+                last_metrics = time.monotonic()
+                values = {"env_steps": env_steps, "episodes": episodes, "segments_sent": sender.sent,
+                          "segments_resent": sender.resent, "segments_unacked": len(sender.unacked),
+                          "positions_sent": sender.positions, "model_version": model.version,
+                          "paused": float(sender.paused is not None)}
+                if recent_returns:
+                    values["train_return_mean"] = float(np.mean(recent_returns))
+                runtime.publish_metrics(values)
+            reason = sender.paused
+            if reason is not None:
+                if reason != pause_logged:
+                    runtime.log.info("paused: %s", reason)
+                    pause_logged = reason
+                time.sleep(0.01)
+                continue
+            pause_logged = None
             obs, legal = envs.obs, envs.legal_masks()
             decision = agent.act(obs, legal, temperature=temperature_at(algo.temperature_schedule, model.learner_step))
             step = envs.step(decision.actions)
             for segment in builder.add(obs, legal, decision, step.rewards, step.final_obs, step.terminated,
                                        step.truncated, model.version):
-                segments.put(segment.to_bytes())
-                sent += 1
+                sender.send(segment)
             env_steps += len(envs.envs)
             episodes += len(step.returns)
             recent_returns = (recent_returns + step.returns)[-20:]
-            if time.monotonic() - last_metrics >= config.collector.metrics_interval_s:
-                last_metrics = time.monotonic()
-                values = {"env_steps": env_steps, "episodes": episodes, "segments_sent": sent,
-                          "model_version": model.version}
-                if recent_returns:
-                    values["train_return_mean"] = float(np.mean(recent_returns))
-                runtime.publish_metrics(values)
         envs.close()
+        left = sender.flush(timeout_s=5.0)
+        if left:
+            runtime.log.warning("%d segments were not acknowledged before stopping", left)
+        runtime.publish_metrics({"env_steps": env_steps, "episodes": episodes, "segments_sent": sender.sent,
+                                 "segments_resent": sender.resent, "segments_unacked": left,
+                                 "positions_sent": sender.positions, "model_version": model.version})
         return 0
     finally:
         runtime.close()

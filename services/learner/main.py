@@ -12,7 +12,7 @@ from zenzero import bus as topics
 from zenzero.config import Config
 from zenzero.envs import env_spec
 from zenzero.learning import MuZeroTrainer
-from zenzero.messages import Batch, BatchRequest
+from zenzero.messages import Batch, BatchRequest, Priorities
 from zenzero.service import ServiceRuntime
 from zenzero.weights import WeightsPublisher
 
@@ -33,6 +33,7 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
         lcfg = config.learner
         trainer = MuZeroTrainer(spec, config.algorithm, lcfg, seed=config.run.seed)
         weights = WeightsPublisher(runtime)
+        priorities = runtime.bus.publisher(topics.PRIORITIES, reliable=False)
         weights.publish(trainer.net, trainer.step)
         out = Path(run_dir) if run_dir else None
         request = BatchRequest(sender=runtime.ident, batch_size=lcfg.batch_size).to_bytes()
@@ -51,7 +52,9 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
                     error = reply.err.payload.to_bytes().decode(errors="replace")
             pending = runtime.bus.get(topics.BATCH, payload=request, timeout=lcfg.batch_timeout_s)
             if batch is not None:
-                losses = trainer.train_step(batch)
+                losses, new_priorities = trainer.train_step(batch)
+                priorities.put(Priorities(sender=runtime.ident, batch_id=batch.batch_id, positions=batch.positions,
+                                          priorities=new_priorities).to_bytes())
                 window_steps += 1
                 if trainer.step % lcfg.publish_interval == 0:
                     weights.publish(trainer.net, trainer.step)

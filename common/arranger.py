@@ -1,0 +1,203 @@
+"""The arranger's logic, without the bus: exactly-once storage of segments, the rate limiter, batches,
+priorities and durability. `services/arranger` feeds it messages and sends what it returns.
+
+Segments are named by (collector id, incarnation, seq). Each collector incarnation's segments are stored
+in seq order: duplicates (seq already accepted) are dropped and counted, early ones wait for the gap to
+fill. Accepted segments wait in `pending` while the limiter keeps inserts closed; a stored segment is in
+the log before it is acknowledged (see `zenzero.arranger_store`).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from zenzero.arranger_store import ArrangerStore
+from zenzero.config import Config
+from zenzero.messages import Batch, EnvSpec, MessageError, Priorities, Segment, decode_message
+from zenzero.rate_limiter import SampleToInsertRatio
+from zenzero.replay import Replay
+
+MAX_EARLY_SEGMENTS = 256  # per collector incarnation, waiting for an earlier seq
+
+
+@dataclass
+class _Source:
+    accepted: int = -1   # highest seq accepted in order (pending or stored)
+    stored: int = -1     # highest seq stored durably: what is acknowledged
+    early: dict = field(default_factory=dict)  # seq -> (segment, payload) that arrived before a gap filled
+
+
+class Arranger:
+    def __init__(self, spec: EnvSpec, config: Config, store: ArrangerStore | None, *, log: logging.Logger,
+                 rng: np.random.Generator):
+        acfg, algo = config.arranger, config.algorithm
+        self.config = acfg
+        self.log = log
+        self.store = store
+        self.batch_size = config.learner.batch_size
+        self.replay = Replay(spec, capacity=acfg.capacity, discount=algo.discount, unroll_steps=algo.unroll_steps,
+                             td_steps=algo.td_steps, rng=rng, prioritized=acfg.prioritized, alpha=acfg.priority_alpha)
+        self.limiter = None
+        if acfg.samples_per_insert > 0:
+            biggest = config.collector.segment_length
+            buffer = acfg.error_buffer or max(2.0 * max(1.0, acfg.samples_per_insert),
+                                              acfg.samples_per_insert * biggest + self.batch_size)
+            self.limiter = SampleToInsertRatio.build(acfg.samples_per_insert, acfg.min_size, buffer,
+                                                     max_insert=biggest, max_sample=self.batch_size)
+        self.sources: dict[tuple[str, int], _Source] = {}
+        self.pending: deque[tuple[tuple[str, int], int, Segment, bytes]] = deque()
+        self.unsynced: set[tuple[str, int]] = set()
+        self.counts = {"duplicates": 0, "early_dropped": 0, "batches_served": 0, "priorities_applied": 0,
+                       "priorities_ignored": 0, "samples": 0}
+        self.next_batch_id = 0
+
+    # segments
+
+    def offer(self, segment: Segment, payload: bytes) -> None:
+        """Takes a validated segment: drops it if already accepted, holds it if early, else queues it."""
+        key = (segment.collector_id, segment.incarnation)
+        source = self.sources.setdefault(key, _Source())
+        if segment.seq <= source.accepted or segment.seq in source.early:
+            self.counts["duplicates"] += 1
+            self.unsynced.add(key)  # acknowledge again: the collector may have missed the ack
+            return
+        if segment.seq > source.accepted + 1:
+            if len(source.early) >= MAX_EARLY_SEGMENTS:
+                self.counts["early_dropped"] += 1  # not acknowledged: the collector resends it
+                return
+            source.early[segment.seq] = (segment, payload)
+            return
+        self._accept(key, source, segment, payload)
+        while source.accepted + 1 in source.early:
+            self._accept(key, source, *source.early.pop(source.accepted + 1))
+
+    def _accept(self, key, source: _Source, segment: Segment, payload: bytes) -> None:
+        source.accepted = segment.seq
+        self.pending.append((key, segment.seq, segment, payload))
+
+    def store_pending(self) -> int:
+        """Stores the pending segments the limiter lets in; returns how many it stored."""
+        stored = 0
+        while self.pending:
+            key, seq, segment, payload = self.pending[0]
+            if self.limiter is not None and not self.limiter.can_insert(segment.num_positions, self.replay.num_positions):
+                break
+            self.pending.popleft()
+            if self.store is not None:
+                self.store.append(payload)
+            self._insert(key, seq, segment)
+            stored += 1
+        return stored
+
+    def _insert(self, key, seq: int, segment: Segment) -> None:
+        self.replay.insert(segment)
+        if self.limiter is not None:
+            self.limiter.insert(segment.num_positions)
+        self.sources.setdefault(key, _Source()).stored = seq
+        self.unsynced.add(key)
+
+    def acks(self) -> list[tuple[str, int, int]]:
+        """Makes stored segments durable; returns (collector id, incarnation, seq) acknowledgements due."""
+        if not self.unsynced:
+            return []
+        if self.store is not None:
+            self.store.sync()
+        out = [(cid, inc, self.sources[(cid, inc)].stored) for cid, inc in sorted(self.unsynced)]
+        self.unsynced.clear()
+        return out
+
+    # batches and priorities
+
+    def can_sample(self, n: int) -> bool:
+        if self.replay.num_positions < self.config.min_size:
+            return False
+        return self.limiter is None or self.limiter.can_sample(n, self.replay.num_positions)
+
+    def sample(self, n: int, sender: str) -> Batch:
+        """Returns a batch of n positions (call `can_sample` first)."""
+        beta0 = self.config.priority_beta
+        beta = beta0 + (1.0 - beta0) * min(1.0, self.counts["batches_served"] / self.config.beta_anneal_batches)
+        batch = self.replay.sample(n, self.next_batch_id, sender, beta=beta)
+        self.next_batch_id += 1
+        self.counts["batches_served"] += 1
+        self.counts["samples"] += n
+        if self.limiter is not None:
+            self.limiter.sample(n)
+        return batch
+
+    def update_priorities(self, message: Priorities) -> None:
+        applied, ignored = self.replay.update_priorities(message.positions, message.priorities)
+        self.counts["priorities_applied"] += applied
+        self.counts["priorities_ignored"] += ignored
+
+    # state for the bus
+
+    def limiter_fields(self) -> dict:
+        lim = self.limiter
+        sample_open = self.can_sample(self.batch_size)
+        insert_open = lim is None or lim.can_insert(1, self.replay.num_positions)
+        inserts = lim.inserts if lim else self.replay.inserted_positions
+        samples = lim.samples if lim else self.counts["samples"]
+        past_min = inserts - self.config.min_size
+        return {"inserts": int(inserts), "samples": int(samples), "size": int(self.replay.num_positions),
+                "samples_per_insert": float(self.config.samples_per_insert),
+                "ratio": float(samples / past_min) if past_min > 0 else 0.0,
+                "insert_open": bool(insert_open and len(self.pending) < self.config.max_pending_segments),
+                "sample_open": bool(sample_open)}
+
+    def metrics(self) -> dict:
+        return {"replay_positions": self.replay.num_positions, "inserted_positions": self.replay.inserted_positions,
+                "evicted_positions": self.replay.evicted_positions, "pending_segments": len(self.pending),
+                "collectors_seen": len(self.sources), **self.counts,
+                **{f"stored_seq/{k}": v for k, v in self.stored_seqs().items()},
+                **{f"limiter/{k}": float(v) for k, v in self.limiter_fields().items()}}
+
+    def stored_seqs(self) -> dict[str, int]:
+        """Returns, per 'collector#incarnation', the highest seq stored."""
+        return {f"{cid}#{inc}": s.stored for (cid, inc), s in self.sources.items()}
+
+    # durability
+
+    def snapshot(self) -> None:
+        """Writes the replay, the limiter's counts and the collectors' seqs to the store."""
+        if self.store is None:
+            return
+        meta = {"sources": [[cid, inc, s.stored] for (cid, inc), s in self.sources.items()],
+                "counts": self.counts, "next_batch_id": self.next_batch_id,
+                "limiter": [self.limiter.inserts, self.limiter.samples] if self.limiter else None}
+        arrays = {k: v for k, v in self.replay.state().items() if isinstance(v, np.ndarray)}
+        meta["replay"] = {k: v for k, v in self.replay.state().items() if not isinstance(v, np.ndarray)}
+        # pending segments are not acknowledged: after a restart the collectors resend them
+        self.store.snapshot(arrays, meta)
+
+    def restore(self, spec: EnvSpec) -> int:
+        """Loads the store's snapshot and log; returns the number of segments re-read from the log."""
+        if self.store is None:
+            return 0
+        snapshot, payloads = self.store.load()
+        if snapshot is not None:
+            meta = snapshot.pop("meta")
+            self.replay.load_state({**snapshot, **meta["replay"]})
+            for cid, inc, stored in meta["sources"]:
+                self.sources[(cid, int(inc))] = _Source(accepted=int(stored), stored=int(stored))
+            self.counts.update(meta["counts"])
+            self.next_batch_id = int(meta["next_batch_id"])
+            if self.limiter is not None and meta["limiter"] is not None:
+                self.limiter.inserts, self.limiter.samples = (int(x) for x in meta["limiter"])
+        for payload in payloads:
+            try:
+                segment = decode_message(payload, Segment, spec)
+            except MessageError as exc:  # the log only holds validated segments; say so if it does not
+                raise RuntimeError(f"the arranger's segment log holds an invalid segment: {exc}") from None
+            key = (segment.collector_id, segment.incarnation)
+            source = self.sources.setdefault(key, _Source())
+            if segment.seq <= source.stored:
+                continue
+            source.accepted = segment.seq
+            self._insert(key, segment.seq, segment)
+        self.unsynced = set(self.sources)  # tell every known collector where it stands
+        return len(payloads)
