@@ -18,7 +18,7 @@ import numpy as np
 from zenzero.arranger_store import ArrangerStore
 from zenzero.config import Config
 from zenzero.messages import Batch, EnvSpec, MessageError, Priorities, Segment, decode_message
-from zenzero.rate_limiter import SampleToInsertRatio
+from zenzero.rate_limiter import build_limiter
 from zenzero.replay import Replay
 
 MAX_EARLY_SEGMENTS = 256  # per collector incarnation, waiting for an earlier seq
@@ -41,13 +41,7 @@ class Arranger:
         self.batch_size = config.learner.batch_size
         self.replay = Replay(spec, capacity=acfg.capacity, discount=algo.discount, unroll_steps=algo.unroll_steps,
                              td_steps=algo.td_steps, rng=rng, prioritized=acfg.prioritized, alpha=acfg.priority_alpha)
-        self.limiter = None
-        if acfg.samples_per_insert > 0:
-            biggest = config.collector.segment_length
-            buffer = acfg.error_buffer or max(2.0 * max(1.0, acfg.samples_per_insert),
-                                              acfg.samples_per_insert * biggest + self.batch_size)
-            self.limiter = SampleToInsertRatio.build(acfg.samples_per_insert, acfg.min_size, buffer,
-                                                     max_insert=biggest, max_sample=self.batch_size)
+        self.limiter = build_limiter(config)
         self.sources: dict[tuple[str, int], _Source] = {}
         self.pending: deque[tuple[tuple[str, int], int, Segment, bytes]] = deque()
         self.unsynced: set[tuple[str, int]] = set()

@@ -281,6 +281,13 @@ def _check_consistency(config: Config) -> None:
         last_step = pair[0]
     if schedule[0][0] != 0:
         raise ConfigError(f"{path}[0]: the first pair must start at step 0, got {schedule[0][0]}")
+    if config.arranger.samples_per_insert > 0:
+        from zenzero.rate_limiter import LimiterError, build_limiter
+
+        try:
+            build_limiter(config)
+        except LimiterError as exc:
+            raise ConfigError(f"arranger.error_buffer: {exc}") from None
     if config.arranger.min_size > config.arranger.capacity:
         raise ConfigError(f"arranger.min_size: {config.arranger.min_size} is above arranger.capacity "
                           f"{config.arranger.capacity}; sampling would never start")

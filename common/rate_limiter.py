@@ -13,6 +13,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 
+def smallest_error_buffer(samples_per_insert: float, max_insert: int, max_sample: int) -> float:
+    """Returns the smallest error_buffer that cannot deadlock with inserts of up to `max_insert` and
+    samples of up to `max_sample` transitions (Reverb's own floor is max(1, spi))."""
+    return max(max(1.0, samples_per_insert), samples_per_insert * max_insert,
+               (samples_per_insert * max_insert + max_sample) / 2.0)
+
+
 class LimiterError(ValueError):
     """A limiter setting that could deadlock or is out of range; the message says why."""
 
@@ -41,13 +48,14 @@ class SampleToInsertRatio:
             raise LimiterError(f"samples_per_insert ({samples_per_insert}) must be > 0")
         offset = samples_per_insert * min_size
         min_diff, max_diff = offset - error_buffer, offset + error_buffer
-        needed = max(2.0 * max(1.0, samples_per_insert), samples_per_insert * max_insert + max_sample)
-        if max_diff - min_diff < needed:
+        needed = smallest_error_buffer(samples_per_insert, max_insert, max_sample)
+        if error_buffer < needed:
             raise LimiterError(
-                f"error_buffer {error_buffer:g} gives a band of {max_diff - min_diff:g} sampled transitions, but a "
-                f"segment of {max_insert} positions at {samples_per_insert:g} samples per insert plus a batch of "
-                f"{max_sample} needs {needed:g}: inserts or samples could block each other for ever; use an "
-                f"error_buffer of at least {needed / 2:g}")
+                f"error_buffer {error_buffer:g} is too small: with segments of up to {max_insert} positions at "
+                f"{samples_per_insert:g} samples per insert and batches of {max_sample}, inserts or samples could "
+                f"block each other for ever (the first segment past min_size needs {samples_per_insert * max_insert:g}, "
+                f"and the band must hold a segment plus a batch, {samples_per_insert * max_insert + max_sample:g}); "
+                f"use an error_buffer of at least {needed:g}")
         return cls(samples_per_insert, min_size, min_diff, max_diff)
 
     @property
@@ -72,3 +80,18 @@ class SampleToInsertRatio:
         """Returns the samples per insert measured since the replay reached the minimum size."""
         past_min = self.inserts - self.min_size
         return self.samples / past_min if past_min > 0 else 0.0
+
+
+def build_limiter(config) -> SampleToInsertRatio | None:
+    """Returns the limiter a Config asks for (None when arranger.samples_per_insert is 0).
+
+    Inserts come a segment at a time (up to collector.segment_length positions) and samples a batch at a
+    time (learner.batch_size positions); an error_buffer of 0 picks twice the smallest safe band.
+    """
+    acfg = config.arranger
+    if acfg.samples_per_insert <= 0:
+        return None
+    biggest, batch = config.collector.segment_length, config.learner.batch_size
+    buffer = acfg.error_buffer or 2.0 * smallest_error_buffer(acfg.samples_per_insert, biggest, batch)
+    return SampleToInsertRatio.build(acfg.samples_per_insert, acfg.min_size, buffer, max_insert=biggest,
+                                     max_sample=batch)

@@ -15,7 +15,6 @@ from zenzero.arranger_store import ArrangerStore
 from zenzero.config import Config
 from zenzero.envs import env_spec
 from zenzero.messages import BatchRequest, LimiterState, Priorities, Segment, SegmentAck
-from zenzero.rate_limiter import LimiterError
 from zenzero.service import ServiceRuntime
 
 MAX_SEGMENTS_PER_TURN = 64
@@ -27,11 +26,7 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
     store = ArrangerStore(Path(run_dir) / "arranger") if run_dir else None
     runtime = ServiceRuntime("arranger", ident, config, connect)
     try:
-        try:
-            arranger = Arranger(spec, config, store, log=runtime.log, rng=np.random.default_rng(config.run.seed + 20_000))
-        except LimiterError as exc:
-            runtime.log.error("arranger.samples_per_insert / error_buffer: %s", exc)
-            return 2
+        arranger = Arranger(spec, config, store, log=runtime.log, rng=np.random.default_rng(config.run.seed + 20_000))
         restored = arranger.restore(spec)
         if store is not None:
             runtime.log.info("restored %d positions (%d segments re-read from the log) from %s",
