@@ -9,8 +9,11 @@ import time
 from pathlib import Path
 
 import pytest
+import zenoh
 
+from zenzero import bus as topics
 from zenzero.bus import Bus, free_tcp_endpoint
+from zenzero.messages import Metrics, decode_message
 from zenzero.config import load_config
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -66,3 +69,27 @@ def stop(process: subprocess.Popen, timeout: float = 15.0) -> int:
     except subprocess.TimeoutExpired:
         process.kill()
         return process.wait()
+
+
+class MetricsWatcher:
+    """Keeps the latest metrics values of every sender of a run."""
+
+    def __init__(self, bus: Bus):
+        self.sub = bus.session.declare_subscriber(bus.key(topics.METRICS, "**"), zenoh.handlers.FifoChannel(10_000))
+        self.latest: dict[str, dict] = {}
+
+    def poll(self) -> None:
+        while (sample := self.sub.try_recv()) is not None:
+            m = decode_message(sample.payload.to_bytes(), Metrics)
+            self.latest[m.sender] = {**self.latest.get(m.sender, {}), **m.values}
+
+    def wait(self, predicate, timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            self.poll()
+            if predicate(self.latest):
+                return True
+            time.sleep(0.1)
+        return False
+
+

@@ -12,7 +12,7 @@ from zenzero import bus as topics
 from zenzero.bus import Bus
 from zenzero.messages import Batch, Control, Metrics, Segment, Weights, decode_message
 
-from conftest import quick_config_file, start_service, stop
+from conftest import MetricsWatcher, quick_config_file, start_service, stop
 
 
 def _garbage(valid_kind: str) -> list[bytes]:
@@ -40,26 +40,6 @@ def _bad_weights() -> list[bytes]:
         Weights(sender="evil", version=10**6, learner_step=10**6, params={"representation.0.weight": nan}).to_bytes(),
         Weights(sender="evil", version=10**6, learner_step=10**6, params={"nope": np.zeros(2, np.float32)}).to_bytes(),
     ]
-
-
-class MetricsWatcher:
-    def __init__(self, bus: Bus):
-        self.sub = bus.session.declare_subscriber(bus.key(topics.METRICS, "**"), zenoh.handlers.FifoChannel(10_000))
-        self.latest: dict[str, dict] = {}
-
-    def poll(self) -> None:
-        while (sample := self.sub.try_recv()) is not None:
-            m = decode_message(sample.payload.to_bytes(), Metrics)
-            self.latest[m.sender] = {**self.latest.get(m.sender, {}), **m.values}
-
-    def wait(self, predicate, timeout: float) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            self.poll()
-            if predicate(self.latest):
-                return True
-            time.sleep(0.1)
-        return False
 
 
 def test_every_service_drops_bad_messages_and_keeps_running(router, tmp_path):

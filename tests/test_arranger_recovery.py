@@ -1,0 +1,67 @@
+"""kill -9 of the arranger in the middle of a run, then a restart: every segment a collector produced is
+stored exactly once, the limiter's counts carry on, and training continues."""
+
+from __future__ import annotations
+
+import os
+import signal
+import time
+
+from conftest import MetricsWatcher, quick_config_file, start_service, stop
+
+
+def _stored_seq(arranger: dict, collector: str) -> int:
+    keys = [k for k in arranger if k.startswith(f"stored_seq/{collector}#")]
+    assert len(keys) == 1, keys
+    return int(arranger[keys[0]])
+
+
+def test_kill_9_of_the_arranger_loses_and_duplicates_nothing(router, tmp_path):
+    endpoint, run, bus = router
+    config = quick_config_file(tmp_path, run, endpoint, [
+        "arranger.snapshot_interval_s=2", "arranger.samples_per_insert=4", "collector.resend_after_s=1",
+        "arranger.metrics_interval_s=0.3", "collector.max_unacked_segments=16"])
+    run_dir = tmp_path / "run"
+    watcher = MetricsWatcher(bus)
+    arranger = start_service("arranger", config, "arranger", tmp_path, "--run-dir", str(run_dir))
+    learner = start_service("learner", config, "learner", tmp_path, "--run-dir", str(run_dir))
+    collectors = {name: start_service("collector", config, name, tmp_path) for name in ("c0", "c1")}
+    procs = [learner, *collectors.values()]
+    try:
+        assert watcher.wait(lambda m: m.get("arranger", {}).get("inserted_positions", 0) >= 600
+                            and m.get("learner", {}).get("learner_step", 0) >= 5
+                            and m["arranger"].get("uptime_s", 0) > 3, 120), watcher.latest
+        before = dict(watcher.latest["arranger"])
+        os.kill(arranger.pid, signal.SIGKILL)
+        arranger.wait()
+        steps_at_kill = watcher.latest["learner"]["learner_step"]
+        time.sleep(2.0)  # collectors keep playing until too many segments wait for an acknowledgement
+        watcher.latest.pop("arranger")
+        arranger = start_service("arranger", config, "arranger", tmp_path, "--run-dir", str(run_dir))
+        assert watcher.wait(lambda m: "arranger" in m, 60)
+        first = dict(watcher.latest["arranger"])
+        # the limiter's counts and the replay carried on from the snapshot and the log, not from zero
+        assert first["limiter/inserts"] > 0 and first["limiter/samples"] > 0
+        assert first["limiter/inserts"] >= before["limiter/inserts"] * 0.5
+        # training continues and collection resumes
+        assert watcher.wait(lambda m: m["learner"]["learner_step"] >= steps_at_kill + 20
+                            and m["arranger"]["inserted_positions"] >= before["inserted_positions"] + 300, 120)
+        for name, process in collectors.items():
+            assert stop(process) == 0, name  # a collector waits a little for its last acknowledgements
+        # segments held while the limiter closed inserts go in as the learner samples on
+        assert watcher.wait(lambda m: m["arranger"]["pending_segments"] == 0, 60), watcher.latest["arranger"]
+        time.sleep(1.0)
+        final = watcher.latest["arranger"]
+        assert final["evicted_positions"] == 0
+        produced_positions = 0
+        for name in collectors:
+            c = watcher.latest[name]
+            assert _stored_seq(final, name) == c["segments_sent"] - 1, (name, c, final)
+            produced_positions += c["positions_sent"]
+        assert final["inserted_positions"] == produced_positions, (final, produced_positions)
+        assert any(watcher.latest[name]["segments_resent"] > 0 for name in collectors)
+        print("recovery:", {k: final[k] for k in ("inserted_positions", "duplicates", "limiter/inserts", "limiter/samples")},
+              {n: watcher.latest[n]["segments_resent"] for n in collectors}, "first after restart:", first["inserted_positions"])
+    finally:
+        for process in [*procs, arranger]:
+            stop(process)
