@@ -91,9 +91,9 @@ class MuZeroTrainer:
         return {
             "loss": loss.item(),
             "priority_mean": float(priorities.mean()),
-            "policy_loss": float(policy_loss.mean()),
-            "value_loss": float(value_loss.mean()),
-            "reward_loss": float(reward_loss.mean()),
+            "policy_loss": policy_loss.mean().item(),
+            "value_loss": value_loss.mean().item(),
+            "reward_loss": reward_loss.mean().item(),
             "grad_norm": float(grad_norm),
             "value_target_mean": float(value_target[:, 0].mean()),
         }, priorities

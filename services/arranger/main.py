@@ -18,6 +18,7 @@ from zenzero.messages import BatchRequest, LimiterState, Priorities, Segment, Se
 from zenzero.service import ServiceRuntime
 
 MAX_SEGMENTS_PER_TURN = 64
+INSERT_TURN_S = 0.01  # at most this long inserting before looking at batch requests again
 QUERY_MAX_AGE_S = 30.0
 
 
@@ -42,8 +43,27 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
         last_flags = None
         while runtime.running:
             busy = False
+            # batches first: the learner waits on them; inserting can take the rest of the turn
+            while (query := batches.try_recv()) is not None:
+                busy = True
+                request = runtime.receive_payload(query.payload.to_bytes() if query.payload else b"", BatchRequest)
+                if request is None:
+                    query.reply_err(b"malformed batch request")
+                else:
+                    waiting.append((query, request, time.monotonic()))
+            while waiting and arranger.can_sample(waiting[0][1].batch_size):
+                query, request, _ = waiting.popleft()
+                query.reply(query.key_expr, arranger.sample(request.batch_size, runtime.ident).to_bytes())
+            while waiting and time.monotonic() - waiting[0][2] > QUERY_MAX_AGE_S:
+                waiting.popleft()[0].reply_err(b"sampling stayed closed")
+            while (sample := priorities.try_recv()) is not None:
+                busy = True
+                message = runtime.receive(sample, Priorities)
+                if message is not None:
+                    arranger.update_priorities(message)
+            turn_end = time.monotonic() + INSERT_TURN_S
             for _ in range(MAX_SEGMENTS_PER_TURN):
-                if len(arranger.pending) >= acfg.max_pending_segments:
+                if len(arranger.pending) >= acfg.max_pending_segments or time.monotonic() > turn_end:
                     break  # hold: the zenoh channel fills and the collectors' BLOCK publishers wait
                 sample = segments.try_recv()
                 if sample is None:
@@ -58,23 +78,6 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
                 if cid not in ack_pubs:
                     ack_pubs[cid] = runtime.bus.publisher(topics.SEGMENT_ACK, cid, reliable=True)
                 ack_pubs[cid].put(SegmentAck(sender=runtime.ident, collector_id=cid, incarnation=inc, seq=seq).to_bytes())
-            while (sample := priorities.try_recv()) is not None:
-                busy = True
-                message = runtime.receive(sample, Priorities)
-                if message is not None:
-                    arranger.update_priorities(message)
-            while (query := batches.try_recv()) is not None:
-                busy = True
-                request = runtime.receive_payload(query.payload.to_bytes() if query.payload else b"", BatchRequest)
-                if request is None:
-                    query.reply_err(b"malformed batch request")
-                else:
-                    waiting.append((query, request, time.monotonic()))
-            while waiting and arranger.can_sample(waiting[0][1].batch_size):
-                query, request, _ = waiting.popleft()
-                query.reply(query.key_expr, arranger.sample(request.batch_size, runtime.ident).to_bytes())
-            while waiting and time.monotonic() - waiting[0][2] > QUERY_MAX_AGE_S:
-                waiting.popleft()[0].reply_err(b"sampling stayed closed")
             now = time.monotonic()
             fields = arranger.limiter_fields()
             flags = (fields["insert_open"], fields["sample_open"])

@@ -1,0 +1,108 @@
+"""Arranger throughput: the real arranger over the real bus, driven by many simulated collectors and one
+simulated learner at the same time, against this machine's learner speed measured in the same run.
+
+    python bench/arranger.py [--seconds 15]
+
+For each observation size it prints inserted transitions per second, batches (256 x 5 unroll steps)
+served per second, the learner's steps per second on such batches (MuZeroTrainer.train_step, CPU), and
+the ratio of the two. Goal: batches served at least 3x faster than the learner consumes them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+import zenoh
+
+from simulated import Collector, Learner, segment, start_arranger
+from zenzero import bus as topics
+from zenzero.bus import Bus, free_tcp_endpoint
+from zenzero.config import load_config
+from zenzero.learning import MuZeroTrainer
+from zenzero.messages import EnvSpec, Metrics, decode_message
+from zenzero.replay import Replay
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"
+BATCH = 256
+
+
+def learner_rate(obs_shape: tuple, seconds: float) -> float:
+    """Learner steps per second of the shipped config's model on batches of this observation shape."""
+    torch.set_num_threads(1)
+    config = load_config(CONFIG)
+    spec = EnvSpec(obs_shape, 2)
+    replay = Replay(spec, capacity=5000, discount=0.997, unroll_steps=5, td_steps=5, rng=np.random.default_rng(0))
+    for seq in range(8):
+        replay.insert(segment("c", 0, seq, 50, obs_shape, 2))
+    trainer = MuZeroTrainer(spec, config.algorithm, config.learner)
+    batch = replay.sample(BATCH, 0, "bench")
+    trainer.train_step(batch)
+    done, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds or done < 3:
+        trainer.train_step(batch)
+        done += 1
+    return done / (time.perf_counter() - start)
+
+
+def serve_rate(obs_shape: tuple, collectors: int, steps: int, seconds: float,
+               rate: float) -> tuple[float, float, float]:
+    """Returns (inserted transitions/s, batches served/s, MB/s of batches) with everything running at once."""
+    endpoint = free_tcp_endpoint()
+    overrides = [f"bus.router={endpoint}", "run.name=bench-arranger", "arranger.capacity=20000",
+                 "arranger.min_size=1000", f"collector.segment_length={steps}", "arranger.metrics_interval_s=0.5",
+                 f"env.id={'CartPole-v0' if obs_shape == (4,) else 'bench_env:Sized'}"]
+    router = Bus.open("bench-arranger", "router", listen=[endpoint])
+    stop = threading.Event()
+    metrics = []
+    with tempfile.TemporaryDirectory() as tmp:
+        arranger = start_arranger(CONFIG, endpoint, overrides, Path(tmp) / "arranger.log")
+        sub = router.session.declare_subscriber(router.key(topics.METRICS, "arranger", "*"),
+                                                zenoh.handlers.FifoChannel(10_000))
+        peers = Bus.open("bench-arranger", "client", connect=[endpoint])
+        try:
+            while not router.members("arranger", timeout=0.5):
+                time.sleep(0.2)
+            sims = [Collector(peers, f"sim-{i}", steps, obs_shape, 2, rate, stop) for i in range(collectors)]
+            learner = Learner(peers, BATCH, 0, stop)
+            for t in (*sims, learner):
+                t.start()
+            time.sleep(2.0)  # fill past min_size
+            start_batches, start_bytes, start = learner.batches, learner.bytes, time.monotonic()
+            time.sleep(seconds)
+            elapsed = time.monotonic() - start
+            batches, mbytes = learner.batches - start_batches, (learner.bytes - start_bytes) / 1e6
+            while (s := sub.try_recv()) is not None:
+                metrics.append((time.monotonic(), decode_message(s.payload.to_bytes(), Metrics).values))
+            stop.set()
+        finally:
+            peers.close()
+            arranger.terminate()
+            arranger.wait(timeout=20)
+            router.close()
+    window = [m for t, m in metrics if t >= start - 1]
+    inserted = (window[-1]["inserted_positions"] - window[0]["inserted_positions"]) / max(elapsed, 1e-9) if len(window) > 1 else 0.0
+    return inserted, batches / elapsed, mbytes / elapsed
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=15.0)
+    args = parser.parse_args()
+    print(f"{'observation':<14} {'inserted/s':>11} {'batches/s':>10} {'MB/s':>7} {'learner steps/s':>16} {'ratio':>6}")
+    # 16 collectors, each sending 10x what a real CartPole collector makes (about 200 transitions/s)
+    for obs_shape, collectors, steps, rate in (((4,), 16, 200, 10.0), ((4, 96, 96), 4, 20, 2.0)):
+        consumed = learner_rate(obs_shape, 5.0)
+        inserted, served, mb = serve_rate(obs_shape, collectors, steps, args.seconds, rate)
+        label = "x".join(map(str, obs_shape))
+        print(f"{label:<14} {inserted:>11,.0f} {served:>10.1f} {mb:>7.0f} {consumed:>16.2f} {served / consumed:>6.1f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,102 @@
+"""Simulated collectors and learner that talk to a real arranger over the real bus (for the benches)."""
+
+from __future__ import annotations
+
+import random
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from zenzero import bus as topics
+from zenzero.bus import Bus
+from zenzero.messages import Batch, BatchRequest, LimiterState, Priorities, Segment, SegmentAck, decode_message
+
+
+def segment(collector: str, incarnation: int, seq: int, steps: int, obs_shape: tuple, num_actions: int) -> Segment:
+    rng = np.random.default_rng(seq)
+    return Segment(sender=collector, collector_id=collector, incarnation=incarnation, seq=seq, model_version=0,
+                   obs=rng.standard_normal((steps + 1, *obs_shape), dtype=np.float32),
+                   actions=rng.integers(0, num_actions, steps), rewards=np.ones(steps, np.float32),
+                   root_values=np.zeros(steps, np.float32),
+                   policies=np.full((steps, num_actions), 1.0 / num_actions, np.float32),
+                   legal_masks=np.ones((steps, num_actions), bool), to_play=np.zeros(steps + 1, np.int8),
+                   num_positions=steps, terminated=False)
+
+
+class Collector(threading.Thread):
+    """Publishes segments (waiting for acks past `max_unacked`, and while the limiter closes inserts),
+    at most `rate` segments per second (0: as fast as allowed)."""
+
+    def __init__(self, bus: Bus, name: str, steps: int, obs_shape: tuple, num_actions: int, rate: float,
+                 stop: threading.Event, max_unacked: int = 64):
+        super().__init__(daemon=True)
+        self.bus, self.name_, self.steps, self.rate, self.stop, self.max_unacked = bus, name, steps, rate, stop, max_unacked
+        self.incarnation = random.getrandbits(62)
+        # one template, re-encoded with each seq: building random observations is not what is measured
+        self.template = segment(name, self.incarnation, 0, steps, obs_shape, num_actions)
+        self.sent = 0
+        self.acked = -1
+
+    def run(self) -> None:
+        pub = self.bus.publisher(topics.SEGMENT, self.name_, reliable=True)
+        acks = self.bus.subscriber(topics.SEGMENT_ACK, self.name_, latest=True)
+        limiter = self.bus.subscriber(topics.LIMITER, latest=True)
+        insert_open, next_time = True, time.monotonic()
+        while not self.stop.is_set():
+            if (s := acks.try_recv()) is not None:
+                ack = decode_message(s.payload.to_bytes(), SegmentAck)
+                if ack.incarnation == self.incarnation:
+                    self.acked = max(self.acked, ack.seq)
+            if (s := limiter.try_recv()) is not None:
+                insert_open = decode_message(s.payload.to_bytes(), LimiterState).insert_open
+            if self.sent - 1 - self.acked >= self.max_unacked or not insert_open or time.monotonic() < next_time:
+                time.sleep(0.001)
+                continue
+            body = self.template.__dict__ | {"seq": self.sent}
+            pub.put(Segment(**body).to_bytes())
+            self.sent += 1
+            if self.rate:
+                next_time += 1.0 / self.rate
+
+
+class Learner(threading.Thread):
+    """Asks for batches one after the other (at most `rate` per second; 0: as fast as served) and sends
+    priorities back."""
+
+    def __init__(self, bus: Bus, batch_size: int, rate: float, stop: threading.Event):
+        super().__init__(daemon=True)
+        self.bus, self.batch_size, self.rate, self.stop = bus, batch_size, rate, stop
+        self.batches = 0
+        self.bytes = 0
+
+    def run(self) -> None:
+        request = BatchRequest(sender="sim-learner", batch_size=self.batch_size).to_bytes()
+        priorities = self.bus.publisher(topics.PRIORITIES, reliable=False)
+        rng = np.random.default_rng(0)
+        next_time = time.monotonic()
+        while not self.stop.is_set():
+            if self.rate and time.monotonic() < next_time:
+                time.sleep(0.001)
+                continue
+            for reply in self.bus.get(topics.BATCH, payload=request, timeout=5.0):
+                if reply.ok is None:
+                    continue
+                payload = reply.ok.payload.to_bytes()
+                batch = decode_message(payload, Batch)
+                self.batches += 1
+                self.bytes += len(payload)
+                priorities.put(Priorities(sender="sim-learner", batch_id=batch.batch_id, positions=batch.positions,
+                                          priorities=rng.random(len(batch.positions), dtype=np.float32)).to_bytes())
+            if self.rate:
+                next_time += 1.0 / self.rate
+
+
+def start_arranger(config_path: Path, endpoint: str, overrides: list[str], log_path: Path) -> subprocess.Popen:
+    """Starts the real arranger as its own process."""
+    args = [sys.executable, "-m", "zenzero.cli", "arranger", "--config", str(config_path), "--connect", endpoint,
+            "--id", "arranger", *[f"--set={o}" for o in overrides]]
+    return subprocess.Popen(args, stdout=log_path.open("w"), stderr=subprocess.STDOUT)
