@@ -12,10 +12,11 @@ from __future__ import annotations
 import logging
 from collections import deque
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
-from zenzero.arranger_store import ArrangerStore
+from zenzero.arranger_store import ArrangerStore, read_records, write_record
 from zenzero.config import Config
 from zenzero.messages import Batch, EnvSpec, MessageError, Priorities, Segment, decode_message
 from zenzero.rate_limiter import build_limiter
@@ -48,6 +49,7 @@ class Arranger:
         self.counts = {"duplicates": 0, "early_dropped": 0, "batches_served": 0, "priorities_applied": 0,
                        "priorities_ignored": 0, "samples": 0}
         self.next_batch_id = 0
+        self.dataset = open(acfg.dataset_out, "ab") if acfg.dataset_out else None
 
     # segments
 
@@ -83,6 +85,8 @@ class Arranger:
             self.pending.popleft()
             if self.store is not None:
                 self.store.append(payload)
+            if self.dataset is not None:
+                write_record(self.dataset, payload)
             self._insert(key, seq, segment)
             stored += 1
         return stored
@@ -100,6 +104,8 @@ class Arranger:
             return []
         if self.store is not None:
             self.store.sync()
+        if self.dataset is not None:
+            self.dataset.flush()
         out = [(cid, inc, self.sources[(cid, inc)].stored) for cid, inc in sorted(self.unsynced)]
         self.unsynced.clear()
         return out
@@ -167,6 +173,34 @@ class Arranger:
         meta["replay"] = {k: v for k, v in self.replay.state().items() if not isinstance(v, np.ndarray)}
         # pending segments are not acknowledged: after a restart the collectors resend them
         self.store.snapshot(arrays, meta)
+
+    def load_dataset(self, path: str, spec: EnvSpec) -> int:
+        """Inserts the segments of a dataset file that are not stored yet; returns how many it inserted.
+        Raises ValueError naming the file and record that is not a valid segment of this environment."""
+        try:
+            payloads, _ = read_records(Path(path))
+        except OSError as exc:
+            raise ValueError(f"arranger.dataset_in {path}: cannot read it: {exc.strerror}") from None
+        inserted = 0
+        for i, payload in enumerate(payloads):
+            try:
+                segment = decode_message(payload, Segment, spec)
+            except MessageError as exc:
+                raise ValueError(f"arranger.dataset_in {path}: record {i} is not a valid segment: {exc}") from None
+            key = (segment.collector_id, segment.incarnation)
+            source = self.sources.setdefault(key, _Source())
+            if segment.seq <= source.stored:
+                continue  # already in the replay (restored from a snapshot)
+            source.accepted = max(source.accepted, segment.seq)
+            self._insert(key, segment.seq, segment)
+            inserted += 1
+        self.unsynced.clear()
+        return inserted
+
+    def close(self) -> None:
+        if self.dataset is not None:
+            self.dataset.close()
+            self.dataset = None
 
     def restore(self, spec: EnvSpec) -> int:
         """Loads the store's snapshot and log; returns the number of segments re-read from the log."""

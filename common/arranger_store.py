@@ -22,6 +22,25 @@ import numpy as np
 _LENGTH = struct.Struct("<I")
 
 
+def write_record(f, payload: bytes) -> None:
+    """Appends one length-prefixed record (the format of segment logs and datasets)."""
+    f.write(_LENGTH.pack(len(payload)))
+    f.write(payload)
+
+
+def read_records(path: Path) -> tuple[list[bytes], int]:
+    """Returns the complete records of a file and the byte length they cover (a cut last one is left out)."""
+    data = Path(path).read_bytes()
+    out, offset = [], 0
+    while offset + _LENGTH.size <= len(data):
+        (length,) = _LENGTH.unpack_from(data, offset)
+        if offset + _LENGTH.size + length > len(data):
+            break
+        out.append(data[offset + _LENGTH.size: offset + _LENGTH.size + length])
+        offset += _LENGTH.size + length
+    return out, offset
+
+
 class StoreError(RuntimeError):
     """The arranger's checkpoint cannot be read; the message says which file and why."""
 
@@ -63,23 +82,15 @@ class ArrangerStore:
     def _read_log(path: Path) -> list[bytes]:
         if not path.exists():
             return []
-        data = path.read_bytes()
-        out, offset = [], 0
-        while offset + _LENGTH.size <= len(data):
-            (length,) = _LENGTH.unpack_from(data, offset)
-            if offset + _LENGTH.size + length > len(data):
-                break  # a record cut by a crash: it was never acknowledged
-            out.append(data[offset + _LENGTH.size: offset + _LENGTH.size + length])
-            offset += _LENGTH.size + length
-        if offset < len(data):
+        out, complete = read_records(path)
+        if complete < path.stat().st_size:  # a record cut by a crash: it was never acknowledged
             with path.open("r+b") as f:
-                f.truncate(offset)
+                f.truncate(complete)
         return out
 
     def append(self, payload: bytes) -> None:
         """Appends one segment to the log (call `sync` before acknowledging it)."""
-        self._log.write(_LENGTH.pack(len(payload)))
-        self._log.write(payload)
+        write_record(self._log, payload)
 
     def sync(self) -> None:
         """Makes every appended segment durable."""

@@ -110,6 +110,10 @@ class ArrangerConfig:
     priority_alpha: float = option(0.6, "priority exponent", min=0.0)
     priority_beta: float = option(0.4, "importance-weight exponent at the start, annealed to 1", min=0.0, max=1.0)
     beta_anneal_batches: int = option(100_000, "batches over which beta is annealed to 1", min=1)
+    # datasets (offline training, as MuZero Unplugged): files of length-prefixed segment messages
+    dataset_out: str = option("", "append every stored segment to this dataset file (empty: none)")
+    dataset_in: str = option("", "load the segments of this dataset file at start (empty: none); with "
+                                 "run.collectors 0 the run trains from it alone")
     # durability
     snapshot_interval_s: float = option(30.0, "seconds between snapshots of the replay (segments are logged at once)", min=0.1)
     max_pending_segments: int = option(256, "received segments held while inserts are closed", min=1)

@@ -26,12 +26,21 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
     spec = env_spec(config.env)
     store = ArrangerStore(Path(run_dir) / "arranger") if run_dir else None
     runtime = ServiceRuntime("arranger", ident, config, connect)
+    arranger = None
     try:
         arranger = Arranger(spec, config, store, log=runtime.log, rng=np.random.default_rng(config.run.seed + 20_000))
         restored = arranger.restore(spec)
         if store is not None:
             runtime.log.info("restored %d positions (%d segments re-read from the log) from %s",
                              arranger.replay.num_positions, restored, store.dir)
+        if config.arranger.dataset_in:
+            try:
+                loaded = arranger.load_dataset(config.arranger.dataset_in, spec)
+            except ValueError as exc:
+                runtime.log.error("%s", exc)
+                return 2
+            runtime.log.info("loaded %d segments (%d positions in the replay) from the dataset %s", loaded,
+                             arranger.replay.num_positions, config.arranger.dataset_in)
         acfg = config.arranger
         segments = runtime.bus.subscriber(topics.SEGMENT, "*", capacity=1024)
         priorities = runtime.bus.subscriber(topics.PRIORITIES, capacity=4096)
@@ -98,4 +107,6 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
     finally:
         if store is not None:
             store.close()
+        if arranger is not None:
+            arranger.close()
         runtime.close()

@@ -1,0 +1,54 @@
+"""Offline training: a run writes its segments to a dataset; a run without collectors trains from it."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+from zenzero.arranger_store import read_records
+from zenzero.bus import free_tcp_endpoint
+from zenzero.messages import Segment, decode_message
+
+from conftest import CARTPOLE, QUICK
+
+
+def _launch(tmp_path, name: str, extra: list[str]) -> tuple[int, str, dict]:
+    runs = tmp_path / name
+    args = [f"--set={item}" for item in [*QUICK, f"bus.router={free_tcp_endpoint()}", f"run.runs_dir={runs}",
+                                           "learner.max_steps=60", "run.max_wall_s=180", *extra]]
+    result = subprocess.run([sys.executable, "-m", "zenzero.cli", "launch", str(CARTPOLE), *args],
+                            capture_output=True, text=True, timeout=300)
+    run_dir = next(runs.glob("*"))
+    last = {}
+    for line in (run_dir / "metrics.jsonl").read_text().splitlines():
+        record = json.loads(line)
+        last[record["id"]] = {**last.get(record["id"], {}), **record}
+    return result.returncode, result.stdout + result.stderr, last
+
+
+def test_a_run_without_collectors_trains_from_a_dataset(tmp_path):
+    dataset = tmp_path / "cartpole.segments"
+    code, out, _ = _launch(tmp_path, "online", [f"arranger.dataset_out={dataset}"])
+    assert code == 0, out
+    records, _ = read_records(dataset)
+    segments = [decode_message(r, Segment) for r in records]
+    positions = sum(s.num_positions for s in segments)
+    assert positions > 64
+
+    code, out, last = _launch(tmp_path, "offline", ["run.collectors=0", f"arranger.dataset_in={dataset}"])
+    assert code == 0, out
+    assert "stopping: learner finished" in out
+    assert not any(ident.startswith("collector") for ident in last)
+    assert last["arranger"]["replay_positions"] == positions
+    assert last["arranger"]["batches_served"] >= 60
+    assert last["learner"]["learner_step"] >= 60
+    assert "eval_return_mean" in last["evaluator"]
+
+
+def test_a_bad_dataset_is_refused_with_its_name(tmp_path):
+    dataset = tmp_path / "bad.segments"
+    dataset.write_bytes(b"\x05\x00\x00\x00hello")
+    code, out, _ = _launch(tmp_path, "bad", ["run.collectors=0", f"arranger.dataset_in={dataset}"])
+    assert code == 1
+    assert f"arranger.dataset_in {dataset}: record 0 is not a valid segment" in out
