@@ -181,20 +181,25 @@ class Arranger:
             payloads, _ = read_records(Path(path))
         except OSError as exc:
             raise ValueError(f"arranger.dataset_in {path}: cannot read it: {exc.strerror}") from None
+        inserted = self._reinsert(payloads, spec, f"arranger.dataset_in {path}")
+        self.unsynced.clear()
+        return inserted
+
+    def _reinsert(self, payloads: list[bytes], spec: EnvSpec, where: str) -> int:
+        """Inserts logged or dataset segments not stored yet, in order; returns how many it inserted."""
         inserted = 0
         for i, payload in enumerate(payloads):
             try:
                 segment = decode_message(payload, Segment, spec)
             except MessageError as exc:
-                raise ValueError(f"arranger.dataset_in {path}: record {i} is not a valid segment: {exc}") from None
+                raise ValueError(f"{where}: record {i} is not a valid segment: {exc}") from None
             key = (segment.collector_id, segment.incarnation)
             source = self.sources.setdefault(key, _Source())
             if segment.seq <= source.stored:
-                continue  # already in the replay (restored from a snapshot)
+                continue  # already in the replay
             source.accepted = max(source.accepted, segment.seq)
             self._insert(key, segment.seq, segment)
             inserted += 1
-        self.unsynced.clear()
         return inserted
 
     def close(self) -> None:
@@ -216,16 +221,6 @@ class Arranger:
             self.next_batch_id = int(meta["next_batch_id"])
             if self.limiter is not None and meta["limiter"] is not None:
                 self.limiter.inserts, self.limiter.samples = (int(x) for x in meta["limiter"])
-        for payload in payloads:
-            try:
-                segment = decode_message(payload, Segment, spec)
-            except MessageError as exc:  # the log only holds validated segments; say so if it does not
-                raise RuntimeError(f"the arranger's segment log holds an invalid segment: {exc}") from None
-            key = (segment.collector_id, segment.incarnation)
-            source = self.sources.setdefault(key, _Source())
-            if segment.seq <= source.stored:
-                continue
-            source.accepted = segment.seq
-            self._insert(key, segment.seq, segment)
+        self._reinsert(payloads, spec, f"the arranger's segment log in {self.store.dir}")
         self.unsynced = set(self.sources)  # tell every known collector where it stands
         return len(payloads)

@@ -11,7 +11,7 @@ import numpy as np
 
 from zenzero import bus as topics
 from zenzero.arranger import Arranger
-from zenzero.arranger_store import ArrangerStore
+from zenzero.arranger_store import ArrangerStore, StoreError
 from zenzero.config import Config
 from zenzero.envs import env_spec
 from zenzero.messages import BatchRequest, LimiterState, Priorities, Segment, SegmentAck
@@ -29,7 +29,11 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
     arranger = None
     try:
         arranger = Arranger(spec, config, store, log=runtime.log, rng=np.random.default_rng(config.run.seed + 20_000))
-        restored = arranger.restore(spec)
+        try:
+            restored = arranger.restore(spec)
+        except (StoreError, ValueError) as exc:
+            runtime.log.error("cannot restore the arranger: %s", exc)
+            return 2
         if store is not None:
             runtime.log.info("restored %d positions (%d segments re-read from the log) from %s",
                              arranger.replay.num_positions, restored, store.dir)
