@@ -297,20 +297,6 @@ def _check_consistency(config: Config) -> None:
                           f"{config.arranger.capacity}; sampling would never start")
 
 
-def describe_fields(cls: type = Config, prefix: str = "") -> list[tuple[str, str, Any]]:
-    """Returns (key path, doc, default) for every field, for generated documentation."""
-    rows = []
-    hints = typing.get_type_hints(cls)
-    for f in dataclasses.fields(cls):
-        key = _join(prefix, f.name)
-        if dataclasses.is_dataclass(hints[f.name]):
-            rows.extend(describe_fields(hints[f.name], key))
-        else:
-            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
-            rows.append((key, f.metadata.get("doc", ""), default))
-    return rows
-
-
 def temperature_at(schedule: list, step: int) -> float:
     """Returns the visit-count temperature that the schedule gives at a learner step."""
     temperature = schedule[0][1]

@@ -76,11 +76,6 @@ class SampleToInsertRatio:
     def sample(self, n: int) -> None:
         self.samples += n
 
-    def ratio(self) -> float:
-        """Returns the samples per insert measured since the replay reached the minimum size."""
-        past_min = self.inserts - self.min_size
-        return self.samples / past_min if past_min > 0 else 0.0
-
 
 def build_limiter(config) -> SampleToInsertRatio | None:
     """Returns the limiter a Config asks for (None when arranger.samples_per_insert is 0).
