@@ -11,18 +11,20 @@ from __future__ import annotations
 
 import logging
 from collections import deque
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from zenzero.arranger_store import ArrangerStore, read_records, write_record
 from zenzero.config import Config
-from zenzero.messages import Batch, EnvSpec, MessageError, Priorities, Segment, decode_message
+from zenzero.messages import (Batch, EnvSpec, MessageError, Priorities, ReanalyzeJob, ReanalyzeResult, Segment,
+                              decode_message)
 from zenzero.rate_limiter import build_limiter
 from zenzero.replay import Replay
 
 MAX_EARLY_SEGMENTS = 256  # per collector incarnation, waiting for an earlier seq
+JOB_MAX_AGE_S = 30.0
 
 
 @dataclass
@@ -47,7 +49,11 @@ class Arranger:
         self.pending: deque[tuple[tuple[str, int], int, Segment, bytes]] = deque()
         self.unsynced: set[tuple[str, int]] = set()
         self.counts = {"duplicates": 0, "early_dropped": 0, "batches_served": 0, "priorities_applied": 0,
-                       "priorities_ignored": 0, "samples": 0}
+                       "priorities_ignored": 0, "samples": 0, "reanalyzed_batches": 0, "reanalyze_jobs_expired": 0}
+        self.reanalyze_ratio = acfg.reanalyze_ratio
+        self.jobs: dict[int, tuple[Batch, np.ndarray, float]] = {}  # job id -> (batch, mask [n, K+1], created)
+        self.ready: deque[Batch] = deque()  # reanalyzed batches, in the order they completed
+        self.next_job_id = 0
         self.next_batch_id = 0
         self.dataset = open(acfg.dataset_out, "ab") if acfg.dataset_out else None
 
@@ -118,16 +124,60 @@ class Arranger:
         return self.limiter is None or self.limiter.can_sample(n, self.replay.num_positions)
 
     def sample(self, n: int, sender: str) -> Batch:
-        """Returns a batch of n positions (call `can_sample` first)."""
+        """Draws a batch of n positions, counted by the limiter (call `can_sample` first)."""
         beta0 = self.config.priority_beta
-        beta = beta0 + (1.0 - beta0) * min(1.0, self.counts["batches_served"] / self.config.beta_anneal_batches)
+        beta = beta0 + (1.0 - beta0) * min(1.0, self.next_batch_id / self.config.beta_anneal_batches)
         batch = self.replay.sample(n, self.next_batch_id, sender, beta=beta)
         self.next_batch_id += 1
-        self.counts["batches_served"] += 1
         self.counts["samples"] += n
         if self.limiter is not None:
             self.limiter.sample(n)
         return batch
+
+    # reanalyze
+
+    def batch_available(self, n: int) -> bool:
+        return bool(self.ready) or self.can_sample(n)
+
+    def next_batch(self, n: int, sender: str) -> Batch:
+        """Returns a reanalyzed batch if one is ready, else a freshly sampled one (call batch_available first)."""
+        self.counts["batches_served"] += 1
+        if self.ready and self.ready[0].actions.shape[0] == n:
+            self.counts["reanalyzed_batches"] += 1
+            return self.ready.popleft()
+        return self.sample(n, sender)
+
+    def make_job(self, sender: str, now: float) -> ReanalyzeJob | None:
+        """Samples a batch and returns the observations whose policies a worker should recompute, or None
+        when reanalyze is off, enough work is under way, or sampling is closed."""
+        for job_id in [j for j, (_, _, created) in self.jobs.items() if now - created > JOB_MAX_AGE_S]:
+            del self.jobs[job_id]  # its worker died: the batch is lost to reanalyze, not to the learner
+            self.counts["reanalyze_jobs_expired"] += 1
+        n = int(round(self.reanalyze_ratio * self.batch_size))
+        if n == 0 or len(self.jobs) + len(self.ready) >= self.config.reanalyze_ahead or not self.can_sample(self.batch_size):
+            return None
+        batch = self.sample(self.batch_size, sender)
+        mask = batch.policy_weights[:n] > 0                                     # [n, K+1]
+        rows = (batch.positions[:n] % self.replay.rows)[:, None] + np.arange(mask.shape[1])
+        obs = self.replay.obs[rows[mask]]
+        job_id = self.next_job_id
+        self.next_job_id += 1
+        self.jobs[job_id] = (batch, mask, now)
+        return ReanalyzeJob(sender=sender, job_id=job_id, obs=obs)
+
+    def complete_job(self, result: ReanalyzeResult) -> bool:
+        """Puts the fresh policies into their batch; returns False for an unknown or mismatched job."""
+        job = self.jobs.pop(result.job_id, None)
+        if job is None:
+            return False
+        batch, mask, _ = job
+        if result.policies.shape[0] != int(mask.sum()):
+            return False
+        policies = np.array(batch.target_policies)
+        head = policies[: mask.shape[0]]
+        head[mask] = result.policies
+        self.ready.append(replace(batch, target_policies=policies))
+        return True
 
     def update_priorities(self, message: Priorities) -> None:
         applied, ignored = self.replay.update_priorities(message.positions, message.priorities)
@@ -151,6 +201,7 @@ class Arranger:
 
     def metrics(self) -> dict:
         return {"replay_positions": self.replay.num_positions, "inserted_positions": self.replay.inserted_positions,
+                "reanalyze_jobs": len(self.jobs), "reanalyzed_ready": len(self.ready),
                 "evicted_positions": self.replay.evicted_positions, "pending_segments": len(self.pending),
                 "collectors_seen": len(self.sources), **self.counts,
                 **{f"stored_seq/{k}": v for k, v in self.stored_seqs().items()},

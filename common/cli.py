@@ -7,7 +7,7 @@ import sys
 
 from zenzero.config import Config, ConfigError, load_config
 
-SERVICES = ("collector", "arranger", "learner", "evaluator")
+SERVICES = ("collector", "arranger", "learner", "evaluator", "reanalyzer")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -50,6 +50,8 @@ def main(argv: list[str] | None = None) -> int:
         from zenzero.services.collector.main import run
     elif args.command == "evaluator":
         from zenzero.services.evaluator.main import run
+    elif args.command == "reanalyzer":
+        from zenzero.services.reanalyzer.main import run
     else:
         from zenzero.services.learner.main import run
         return run(config, args.id, args.connect, args.run_dir)

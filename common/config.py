@@ -110,6 +110,11 @@ class ArrangerConfig:
     priority_alpha: float = option(0.6, "priority exponent", min=0.0)
     priority_beta: float = option(0.4, "importance-weight exponent at the start, annealed to 1", min=0.0, max=1.0)
     beta_anneal_batches: int = option(100_000, "batches over which beta is annealed to 1", min=1)
+    # reanalyze: fresh policy targets by re-running the search with the newest weights, in worker processes
+    reanalyze_ratio: float = option(0.0, "fraction of each batch's positions whose policy targets are recomputed",
+                                    min=0.0, max=1.0)
+    reanalyze_workers: int = option(1, "reanalyze worker processes the launcher starts when reanalyze_ratio > 0", min=0)
+    reanalyze_ahead: int = option(4, "reanalyzed batches prepared ahead of the learner's requests", min=1)
     # datasets (offline training, as MuZero Unplugged): files of length-prefixed segment messages
     dataset_out: str = option("", "append every stored segment to this dataset file (empty: none)")
     dataset_in: str = option("", "load the segments of this dataset file at start (empty: none); with "

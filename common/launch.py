@@ -128,6 +128,8 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
         control = bus.publisher(topics.CONTROL, reliable=True)
         plan = [("arranger", "arranger"), ("learner", "learner")]
         plan += [(f"collector-{i}", "collector") for i in range(config.run.collectors)]
+        if config.arranger.reanalyze_ratio > 0:
+            plan += [(f"reanalyzer-{i}", "reanalyzer") for i in range(config.arranger.reanalyze_workers)]
         plan += [("evaluator", "evaluator")]
         for name, service in plan:
             children.append(_start(name, service, resolved, router, run_dir))

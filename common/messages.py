@@ -328,8 +328,49 @@ class Control(Message):
                  f"command: expected one of {', '.join(CONTROL_COMMANDS)}, got {self.command!r}")
 
 
+@dataclass(frozen=True)
+class ReanalyzeJob(Message):
+    """Observations whose policy targets a reanalyze worker recomputes with the newest weights.
+
+    obs   [N, *obs_shape] float32
+    """
+
+    KIND: ClassVar[str] = "reanalyze-job"
+
+    job_id: int
+    obs: np.ndarray
+
+    def validate(self, spec: EnvSpec | None = None) -> None:
+        super().validate(spec)
+        _check_int("job_id", self.job_id)
+        obs_shape = spec.obs_shape if spec else (None,) * (self.obs.ndim - 1 if isinstance(self.obs, np.ndarray) else 0)
+        _check_array("obs", self.obs, "float32", (None, *obs_shape), finite=True)
+
+
+@dataclass(frozen=True)
+class ReanalyzeResult(Message):
+    """Fresh search policies for the observations of a job.
+
+    policies  [N, A] float32: each row a distribution
+    """
+
+    KIND: ClassVar[str] = "reanalyze-result"
+
+    job_id: int
+    model_version: int
+    policies: np.ndarray
+
+    def validate(self, spec: EnvSpec | None = None) -> None:
+        super().validate(spec)
+        _check_int("job_id", self.job_id)
+        _check_int("model_version", self.model_version)
+        _check_array("policies", self.policies, "float32", (None, spec.num_actions if spec else None), finite=True)
+        _require(bool((self.policies >= 0).all()) and bool(np.allclose(self.policies.sum(axis=1), 1.0, atol=1e-3)),
+                 "policies: each row must be a probability distribution")
+
+
 _KINDS = {cls.KIND: cls for cls in (Segment, SegmentAck, Weights, BatchRequest, Batch, Priorities, LimiterState,
-                                     Metrics, Control)}
+                                     ReanalyzeJob, ReanalyzeResult, Metrics, Control)}
 
 
 def decode_message(payload: bytes, expected: type[Message], spec: EnvSpec | None = None) -> Message:
@@ -354,4 +395,4 @@ def decode_message(payload: bytes, expected: type[Message], spec: EnvSpec | None
 
 
 __all__ = ["SCHEMA_VERSION", "MessageError", "EnvSpec", "Segment", "SegmentAck", "Weights", "BatchRequest", "Batch",
-           "Priorities", "LimiterState", "Metrics", "Control", "decode_message"]
+           "Priorities", "LimiterState", "ReanalyzeJob", "ReanalyzeResult", "Metrics", "Control", "decode_message"]

@@ -14,7 +14,7 @@ from zenzero.arranger import Arranger
 from zenzero.arranger_store import ArrangerStore, StoreError
 from zenzero.config import Config
 from zenzero.envs import env_spec
-from zenzero.messages import BatchRequest, LimiterState, Priorities, Segment, SegmentAck
+from zenzero.messages import BatchRequest, LimiterState, Priorities, ReanalyzeResult, Segment, SegmentAck
 from zenzero.service import ServiceRuntime
 
 MAX_SEGMENTS_PER_TURN = 64
@@ -49,6 +49,8 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
         segments = runtime.bus.subscriber(topics.SEGMENT, "*", capacity=1024)
         priorities = runtime.bus.subscriber(topics.PRIORITIES, capacity=4096)
         batches = runtime.bus.queryable(topics.BATCH)
+        jobs = runtime.bus.queryable(topics.REANALYZE_JOB)
+        results = runtime.bus.subscriber(topics.REANALYZE_RESULT, capacity=64)
         limiter_pub = runtime.bus.publisher(topics.LIMITER, reliable=False)
         ack_pubs: dict[str, object] = {}
         waiting: deque = deque()  # batch queries held while sampling is closed
@@ -64,9 +66,21 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
                     query.reply_err(b"malformed batch request")
                 else:
                     waiting.append((query, request, time.monotonic()))
-            while waiting and arranger.can_sample(waiting[0][1].batch_size):
+            while waiting and arranger.batch_available(waiting[0][1].batch_size):
                 query, request, _ = waiting.popleft()
-                query.reply(query.key_expr, arranger.sample(request.batch_size, runtime.ident).to_bytes())
+                query.reply(query.key_expr, arranger.next_batch(request.batch_size, runtime.ident).to_bytes())
+            while (query := jobs.try_recv()) is not None:
+                busy = True
+                job = arranger.make_job(runtime.ident, time.monotonic())
+                if job is None:
+                    query.reply_err(b"no reanalyze work now")
+                else:
+                    query.reply(query.key_expr, job.to_bytes())
+            while (sample := results.try_recv()) is not None:
+                busy = True
+                result = runtime.receive(sample, ReanalyzeResult, spec)
+                if result is not None and not arranger.complete_job(result):
+                    runtime.drops.drop(ReanalyzeResult.KIND, f"job {result.job_id} is unknown or does not match")
             while waiting and time.monotonic() - waiting[0][2] > QUERY_MAX_AGE_S:
                 waiting.popleft()[0].reply_err(b"sampling stayed closed")
             while (sample := priorities.try_recv()) is not None:

@@ -1,0 +1,63 @@
+"""Reanalyze: fresh policy targets computed by worker processes with the newest weights."""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from zenzero.arranger import Arranger
+from zenzero.config import load_config
+from zenzero.messages import EnvSpec, ReanalyzeResult, Segment
+
+from conftest import CARTPOLE, MetricsWatcher, quick_config_file, start_service, stop
+
+SPEC = EnvSpec((4,), 2)
+
+
+def _segment(seq: int, t: int = 6) -> Segment:
+    return Segment(sender="c", collector_id="c", incarnation=1, seq=seq, model_version=0,
+                   obs=np.arange((t + 1) * 4, dtype=np.float32).reshape(t + 1, 4) + 1000 * seq,
+                   actions=np.zeros(t, np.int64), rewards=np.ones(t, np.float32), root_values=np.zeros(t, np.float32),
+                   policies=np.full((t, 2), 0.5, np.float32), legal_masks=np.ones((t, 2), bool),
+                   to_play=np.zeros(t + 1, np.int8), num_positions=t, terminated=True)
+
+
+def test_a_job_replaces_the_policy_targets_of_its_share_of_the_batch():
+    config = load_config(CARTPOLE, ["arranger.min_size=10", "learner.batch_size=8", "arranger.reanalyze_ratio=0.5",
+                                    "arranger.prioritized=false"])
+    arranger = Arranger(SPEC, config, None, log=logging.getLogger("t"), rng=np.random.default_rng(0))
+    for seq in range(4):
+        arranger.offer(_segment(seq), b"")
+    arranger.store_pending()
+    job = arranger.make_job("a", now=0.0)
+    batch, mask, _ = arranger.jobs[job.job_id]
+    assert mask.shape == (4, 6) and len(job.obs) == mask.sum()
+    # the job's observations are those of the unrolled positions of the first half of the batch
+    rows = batch.positions[:4] % arranger.replay.rows
+    assert np.array_equal(job.obs[: mask[0].sum()], arranger.replay.obs[rows[0] + np.flatnonzero(mask[0])])
+    fresh = np.tile(np.array([1.0, 0.0], np.float32), (len(job.obs), 1))
+    assert arranger.complete_job(ReanalyzeResult(sender="w", job_id=job.job_id, model_version=3, policies=fresh))
+    assert not arranger.complete_job(ReanalyzeResult(sender="w", job_id=job.job_id, model_version=3, policies=fresh))
+    served = arranger.next_batch(8, "a")
+    assert np.array_equal(served.target_policies[:4][mask], fresh)
+    assert np.allclose(served.target_policies[4:][batch.policy_weights[4:] > 0], 0.5)
+    assert arranger.counts["reanalyzed_batches"] == 1 and arranger.counts["batches_served"] == 1
+    plain = arranger.next_batch(8, "a")  # nothing ready: a fresh batch, not a wait
+    assert np.allclose(plain.target_policies[plain.policy_weights > 0], 0.5)
+
+
+def test_reanalyzer_processes_feed_the_learner(router, tmp_path):
+    endpoint, run, bus = router
+    config = quick_config_file(tmp_path, run, endpoint, ["arranger.reanalyze_ratio=0.5"])
+    watcher = MetricsWatcher(bus)
+    procs = [start_service(name, config, name, tmp_path)
+             for name in ("arranger", "learner", "collector", "reanalyzer")]
+    try:
+        assert watcher.wait(lambda m: m.get("arranger", {}).get("reanalyzed_batches", 0) >= 20
+                            and m.get("reanalyzer", {}).get("jobs_done", 0) >= 20
+                            and m.get("reanalyzer", {}).get("model_version", 0) > 0, 120), watcher.latest
+        assert watcher.latest["learner"]["learner_step"] > 0
+    finally:
+        codes = [stop(p) for p in procs]
+    assert codes == [0, 0, 0, 0]
