@@ -1,4 +1,5 @@
-"""Offline training: a run writes its segments to a dataset; a run without collectors trains from it."""
+"""Offline training: a run writes its segments to a dataset; a run without collectors trains from it,
+with reanalyze on."""
 
 from __future__ import annotations
 
@@ -36,13 +37,15 @@ def test_a_run_without_collectors_trains_from_a_dataset(tmp_path):
     positions = sum(s.num_positions for s in segments)
     assert positions > 64
 
-    code, out, last = _launch(tmp_path, "offline", ["run.collectors=0", f"arranger.dataset_in={dataset}"])
+    code, out, last = _launch(tmp_path, "offline", ["run.collectors=0", f"arranger.dataset_in={dataset}",
+                                                    "arranger.reanalyze_ratio=0.5", "learner.max_steps=150"])
     assert code == 0, out
     assert "stopping: learner finished" in out
     assert not any(ident.startswith("collector") for ident in last)
     assert last["arranger"]["replay_positions"] == positions
-    assert last["arranger"]["batches_served"] >= 60
-    assert last["learner"]["learner_step"] >= 60
+    assert last["arranger"]["batches_served"] >= 150
+    assert last["learner"]["learner_step"] >= 150
+    assert last["arranger"]["reanalyzed_batches"] > 0 and last["reanalyzer-0"]["jobs_done"] > 0
     assert "eval_return_mean" in last["evaluator"]
 
 
