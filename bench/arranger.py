@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import torch
 import zenoh
-
 from simulated import Collector, Learner, segment, start_arranger
+
 from zenzero import bus as topics
 from zenzero.bus import Bus, free_tcp_endpoint
 from zenzero.config import load_config

@@ -16,8 +16,8 @@ import time
 from pathlib import Path
 
 import zenoh
-
 from simulated import Collector, Learner, start_arranger
+
 from zenzero import bus as topics
 from zenzero.bus import Bus, free_tcp_endpoint
 from zenzero.config import load_config

@@ -18,8 +18,16 @@ import numpy as np
 
 from zenzero.arranger_store import ArrangerStore, read_records, write_record
 from zenzero.config import Config
-from zenzero.messages import (Batch, EnvSpec, MessageError, Priorities, ReanalyzeJob, ReanalyzeResult, Segment,
-                              decode_message)
+from zenzero.messages import (
+    Batch,
+    EnvSpec,
+    MessageError,
+    Priorities,
+    ReanalyzeJob,
+    ReanalyzeResult,
+    Segment,
+    decode_message,
+)
 from zenzero.rate_limiter import build_limiter
 from zenzero.replay import Replay
 

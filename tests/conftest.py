@@ -13,8 +13,8 @@ import zenoh
 
 from zenzero import bus as topics
 from zenzero.bus import Bus, free_tcp_endpoint
-from zenzero.messages import Metrics, decode_message
 from zenzero.config import load_config
+from zenzero.messages import Metrics, decode_message
 
 ROOT = Path(__file__).resolve().parent.parent
 CARTPOLE = ROOT / "configs" / "cartpole_muzero.yaml"

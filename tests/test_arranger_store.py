@@ -4,13 +4,12 @@ import logging
 
 import numpy as np
 import pytest
+from conftest import CARTPOLE
 
 from zenzero.arranger import Arranger
 from zenzero.arranger_store import ArrangerStore, StoreError
 from zenzero.config import load_config
 from zenzero.messages import EnvSpec, Segment
-
-from conftest import CARTPOLE
 
 SPEC = EnvSpec((4,), 2)
 

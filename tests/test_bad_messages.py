@@ -6,13 +6,10 @@ import time
 
 import msgpack
 import numpy as np
-import zenoh
+from conftest import MetricsWatcher, quick_config_file, start_service, stop
 
 from zenzero import bus as topics
-from zenzero.bus import Bus
-from zenzero.messages import Batch, Control, Metrics, Segment, Weights, decode_message
-
-from conftest import MetricsWatcher, quick_config_file, start_service, stop
+from zenzero.messages import Batch, Control, Segment, Weights
 
 
 def _garbage(valid_kind: str) -> list[bytes]:

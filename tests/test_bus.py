@@ -3,7 +3,6 @@
 import time
 
 import numpy as np
-import zenoh
 
 from zenzero import bus as topics
 from zenzero.bus import Bus

@@ -2,10 +2,9 @@ import subprocess
 import sys
 
 import pytest
+from conftest import CARTPOLE
 
 from zenzero.config import ConfigError, load_config, temperature_at
-
-from conftest import CARTPOLE
 
 
 def test_shipped_cartpole_config_holds_the_paper_defaults():

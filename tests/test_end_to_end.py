@@ -10,9 +10,9 @@ import subprocess
 import sys
 import time
 
-from zenzero.bus import free_tcp_endpoint
-
 from conftest import CARTPOLE, QUICK, start_service, stop
+
+from zenzero.bus import free_tcp_endpoint
 
 
 def test_launch_short_run(tmp_path):

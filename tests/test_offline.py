@@ -7,11 +7,11 @@ import json
 import subprocess
 import sys
 
+from conftest import CARTPOLE, QUICK
+
 from zenzero.arranger_store import read_records
 from zenzero.bus import free_tcp_endpoint
 from zenzero.messages import Segment, decode_message
-
-from conftest import CARTPOLE, QUICK
 
 
 def _launch(tmp_path, name: str, extra: list[str]) -> tuple[int, str, dict]:

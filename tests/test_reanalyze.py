@@ -5,12 +5,11 @@ from __future__ import annotations
 import logging
 
 import numpy as np
+from conftest import CARTPOLE, MetricsWatcher, quick_config_file, start_service, stop
 
 from zenzero.arranger import Arranger
 from zenzero.config import load_config
 from zenzero.messages import EnvSpec, ReanalyzeResult, Segment
-
-from conftest import CARTPOLE, MetricsWatcher, quick_config_file, start_service, stop
 
 SPEC = EnvSpec((4,), 2)
 

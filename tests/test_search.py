@@ -8,8 +8,16 @@ import numpy as np
 import pytest
 
 from zenzero.games.tictactoe import TicTacToe
-from zenzero.search import (SearchParams, SearchTrees, alphazero_search, dirichlet_noise, muzero_search,
-                            sample_actions, stochastic_search, visit_policy)
+from zenzero.search import (
+    SearchParams,
+    SearchTrees,
+    alphazero_search,
+    dirichlet_noise,
+    muzero_search,
+    sample_actions,
+    stochastic_search,
+    visit_policy,
+)
 
 IMPLEMENTATIONS = ["core", "reference"]
 

@@ -2,14 +2,13 @@
 
 import numpy as np
 import pytest
+from conftest import CARTPOLE
 
 from zenzero.config import load_config
 from zenzero.messages import EnvSpec
 from zenzero.model import InferenceModel, MuZeroNet
 from zenzero.search import SearchParams
 from zenzero.selfplay import Decision, SearchAgent, SegmentBuilder
-
-from conftest import CARTPOLE
 
 
 def _step(builder, t, done=False, terminated=False, n=1):

@@ -8,8 +8,8 @@ import numpy as np
 import torch
 
 from zenzero.config import Config
-from zenzero.evaluation import evaluate
 from zenzero.envs import env_spec
+from zenzero.evaluation import evaluate
 from zenzero.model import InferenceModel, MuZeroNet
 from zenzero.search import SearchParams
 from zenzero.service import ServiceRuntime
