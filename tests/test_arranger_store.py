@@ -90,3 +90,15 @@ def test_snapshot_plus_log_restore_everything(tmp_path):
     assert restored.counts["duplicates"] == 1 and not restored.pending
     batch = restored.sample(8, "a")
     assert set(np.unique(batch.obs)) <= {0.0, 1.0, 2.0, 3.0, 4.0}
+
+
+def test_a_snapshot_of_another_config_is_refused(tmp_path):
+    arranger = _arranger(ArrangerStore(tmp_path))
+    arranger.restore(SPEC)
+    arranger.offer(_segment(0), _segment(0).to_bytes())
+    arranger.store_pending()
+    arranger.snapshot()
+    arranger.store.close()
+    other = _arranger(ArrangerStore(tmp_path), ["arranger.capacity=500"])
+    with pytest.raises(ValueError, match="does not fit this config"):
+        other.restore(SPEC)

@@ -31,8 +31,9 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
         arranger = Arranger(spec, config, store, log=runtime.log, rng=np.random.default_rng(config.run.seed + 20_000))
         try:
             restored = arranger.restore(spec)
-        except (StoreError, ValueError) as exc:
-            runtime.log.error("cannot restore the arranger: %s", exc)
+        except (StoreError, ValueError, KeyError) as exc:
+            runtime.log.error("cannot restore the arranger from %s: %s (move it away to start empty)",
+                              store.dir if store else "-", exc)
             return 2
         if store is not None:
             runtime.log.info("restored %d positions (%d segments re-read from the log) from %s",
