@@ -1,0 +1,81 @@
+"""Two hosts: the run launched on one, a collector started on another joins it over the network.
+
+The hosts are two network namespaces this test makes, joined by a veth pair with addresses inside them
+(10.77.<n>.1 and .2); nothing leaves them. Needs root and iproute2, as CI has.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from conftest import CARTPOLE, QUICK
+
+
+def _ip(*args: str) -> None:
+    subprocess.run(["ip", *args], check=True, capture_output=True, text=True)
+
+
+@pytest.fixture
+def two_hosts():
+    n = os.getpid() % 250
+    head, worker = f"zz-head-{os.getpid()}", f"zz-worker-{os.getpid()}"
+    head_ip, worker_ip = f"10.77.{n}.1", f"10.77.{n}.2"
+    _ip("netns", "add", head)
+    _ip("netns", "add", worker)
+    try:
+        _ip("link", "add", f"zzh{n}", "type", "veth", "peer", "name", f"zzw{n}")
+        _ip("link", "set", f"zzh{n}", "netns", head)
+        _ip("link", "set", f"zzw{n}", "netns", worker)
+        for ns, dev, addr in ((head, f"zzh{n}", head_ip), (worker, f"zzw{n}", worker_ip)):
+            _ip("-n", ns, "addr", "add", f"{addr}/24", "dev", dev)
+            _ip("-n", ns, "link", "set", dev, "up")
+            _ip("-n", ns, "link", "set", "lo", "up")
+        yield head, worker, head_ip
+    finally:
+        subprocess.run(["ip", "netns", "del", head], capture_output=True)
+        subprocess.run(["ip", "netns", "del", worker], capture_output=True)
+
+
+def test_a_collector_on_another_host_joins_the_run(two_hosts, tmp_path):
+    head, worker, head_ip = two_hosts
+    endpoint = f"tcp/{head_ip}:7447"
+    args = [f"--set={item}" for item in [*QUICK, f"bus.router={endpoint}", f"run.runs_dir={tmp_path / 'runs'}",
+                                           "run.collectors=0", "learner.max_steps=40", "run.max_wall_s=200",
+                                           "run.progress_interval_s=1"]]
+    launcher = subprocess.Popen(["ip", "netns", "exec", head, sys.executable, "-m", "zenzero.cli", "launch",
+                                 str(CARTPOLE), *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    remote = None
+    try:
+        lines = []
+        for line in launcher.stdout:
+            lines.append(line)
+            if line.startswith("["):
+                break
+        run_dir = next((tmp_path / "runs").glob("*"))
+        log = (tmp_path / "remote.log").open("w")
+        remote = subprocess.Popen(["ip", "netns", "exec", worker, sys.executable, "-m", "zenzero.cli", "collector",
+                                   "--config", str(run_dir / "config.yaml"), "--connect", endpoint, "--id", "remote"],
+                                  stdout=log, stderr=subprocess.STDOUT)
+        out, _ = launcher.communicate(timeout=240)
+        out = "".join(lines) + out
+    finally:
+        if launcher.poll() is None:
+            launcher.kill()
+        if remote is not None:
+            remote.terminate()
+            remote.wait(timeout=30)
+    assert launcher.returncode == 0, out
+    assert "stopping: learner finished" in out  # it could only train on the remote collector's segments
+    last = {}
+    for line in (run_dir / "metrics.jsonl").read_text().splitlines():
+        record = json.loads(line)
+        last[record["id"]] = {**last.get(record["id"], {}), **record}
+    assert last["remote"]["env_steps"] > 0 and last["remote"]["model_version"] > 0
+    stored = [v for k, v in last["arranger"].items() if k.startswith("stored_seq/remote#")]
+    assert stored and stored[0] >= 0
+    assert last["learner"]["learner_step"] >= 40
