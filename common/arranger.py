@@ -228,8 +228,9 @@ class Arranger:
         meta = {"sources": [[cid, inc, s.stored] for (cid, inc), s in self.sources.items()],
                 "counts": self.counts, "next_batch_id": self.next_batch_id,
                 "limiter": [self.limiter.inserts, self.limiter.samples] if self.limiter else None}
-        arrays = {k: v for k, v in self.replay.state().items() if isinstance(v, np.ndarray)}
-        meta["replay"] = {k: v for k, v in self.replay.state().items() if not isinstance(v, np.ndarray)}
+        state = self.replay.state()
+        arrays = {k: v for k, v in state.items() if isinstance(v, np.ndarray)}
+        meta["replay"] = {k: v for k, v in state.items() if not isinstance(v, np.ndarray)}
         # pending segments are not acknowledged: after a restart the collectors resend them
         self.store.snapshot(arrays, meta)
 

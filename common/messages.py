@@ -49,6 +49,13 @@ def _check_int(name: str, value: Any, *, min_value: int = 0) -> None:
              f"{name}: expected an integer >= {min_value}, got {value!r}")
 
 
+def _obs_shape(spec: "EnvSpec | None", obs: Any, leading: int) -> tuple:
+    """The observation shape to check: the spec's, or any shape after `leading` dimensions without one."""
+    if spec is not None:
+        return spec.obs_shape
+    return (None,) * max(obs.ndim - leading, 0) if isinstance(obs, np.ndarray) else ()
+
+
 def _check_str(name: str, value: Any) -> None:
     _require(isinstance(value, str) and 0 < len(value) <= 256, f"{name}: expected a short string, got {value!r}")
 
@@ -117,7 +124,7 @@ class Segment(Message):
         _check_array("actions", self.actions, "int64", (None,))
         steps = self.actions.shape[0]
         _require(steps >= 1, "actions: a segment needs at least one step")
-        obs_shape = spec.obs_shape if spec else (None,) * (self.obs.ndim - 1 if isinstance(self.obs, np.ndarray) else 0)
+        obs_shape = _obs_shape(spec, self.obs, 1)
         num_actions = spec.num_actions if spec else None
         _check_array("obs", self.obs, "float32", (steps + 1, *obs_shape), finite=True)
         _check_array("rewards", self.rewards, "float32", (steps,), finite=True)
@@ -210,7 +217,7 @@ class Batch(Message):
         _check_int("batch_id", self.batch_id)
         _check_array("actions", self.actions, "int64", (None, None))
         b, k = self.actions.shape
-        obs_shape = spec.obs_shape if spec else tuple(self.obs.shape[1:]) if isinstance(self.obs, np.ndarray) else ()
+        obs_shape = _obs_shape(spec, self.obs, 1)
         num_actions = spec.num_actions if spec else None
         _check_array("obs", self.obs, "float32", (b, *obs_shape), finite=True)
         for name in ("target_rewards", "reward_weights"):
@@ -343,8 +350,7 @@ class ReanalyzeJob(Message):
     def validate(self, spec: EnvSpec | None = None) -> None:
         super().validate(spec)
         _check_int("job_id", self.job_id)
-        obs_shape = spec.obs_shape if spec else (None,) * (self.obs.ndim - 1 if isinstance(self.obs, np.ndarray) else 0)
-        _check_array("obs", self.obs, "float32", (None, *obs_shape), finite=True)
+        _check_array("obs", self.obs, "float32", (None, *_obs_shape(spec, self.obs, 1)), finite=True)
 
 
 @dataclass(frozen=True)

@@ -53,6 +53,23 @@ def quick_config_file(tmp_path: Path, run: str, endpoint: str, extra: list[str] 
     return path
 
 
+def launch_command(endpoint: str, runs_dir: Path, *extra: str) -> list[str]:
+    """Returns the `zenzero launch` command of a quick CartPole run on `endpoint`, writing under runs_dir."""
+    items = [*QUICK, f"bus.router={endpoint}", f"run.runs_dir={runs_dir}", *extra]
+    return [sys.executable, "-m", "zenzero.cli", "launch", str(CARTPOLE), *[f"--set={item}" for item in items]]
+
+
+def last_metrics(run_dir: Path) -> dict[str, dict]:
+    """Returns each sender's latest values, merged over its messages, from a run's metrics.jsonl."""
+    import json
+
+    last: dict[str, dict] = {}
+    for line in (run_dir / "metrics.jsonl").read_text().splitlines():
+        record = json.loads(line)
+        last[record["id"]] = {**last.get(record["id"], {}), **record}
+    return last
+
+
 def start_service(service: str, config_path: Path, ident: str, log_dir: Path, *args: str) -> subprocess.Popen:
     """Starts `zenzero <service>` as its own process, logging to log_dir/<ident>.log."""
     log = (log_dir / f"{ident}.log").open("w")

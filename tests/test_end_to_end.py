@@ -7,10 +7,9 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 
-from conftest import CARTPOLE, QUICK, start_service, stop
+from conftest import last_metrics, launch_command, start_service, stop
 
 from zenzero.bus import free_tcp_endpoint
 
@@ -18,10 +17,8 @@ from zenzero.bus import free_tcp_endpoint
 def test_launch_short_run(tmp_path):
     endpoint = free_tcp_endpoint()
     run = "e2e"
-    config_args = [f"--set={item}" for item in [*QUICK, f"bus.router={endpoint}", f"run.name={run}",
-                                                  f"run.runs_dir={tmp_path / 'runs'}", "learner.max_steps=200",
-                                                  "run.max_wall_s=240", "run.progress_interval_s=2"]]
-    launcher = subprocess.Popen([sys.executable, "-m", "zenzero.cli", "launch", str(CARTPOLE), *config_args],
+    launcher = subprocess.Popen(launch_command(endpoint, tmp_path / "runs", f"run.name={run}", "learner.max_steps=200",
+                                               "run.max_wall_s=240", "run.progress_interval_s=2"),
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     joined = None
     try:
@@ -46,9 +43,7 @@ def test_launch_short_run(tmp_path):
 
     run_dir = next(tmp_path.glob("runs/*"))
     records = [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
-    last = {}
-    for r in records:
-        last[r["id"]] = r
+    last = last_metrics(run_dir)
     assert last["arranger"]["inserted_positions"] > 0
     assert last["arranger"]["batches_served"] >= 200
     assert last["learner"]["learner_step"] >= 200
@@ -65,9 +60,7 @@ def test_launch_short_run(tmp_path):
 
 def _launch(tmp_path, extra: list[str]) -> tuple[subprocess.Popen, str]:
     endpoint = free_tcp_endpoint()
-    args = [f"--set={item}" for item in [*QUICK, f"bus.router={endpoint}", f"run.runs_dir={tmp_path / 'runs'}",
-                                           "run.progress_interval_s=1", *extra]]
-    process = subprocess.Popen([sys.executable, "-m", "zenzero.cli", "launch", str(CARTPOLE), *args],
+    process = subprocess.Popen(launch_command(endpoint, tmp_path / "runs", "run.progress_interval_s=1", *extra),
                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     return process, endpoint
 

@@ -6,13 +6,12 @@ The hosts are two network namespaces this test makes, joined by a veth pair with
 
 from __future__ import annotations
 
-import json
 import os
 import subprocess
 import sys
 
 import pytest
-from conftest import CARTPOLE, QUICK
+from conftest import last_metrics, launch_command
 
 
 def _ip(*args: str) -> None:
@@ -43,11 +42,10 @@ def two_hosts():
 def test_a_collector_on_another_host_joins_the_run(two_hosts, tmp_path):
     head, worker, head_ip = two_hosts
     endpoint = f"tcp/{head_ip}:7447"
-    args = [f"--set={item}" for item in [*QUICK, f"bus.router={endpoint}", f"run.runs_dir={tmp_path / 'runs'}",
-                                           "run.collectors=0", "learner.max_steps=40", "run.max_wall_s=200",
-                                           "run.progress_interval_s=1"]]
-    launcher = subprocess.Popen(["ip", "netns", "exec", head, sys.executable, "-m", "zenzero.cli", "launch",
-                                 str(CARTPOLE), *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    command = launch_command(endpoint, tmp_path / "runs", "run.collectors=0", "learner.max_steps=40",
+                             "run.max_wall_s=200", "run.progress_interval_s=1")
+    launcher = subprocess.Popen(["ip", "netns", "exec", head, *command], stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
     remote = None
     try:
         lines = []
@@ -70,10 +68,7 @@ def test_a_collector_on_another_host_joins_the_run(two_hosts, tmp_path):
             remote.wait(timeout=30)
     assert launcher.returncode == 0, out
     assert "stopping: learner finished" in out  # it could only train on the remote collector's segments
-    last = {}
-    for line in (run_dir / "metrics.jsonl").read_text().splitlines():
-        record = json.loads(line)
-        last[record["id"]] = {**last.get(record["id"], {}), **record}
+    last = last_metrics(run_dir)
     assert last["remote"]["env_steps"] > 0 and last["remote"]["model_version"] > 0
     stored = [v for k, v in last["arranger"].items() if k.startswith("stored_seq/remote#")]
     assert stored and stored[0] >= 0

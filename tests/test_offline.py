@@ -3,11 +3,9 @@ with reanalyze on."""
 
 from __future__ import annotations
 
-import json
 import subprocess
-import sys
 
-from conftest import CARTPOLE, QUICK
+from conftest import last_metrics, launch_command
 
 from zenzero.arranger_store import read_records
 from zenzero.bus import free_tcp_endpoint
@@ -16,16 +14,9 @@ from zenzero.messages import Segment, decode_message
 
 def _launch(tmp_path, name: str, extra: list[str]) -> tuple[int, str, dict]:
     runs = tmp_path / name
-    args = [f"--set={item}" for item in [*QUICK, f"bus.router={free_tcp_endpoint()}", f"run.runs_dir={runs}",
-                                           "learner.max_steps=60", "run.max_wall_s=180", *extra]]
-    result = subprocess.run([sys.executable, "-m", "zenzero.cli", "launch", str(CARTPOLE), *args],
-                            capture_output=True, text=True, timeout=300)
-    run_dir = next(runs.glob("*"))
-    last = {}
-    for line in (run_dir / "metrics.jsonl").read_text().splitlines():
-        record = json.loads(line)
-        last[record["id"]] = {**last.get(record["id"], {}), **record}
-    return result.returncode, result.stdout + result.stderr, last
+    result = subprocess.run(launch_command(free_tcp_endpoint(), runs, "learner.max_steps=60", "run.max_wall_s=180",
+                                           *extra), capture_output=True, text=True, timeout=300)
+    return result.returncode, result.stdout + result.stderr, last_metrics(next(runs.glob("*")))
 
 
 def test_a_run_without_collectors_trains_from_a_dataset(tmp_path):

@@ -91,18 +91,16 @@ def sampled_search(root_latent: np.ndarray, root_policy: np.ndarray, root_values
     k = root_logits.shape[1]
     trees = SearchTrees(batch, k, params, implementation=implementation)
     trees.reset(_f32(root_logits), _f32(root_values), root_legal, to_play)
-    latents = np.empty((batch, params.num_simulations + 1, root_latent.shape[1]), dtype=root_latent.dtype)
-    latents[:, 0] = root_latent
-    actions = np.empty((batch, params.num_simulations + 1, *root_actions.shape[1:]), dtype=root_actions.dtype)
-    actions[:, 0] = root_actions
-    rows = np.arange(batch)
-    for _ in range(params.num_simulations):
+    latents = _node_table(root_latent, params.num_simulations)
+    actions = _node_table(root_actions, params.num_simulations)  # the K sampled actions of every node
+    # as in muzero_search, simulation s adds node s + 1 to every tree (each node has a legal slot)
+    for s in range(params.num_simulations):
         trees.traverse()
-        parents, slots = trees.leaf_parent, np.maximum(trees.leaf_slot, 0)
-        next_latent, reward, policy, value = recurrent_fn(latents[rows, parents], actions[rows, parents, slots])
-        latents[rows, trees.new_node] = next_latent
+        parents, slots = trees.leaf_parent_row, trees.leaf_slot
+        next_latent, reward, policy, value = recurrent_fn(latents[parents], actions[parents, slots])
+        latents[(s + 1) * batch:(s + 2) * batch] = next_latent
         node_actions, logits, legal = sampler.sample(policy, rng)
-        actions[rows, trees.new_node] = node_actions
+        actions[(s + 1) * batch:(s + 2) * batch] = node_actions
         trees.expand(_f32(logits), _f32(value), _f32(reward), legal=legal)
     return _result(trees), root_actions
 
@@ -121,8 +119,7 @@ def stochastic_search(root_latent: np.ndarray, root_logits: np.ndarray, root_val
     root = mix_noise(root_logits, legal, noise, params.dirichlet_weight)
     trees.reset(np.pad(root, ((0, 0), (0, pad)), constant_values=-np.inf), _f32(root_values),
                 np.pad(legal, ((0, 0), (0, pad))), to_play)
-    latents = np.empty((batch, params.num_simulations + 1, root_latent.shape[1]), dtype=root_latent.dtype)
-    latents[:, 0] = root_latent
+    latents = _node_table(root_latent, params.num_simulations)
     action_legal = np.zeros(width, bool)
     action_legal[:num_actions] = True
     chance_legal = np.zeros(width, bool)
@@ -139,7 +136,7 @@ def stochastic_search(root_latent: np.ndarray, root_logits: np.ndarray, root_val
         for rows, is_chance_parent in ((np.flatnonzero(decision_parent), False), (np.flatnonzero(chance_parent), True)):
             if rows.size == 0:
                 continue
-            parent_latent = latents[rows, trees.leaf_parent[rows]]
+            parent_latent = latents[trees.leaf_parent_row[rows]]
             if is_chance_parent:
                 latent, reward, out_logits, value = dynamics_fn(parent_latent, slots[rows])
                 logits[rows, :num_actions] = out_logits
@@ -150,7 +147,7 @@ def stochastic_search(root_latent: np.ndarray, root_logits: np.ndarray, root_val
                 logits[rows, :num_chances] = out_logits
                 legal_out[rows] = chance_legal
             values[rows] = value
-            latents[rows, trees.new_node[rows]] = latent
+            latents[trees.new_node_row[rows]] = latent
         trees.expand(logits, values, rewards, legal=legal_out)
     result = _result(trees)
     return SearchResult(visit_counts=result.visit_counts[:, :num_actions], root_values=result.root_values,

@@ -219,44 +219,37 @@ class Batch {
     return select_puct(t, node);
   }
 
-  int select_puct(const Tree& t, int32_t node) const {
-    double pb_c = pb_c_[t.visits[node]];
-    double unvisited = t.minmax.normalize(t.value(node));
+  // The first legal slot of a node with the highest score(slot, child, child visits).
+  template <typename Score>
+  static int argmax_legal(const Tree& t, int32_t node, Score score) {
     size_t first = size_t(t.first_slot[node]);
     int best = -1;
     double best_score = -kInf;
     for (int a = 0; a < t.num_slots[node]; ++a) {
       if (!t.legal[first + a]) continue;
       int32_t c = t.child[first + a];
-      int visits = c == kUnexpanded ? 0 : t.visits[c];
-      double score = pb_c / (double(visits) + 1.0) * t.prior[first + a];
-      if (visits > 0)
-        score += t.minmax.normalize(t.q(node, c, params_.discount));
-      else
-        score += unvisited;
-      if (score > best_score) {
+      double s = score(a, c, c == kUnexpanded ? 0 : t.visits[c]);
+      if (s > best_score) {
         best = a;
-        best_score = score;
+        best_score = s;
       }
     }
     return best;
   }
 
+  int select_puct(const Tree& t, int32_t node) const {
+    double pb_c = pb_c_[t.visits[node]];
+    double unvisited = t.minmax.normalize(t.value(node));
+    const double* prior = t.prior.data() + t.first_slot[node];
+    return argmax_legal(t, node, [&](int a, int32_t c, int visits) {
+      double score = pb_c / (double(visits) + 1.0) * prior[a];
+      return visits > 0 ? score + t.minmax.normalize(t.q(node, c, params_.discount)) : score + unvisited;
+    });
+  }
+
   int select_chance(const Tree& t, int32_t node) const {
-    size_t first = size_t(t.first_slot[node]);
-    int best = -1;
-    double best_score = -kInf;
-    for (int a = 0; a < t.num_slots[node]; ++a) {
-      if (!t.legal[first + a]) continue;
-      int32_t c = t.child[first + a];
-      int visits = c == kUnexpanded ? 0 : t.visits[c];
-      double score = t.prior[first + a] / (double(visits) + 1.0);
-      if (score > best_score) {
-        best = a;
-        best_score = score;
-      }
-    }
-    return best;
+    const double* prior = t.prior.data() + t.first_slot[node];
+    return argmax_legal(t, node, [&](int a, int32_t, int visits) { return prior[a] / (double(visits) + 1.0); });
   }
 
   // sigma(completed Q) of every slot of a decision node (0 for illegal slots).
@@ -344,19 +337,7 @@ class Batch {
       int32_t c = t.child[first + a];
       total += c == kUnexpanded ? 0.0 : double(t.visits[c]);
     }
-    int best = -1;
-    double best_score = -kInf;
-    for (int a = 0; a < w; ++a) {
-      if (!t.legal[first + a]) continue;
-      int32_t c = t.child[first + a];
-      double visits = c == kUnexpanded ? 0.0 : double(t.visits[c]);
-      double score = probs[a] - visits / (1.0 + total);
-      if (score > best_score) {
-        best = a;
-        best_score = score;
-      }
-    }
-    return best;
+    return argmax_legal(t, node, [&](int a, int32_t, int visits) { return probs[a] - double(visits) / (1.0 + total); });
   }
 
   Params params_;
