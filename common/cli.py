@@ -29,11 +29,39 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument("--id", default=None, help="this process's id in the run (default: service-host-pid)")
         p.add_argument("--run-dir", default=None, help="where the learner and arranger keep their checkpoints")
         common(p)
+    monitor = sub.add_parser("monitor", help="watch a run's topics, members and metrics live")
+    monitor.add_argument("--connect", action="append", default=None, metavar="ENDPOINT",
+                         help="router endpoint of the run (default: tcp/127.0.0.1:7447)")
+    monitor.add_argument("--run", default=None, help="run name (default: the only run seen on the bus)")
+    monitor.add_argument("--once", action="store_true", help="print one snapshot and exit")
+    monitor.add_argument("--json", action="store_true", help="with --once: print the snapshot as JSON")
+    monitor.add_argument("--window", type=float, default=3.0, help="seconds over which rates are measured")
+
+    plot = sub.add_parser("plot", help="write PNG learning and loss curves of run directories")
+    plot.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
+    plot.add_argument("--out", default=None, help="output PNG (default: learning_curves.png in the first RUN_DIR)")
+
+    evaluate = sub.add_parser("eval", help="play evaluation episodes with a checkpoint and print statistics")
+    evaluate.add_argument("checkpoint", help="weights_final.pt or learner/checkpoint.pt of a run directory")
+    evaluate.add_argument("--episodes", type=int, default=20)
+    evaluate.add_argument("--config", default=None, help="config of the run (default: config.yaml beside the run)")
+    evaluate.add_argument("--record", default=None, metavar="FILE.gif", help="save the first episode as a GIF")
+    evaluate.add_argument("--seed", type=int, default=0)
+    common(evaluate)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    if args.command == "monitor":
+        from zenzero.monitor import main as monitor_main
+        return monitor_main(args)
+    if args.command == "plot":
+        from zenzero.plotting import main as plot_main
+        return plot_main(args)
+    if args.command == "eval":
+        from zenzero.evaluation import main as eval_main
+        return eval_main(args)
     config_path = args.config
     try:
         config: Config = load_config(config_path, args.overrides)
