@@ -301,16 +301,18 @@ class LimiterState(Message):
 
 @dataclass(frozen=True)
 class Metrics(Message):
-    """Scalars of one service: name -> number."""
+    """Scalars of one service: name -> number, and the host it runs on."""
 
     KIND: ClassVar[str] = "metrics"
 
     service: str
+    host: str
     values: dict
 
     def validate(self, spec: EnvSpec | None = None) -> None:
         super().validate(spec)
         _check_str("service", self.service)
+        _check_str("host", self.host)
         _require(isinstance(self.values, dict), "values: expected a mapping")
         for name, value in self.values.items():
             _check_str("values key", name)

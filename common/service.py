@@ -18,6 +18,7 @@ from zenzero.bus import Bus, endpoint_is_open
 from zenzero.config import Config
 from zenzero.messages import Control, EnvSpec, Message, MessageError, Metrics, decode_message
 
+HOST = socket.gethostname()[:256] or "unknown"
 M = TypeVar("M", bound=Message)
 
 
@@ -29,7 +30,7 @@ def setup_logging(name: str) -> logging.Logger:
 
 
 def default_id(service: str) -> str:
-    return f"{service}-{socket.gethostname()}-{os.getpid()}"
+    return f"{service}-{HOST}-{os.getpid()}"
 
 
 class DropCounter:
@@ -113,7 +114,7 @@ class ServiceRuntime:
     def publish_metrics(self, values: dict) -> None:
         """Publishes the service's scalars (best effort), with its drop counts and uptime."""
         values = {**values, **self.drops.metrics(), "uptime_s": time.monotonic() - self.started}
-        self.metrics_publisher.put(Metrics(sender=self.ident, service=self.service, values=values).to_bytes())
+        self.metrics_publisher.put(Metrics(sender=self.ident, service=self.service, host=HOST, values=values).to_bytes())
 
     def wait_for_member(self, service: str, what: str) -> bool:
         """Waits until a member of `service` is alive; returns False if stopped first."""
