@@ -24,6 +24,7 @@ from zenzero import bus as topics
 from zenzero.bus import Bus, endpoint_is_open
 from zenzero.config import Config
 from zenzero.messages import Control, MessageError, Metrics, decode_message
+from zenzero.run_log import RunLog
 
 STOP_GRACE_S = 15.0
 
@@ -120,7 +121,7 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     children: list[Child] = []
-    metrics_file = (run_dir / "metrics.jsonl").open("a")
+    run_log = RunLog(run_dir)
     progress = Progress(started=time.monotonic())
     code, reason = 0, ""
     try:
@@ -141,8 +142,7 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
                 except MessageError:
                     continue
                 progress.update(m)
-                metrics_file.write(json.dumps({"time": time.time(), "service": m.service, "id": m.sender,
-                                               **m.values}) + "\n")
+                run_log.write(m.service, m.sender, m.values)
 
         last_line = time.monotonic()
         while True:
@@ -181,7 +181,7 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
         print(progress.line(), flush=True)
     finally:
         _stop_all(children, grace=0.0)
-        metrics_file.close()
+        run_log.close()
         bus.close()
         for s, handler in previous.items():
             signal.signal(s, handler)

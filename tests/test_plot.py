@@ -1,0 +1,109 @@
+"""`zenzero plot`: learning curves of run directories, grouped by config, mean and +-1 std band."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import subprocess
+import sys
+
+import numpy as np
+import yaml
+from conftest import CARTPOLE
+from matplotlib.collections import PolyCollection
+from PIL import Image
+
+from zenzero.config import load_config
+from zenzero.plotting import GRID_POINTS, learning_curves_figure
+
+
+def write_run(run_dir, seed: int, overrides=(), ticks: int = 30) -> tuple[np.ndarray, np.ndarray]:
+    """Writes a run directory as the launcher would (config.yaml, metrics.jsonl) from a generated
+    sequence; returns the (total env steps, eval return) of its evaluations, the truth to plot."""
+    run_dir.mkdir(parents=True)
+    config = load_config(CARTPOLE, [*overrides, f"run.seed={seed}", f"run.name=plot-{seed}"])
+    (run_dir / "config.yaml").write_text(yaml.safe_dump(dataclasses.asdict(config), sort_keys=False))
+    rng = np.random.default_rng(seed)
+    env_steps = {"collector-0": 0, "collector-1": 0}
+    truth, records, t = [], [], 1_800_000_000.0
+    for tick in range(ticks):
+        for ident, rate in (("collector-0", 100 + 10 * seed), ("collector-1", 150)):
+            env_steps[ident] += rate
+            records.append({"time": t, "service": "collector", "id": ident, "env_steps": env_steps[ident],
+                            "episodes": tick, "host": "h"})
+            t += 0.5
+        records.append({"time": t, "service": "learner", "id": "learner", "learner_step": 10 * tick,
+                        "loss": 5.0 / (1 + tick) + rng.uniform(0, 0.5), "policy_loss": 0.5, "value_loss": 1.0})
+        if tick % 3 == 1:
+            total = sum(env_steps.values())
+            value = min(200.0, 10 + total / 40 + rng.uniform(-20, 20))
+            truth.append((total, value))
+            records.append({"time": t, "service": "evaluator", "id": "evaluator", "eval_return_mean": value,
+                            "eval_return_std": 3.0, "model_version": tick, "learner_step": 10 * tick})
+        t += 1.0
+    (run_dir / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    steps, returns = np.array(truth).T
+    return steps, returns
+
+
+def plot_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "zenzero.cli", "plot", *args], capture_output=True, text=True,
+                          timeout=60)
+
+
+def bands(ax) -> list[np.ndarray]:
+    """Returns the vertices [V, 2] of each fill_between band of an axes."""
+    return [c.get_paths()[0].vertices for c in ax.collections if isinstance(c, PolyCollection)]
+
+
+def test_plot_two_runs_of_one_config(tmp_path):
+    a, b = tmp_path / "run-a", tmp_path / "run-b"
+    truth = [write_run(a, seed=1), write_run(b, seed=2)]
+    done = plot_cli(str(a), str(b))
+    assert done.returncode == 0, done.stderr
+    png = a / "learning_curves.png"
+    assert done.stdout.strip() == str(png)
+    with Image.open(png) as image:
+        assert image.format == "PNG" and image.size[0] >= 800 and image.size[1] >= 300
+
+    fig = learning_curves_figure([a, b])
+    eval_ax, loss_ax = fig.axes[:2]
+    curves = [line for line in eval_ax.get_lines() if len(line.get_xdata()) > 1]
+    assert len(curves) >= 3  # one thin line per run, one mean
+    # each run's thin line sits at the env steps summed over its collectors
+    for steps, returns in truth:
+        assert any(np.array_equal(line.get_xdata(), steps) and np.allclose(line.get_ydata(), returns)
+                   for line in curves)
+    [band] = bands(eval_ax)
+    lo = max(s[0] for s, _ in truth)
+    hi = min(s[-1] for s, _ in truth)
+    grid = np.linspace(lo, hi, GRID_POINTS)
+    runs = np.stack([np.interp(grid, s, r) for s, r in truth])
+    # with two runs, mean +- std (ddof 0) is exactly the higher and the lower run
+    assert np.isclose(band[:, 0].min(), lo) and np.isclose(band[:, 0].max(), hi)
+    assert np.isclose(band[:, 1].max(), runs.max()) and np.isclose(band[:, 1].min(), runs.min())
+    assert runs.max() - runs.min() > 5  # the band has a width to show
+    assert len(bands(loss_ax)) == 1 and len(loss_ax.get_lines()) >= 3
+
+
+def test_plot_groups_runs_by_config(tmp_path):
+    dirs = [tmp_path / "r1", tmp_path / "r2", tmp_path / "r3"]
+    write_run(dirs[0], seed=1)
+    write_run(dirs[1], seed=2)
+    write_run(dirs[2], seed=3, overrides=["algorithm.num_simulations=16"])
+    out = tmp_path / "curves.png"
+    done = plot_cli(*map(str, dirs), "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    assert out.exists()
+    eval_ax = learning_curves_figure(dirs).axes[0]
+    assert len(bands(eval_ax)) == 2
+    labels = [text.get_text() for text in eval_ax.get_legend().get_texts()]
+    assert labels == ["algorithm.num_simulations=50 (2 runs)", "algorithm.num_simulations=16 (1 run)"]
+
+
+def test_plot_rejects_a_folder_without_metrics(tmp_path):
+    empty = tmp_path / "not-a-run"
+    empty.mkdir()
+    done = plot_cli(str(empty))
+    assert done.returncode == 2
+    assert str(empty / "metrics.jsonl") in done.stderr and "Traceback" not in done.stderr
