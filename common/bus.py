@@ -26,6 +26,10 @@ METRICS = "metrics"
 CONTROL = "control"
 ALIVE = "alive"
 
+# every service's metrics count the queries it sent per topic under this prefix (see Bus.get), so that a
+# monitor, which cannot see request-reply traffic, can show its rate
+QUERIES_SENT = "queries_sent/"
+
 
 def zenoh_config(mode: str, *, connect: list[str] = (), listen: list[str] = (),
                  multicast_scouting: bool = False) -> zenoh.Config:
@@ -66,6 +70,7 @@ class Bus:
     def __init__(self, run: str, session: zenoh.Session):
         self.run = run
         self.session = session
+        self.queries_sent: dict[str, int] = {}  # topic -> queries sent by this session
 
     @classmethod
     def open(cls, run: str, mode: str, *, connect: list[str] = (), listen: list[str] = (),
@@ -96,6 +101,8 @@ class Bus:
 
     def get(self, *parts: str, payload: bytes | None = None, timeout: float = 10.0):
         """Sends a query; returns the reply handler (iterate it, or call recv/try_recv)."""
+        topic = "/".join(parts)
+        self.queries_sent[topic] = self.queries_sent.get(topic, 0) + 1
         return self.session.get(self.key(*parts), zenoh.handlers.FifoChannel(16), payload=payload,
                                 timeout=timeout, congestion_control=zenoh.CongestionControl.BLOCK)
 

@@ -112,8 +112,9 @@ class ServiceRuntime:
             return None
 
     def publish_metrics(self, values: dict) -> None:
-        """Publishes the service's scalars (best effort), with its drop counts and uptime."""
-        values = {**values, **self.drops.metrics(), "uptime_s": time.monotonic() - self.started}
+        """Publishes the service's scalars (best effort), with its drop counts, queries sent and uptime."""
+        queries = {topics.QUERIES_SENT + topic: n for topic, n in self.bus.queries_sent.items()}
+        values = {**values, **self.drops.metrics(), **queries, "uptime_s": time.monotonic() - self.started}
         self.metrics_publisher.put(Metrics(sender=self.ident, service=self.service, host=HOST, values=values).to_bytes())
 
     def wait_for_member(self, service: str, what: str) -> bool:
