@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import torch
 import zenoh
-from simulated import Collector, Learner, segment, start_arranger
+from simulated import Collector, Learner, obs_dtype, segment, start_arranger
 
 from zenzero import bus as topics
 from zenzero.bus import Bus, free_tcp_endpoint
@@ -37,7 +37,7 @@ def learner_rate(obs_shape: tuple, seconds: float) -> float:
     """Learner steps per second of the shipped config's model on batches of this observation shape."""
     torch.set_num_threads(1)
     config = load_config(CONFIG)
-    spec = EnvSpec(obs_shape, 2)
+    spec = EnvSpec(obs_shape, 2, obs_dtype(obs_shape))
     replay = Replay(spec, capacity=5000, discount=0.997, unroll_steps=5, td_steps=5, rng=np.random.default_rng(0))
     for seq in range(8):
         replay.insert(segment("c", 0, seq, 50, obs_shape, 2))

@@ -16,12 +16,20 @@ from zenzero.bus import Bus
 from zenzero.messages import Batch, BatchRequest, LimiterState, Priorities, Segment, SegmentAck, decode_message
 
 
+def obs_dtype(obs_shape: tuple) -> str:
+    """Image-shaped observations are uint8 frames, as Atari's are; vectors float32."""
+    return "uint8" if len(obs_shape) == 3 else "float32"
+
+
 def segment(collector: str, incarnation: int, seq: int, steps: int, obs_shape: tuple, num_actions: int) -> Segment:
     rng = np.random.default_rng(seq)
+    shape = (steps + 1, *obs_shape)
+    obs = (rng.integers(0, 256, shape, dtype=np.uint8) if obs_dtype(obs_shape) == "uint8"
+           else rng.standard_normal(shape, dtype=np.float32))
     return Segment(sender=collector, collector_id=collector, incarnation=incarnation, seq=seq, model_version=0,
-                   obs=rng.standard_normal((steps + 1, *obs_shape), dtype=np.float32),
+                   obs=obs,
                    actions=rng.integers(0, num_actions, steps), rewards=np.ones(steps, np.float32),
-                   root_values=np.zeros(steps, np.float32),
+                   root_values=np.zeros(steps + 1, np.float32),
                    policies=np.full((steps, num_actions), 1.0 / num_actions, np.float32),
                    legal_masks=np.ones((steps, num_actions), bool), to_play=np.zeros(steps + 1, np.int8),
                    num_positions=steps, terminated=False)

@@ -35,6 +35,17 @@ MAX_EARLY_SEGMENTS = 256  # per collector incarnation, waiting for an earlier se
 JOB_MAX_AGE_S = 30.0
 
 
+@dataclass(frozen=True)
+class _Job:
+    """A sampled batch whose first n positions are being reanalyzed."""
+
+    batch: Batch
+    policy_mask: np.ndarray   # [n, K+1] bool: unroll steps inside the episode (their obs are the job's obs)
+    partial: np.ndarray       # [n, K+1]: the value targets' reward parts (Replay.value_parts)
+    discount: np.ndarray      # [n, K+1]: the bootstrap discounts; != 0 where the job's value_obs bootstrap
+    created: float
+
+
 @dataclass
 class _Source:
     accepted: int = -1   # highest seq accepted in order (pending or stored)
@@ -59,7 +70,7 @@ class Arranger:
         self.counts = {"duplicates": 0, "early_dropped": 0, "batches_served": 0, "priorities_applied": 0,
                        "priorities_ignored": 0, "samples": 0, "reanalyzed_batches": 0, "reanalyze_jobs_expired": 0}
         self.reanalyze_ratio = acfg.reanalyze_ratio
-        self.jobs: dict[int, tuple[Batch, np.ndarray, float]] = {}  # job id -> (batch, mask [n, K+1], created)
+        self.jobs: dict[int, _Job] = {}
         self.ready: deque[Batch] = deque()  # reanalyzed batches, in the order they completed
         self.next_job_id = 0
         self.next_batch_id = 0
@@ -156,35 +167,43 @@ class Arranger:
         return self.sample(n, sender)
 
     def make_job(self, sender: str, now: float) -> ReanalyzeJob | None:
-        """Samples a batch and returns the observations whose policies a worker should recompute, or None
-        when reanalyze is off, enough work is under way, or sampling is closed."""
-        for job_id in [j for j, (_, _, created) in self.jobs.items() if now - created > JOB_MAX_AGE_S]:
+        """Samples a batch and returns the observations of its first reanalyze_ratio positions whose policies
+        and bootstrap values a worker should recompute, or None when reanalyze is off, enough work is under
+        way, or sampling is closed."""
+        for job_id in [j for j, job in self.jobs.items() if now - job.created > JOB_MAX_AGE_S]:
             del self.jobs[job_id]  # its worker died: the batch is lost to reanalyze, not to the learner
             self.counts["reanalyze_jobs_expired"] += 1
         n = int(round(self.reanalyze_ratio * self.batch_size))
         if n == 0 or len(self.jobs) + len(self.ready) >= self.config.reanalyze_ahead or not self.can_sample(self.batch_size):
             return None
         batch = self.sample(self.batch_size, sender)
+        start = batch.positions[:n] % self.replay.rows
         mask = batch.policy_weights[:n] > 0                                     # [n, K+1]
-        rows = (batch.positions[:n] % self.replay.rows)[:, None] + np.arange(mask.shape[1])
-        obs = self.replay.obs[rows[mask]]
+        rows = start[:, None] + np.arange(mask.shape[1])
+        partial, discount, boot = self.replay.value_parts(start)
         job_id = self.next_job_id
         self.next_job_id += 1
-        self.jobs[job_id] = (batch, mask, now)
-        return ReanalyzeJob(sender=sender, job_id=job_id, obs=obs)
+        self.jobs[job_id] = _Job(batch, mask, partial, discount, now)
+        return ReanalyzeJob(sender=sender, job_id=job_id, obs=self.replay.obs[rows[mask]],
+                            value_obs=self.replay.obs[boot[discount != 0]])
 
     def complete_job(self, result: ReanalyzeResult) -> bool:
-        """Puts the fresh policies into their batch; returns False for an unknown or mismatched job."""
+        """Puts the fresh policies and value targets into their batch; returns False for an unknown or
+        mismatched job."""
         job = self.jobs.pop(result.job_id, None)
         if job is None:
             return False
-        batch, mask, _ = job
-        if result.policies.shape[0] != int(mask.sum()):
+        bootstraps = job.discount != 0
+        if result.policies.shape[0] != int(job.policy_mask.sum()) or result.values.shape[0] != int(bootstraps.sum()):
             return False
-        policies = np.array(batch.target_policies)
-        head = policies[: mask.shape[0]]
-        head[mask] = result.policies
-        self.ready.append(replace(batch, target_policies=policies))
+        n = job.policy_mask.shape[0]
+        policies = np.array(job.batch.target_policies)
+        policies[:n][job.policy_mask] = result.policies
+        fresh = np.zeros(job.discount.shape)
+        fresh[bootstraps] = result.values
+        values = np.array(job.batch.target_values)
+        values[:n] = job.partial + job.discount * fresh
+        self.ready.append(replace(job.batch, target_policies=policies, target_values=values.astype(np.float32)))
         return True
 
     def update_priorities(self, message: Priorities) -> None:

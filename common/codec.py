@@ -31,7 +31,8 @@ def _default(obj: Any):
         if dtype.str not in ALLOWED_DTYPES:
             raise TypeError(f"cannot encode an array of dtype {obj.dtype}")
         data = np.ascontiguousarray(obj, dtype=dtype)
-        return msgpack.ExtType(_ARRAY_EXT, msgpack.packb((dtype.str, list(obj.shape), data.tobytes())))
+        raw = memoryview(data.reshape(-1)).cast("B")  # packed without an extra copy
+        return msgpack.ExtType(_ARRAY_EXT, msgpack.packb((dtype.str, list(obj.shape), raw)))
     if isinstance(obj, np.generic):
         return obj.item()
     raise TypeError(f"cannot encode {type(obj).__name__}")

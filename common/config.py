@@ -132,7 +132,6 @@ class LearnerConfig:
     learning_rate: float = option(3e-3, "Adam learning rate", min=0.0, min_exclusive=True)
     weight_decay: float = option(1e-4, "Adam weight decay (L2)", min=0.0)
     grad_clip: float = option(10.0, "max gradient norm", min=0.0, min_exclusive=True)
-    target_update_interval: int = option(100, "learner steps between target network updates", min=1)
     publish_interval: int = option(50, "learner steps between weight publications", min=1)
     max_steps: int = option(0, "stop after this many learner steps (0: no limit)", min=0)
     checkpoint_interval: int = option(1000, "learner steps between checkpoints in the run directory", min=1)

@@ -38,19 +38,26 @@ def make_env(config: EnvConfig) -> gym.Env:
     return env
 
 
+def spec_of(env: gym.Env) -> EnvSpec:
+    """Returns the spec of a made environment: uint8 observations stay uint8 (images), others are float32."""
+    dtype = "uint8" if env.observation_space.dtype == np.uint8 else "float32"
+    return EnvSpec(obs_shape=tuple(int(d) for d in env.observation_space.shape),
+                   num_actions=int(env.action_space.n), obs_dtype=dtype)
+
+
 def env_spec(config: EnvConfig) -> EnvSpec:
-    """Returns the observation shape and number of actions of the configured environment."""
+    """Returns the observation shape, dtype and number of actions of the configured environment."""
     env = make_env(config)
     try:
-        return EnvSpec(obs_shape=tuple(int(d) for d in env.observation_space.shape),
-                       num_actions=int(env.action_space.n))
+        return spec_of(env)
     finally:
         env.close()
 
 
-def check_observation(obs, shape: tuple, env_id: str) -> np.ndarray:
-    """Returns the observation as float32; raises EnvError if its shape is wrong or it is not finite."""
-    array = np.asarray(obs, dtype=np.float32)
+def check_observation(obs, shape: tuple, env_id: str, dtype: str = "float32") -> np.ndarray:
+    """Returns the observation as an array of `dtype`; raises EnvError if its shape is wrong or it is not
+    finite."""
+    array = np.asarray(obs, dtype=dtype)
     if array.shape != tuple(shape):
         raise EnvError(f"env.id {env_id!r}: observation of shape {array.shape}, expected {tuple(shape)}")
     if not np.isfinite(array).all():
@@ -71,8 +78,8 @@ def check_reward(reward, env_id: str) -> float:
 
 @dataclass
 class StepResult:
-    obs: np.ndarray          # [N, *obs_shape] float32: next observations (after reset where an episode ended)
-    final_obs: np.ndarray    # [N, *obs_shape] float32: the observation each action led to
+    obs: np.ndarray          # [N, *obs_shape] of the spec's dtype: next observations (after reset where an episode ended)
+    final_obs: np.ndarray    # [N, *obs_shape]: the observation each action led to
     rewards: np.ndarray      # [N] float32
     terminated: np.ndarray   # [N] bool
     truncated: np.ndarray    # [N] bool
@@ -85,8 +92,7 @@ class EnvBatch:
     def __init__(self, config: EnvConfig, num_envs: int, seed: int):
         self.config = config
         self.envs = [make_env(config) for _ in range(num_envs)]
-        self.spec = EnvSpec(tuple(int(d) for d in self.envs[0].observation_space.shape),
-                            int(self.envs[0].action_space.n))
+        self.spec = spec_of(self.envs[0])
         self.episode_returns = np.zeros(num_envs)
         self.episode_lengths = np.zeros(num_envs, dtype=np.int64)
         self.obs = np.stack([self._check_obs(env.reset(seed=seed + i)[0]) for i, env in enumerate(self.envs)])
@@ -122,7 +128,7 @@ class EnvBatch:
         return StepResult(next_obs, final_obs, rewards, terminated, truncated, returns)
 
     def _check_obs(self, obs) -> np.ndarray:
-        return check_observation(obs, self.envs[0].observation_space.shape, self.config.id)
+        return check_observation(obs, self.spec.obs_shape, self.config.id, self.spec.obs_dtype)
 
     def close(self) -> None:
         for env in self.envs:

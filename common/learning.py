@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import copy
-
 import numpy as np
 import torch
 
@@ -27,33 +25,27 @@ def _cross_entropy(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
 
 
 class MuZeroTrainer:
-    """Owns the network, its target copy and the optimiser; `train_step` applies one batch."""
+    """Owns the network and the optimiser; `train_step` applies one batch.
+
+    Value targets come ready in the batch (bootstrapped from stored search values or a reanalyzer's fresh
+    ones), so the learner keeps no target network and a batch holds one observation per position.
+    """
 
     def __init__(self, spec: EnvSpec, algo: AlgorithmConfig, learner: LearnerConfig, seed: int = 0):
         torch.manual_seed(seed)
         self.algo = algo
         self.config = learner
         self.net = MuZeroNet(spec, algo)
-        self.target_net = copy.deepcopy(self.net).eval()
         self.optimizer = torch.optim.Adam(self.net.parameters(), lr=learner.learning_rate,
                                           weight_decay=learner.weight_decay)
         self.step = 0
-
-    @torch.no_grad()
-    def value_targets(self, batch: Batch) -> torch.Tensor:
-        """Returns n-step value targets [B, K+1], bootstrapped from the target network."""
-        b, k1 = batch.value_partial.shape
-        obs = _tensor(batch.bootstrap_obs).reshape(b * k1, *batch.bootstrap_obs.shape[2:])
-        _, value_logits = self.target_net.predict(self.target_net.represent(obs))
-        values = support_to_scalar(value_logits, self.algo.value_support_size).reshape(b, k1)
-        return _tensor(batch.value_partial) + _tensor(batch.bootstrap_discount) * values
 
     def train_step(self, batch: Batch) -> tuple[dict[str, float], np.ndarray]:
         """Applies one optimisation step; returns the step's losses and new priorities [B]
         (|predicted - target| value at the sampled positions)."""
         algo = self.algo
         self.net.train()
-        value_target = self.value_targets(batch)
+        value_target = _tensor(batch.target_values)
         actions = _tensor(batch.actions)
         target_policy = _tensor(batch.target_policies)
         policy_w = _tensor(batch.policy_weights)
@@ -86,8 +78,6 @@ class MuZeroTrainer:
         grad_norm = torch.nn.utils.clip_grad_norm_(self.net.parameters(), self.config.grad_clip)
         self.optimizer.step()
         self.step += 1
-        if self.step % self.config.target_update_interval == 0:
-            self.target_net.load_state_dict(self.net.state_dict())
         return {
             "loss": loss.item(),
             "priority_mean": float(priorities.mean()),
@@ -99,6 +89,5 @@ class MuZeroTrainer:
         }, priorities
 
     def state(self) -> dict:
-        """Returns what a checkpoint holds: weights, target weights, optimiser state and step."""
-        return {"net": self.net.state_dict(), "target_net": self.target_net.state_dict(),
-                "optimizer": self.optimizer.state_dict(), "step": self.step}
+        """Returns what a checkpoint holds: weights, optimiser state and step."""
+        return {"net": self.net.state_dict(), "optimizer": self.optimizer.state_dict(), "step": self.step}

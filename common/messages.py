@@ -14,7 +14,7 @@ import numpy as np
 
 from zenzero.codec import DecodeError, decode, encode
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 
 class MessageError(ValueError):
@@ -23,10 +23,21 @@ class MessageError(ValueError):
 
 @dataclass(frozen=True)
 class EnvSpec:
-    """What receivers need to validate the arrays of an environment's messages."""
+    """What receivers need to validate the arrays of an environment's messages.
+
+    obs_dtype  "float32", or "uint8" for image observations (4x smaller in replay and on the bus)
+    """
 
     obs_shape: tuple[int, ...]
     num_actions: int
+    obs_dtype: str = "float32"
+
+    def __post_init__(self):
+        if self.obs_dtype not in OBS_DTYPES:
+            raise ValueError(f"obs_dtype: expected one of {', '.join(OBS_DTYPES)}, got {self.obs_dtype!r}")
+
+
+OBS_DTYPES = ("float32", "uint8")
 
 
 def _require(condition: bool, message: str) -> None:
@@ -49,11 +60,15 @@ def _check_int(name: str, value: Any, *, min_value: int = 0) -> None:
              f"{name}: expected an integer >= {min_value}, got {value!r}")
 
 
-def _obs_shape(spec: "EnvSpec | None", obs: Any, leading: int) -> tuple:
-    """The observation shape to check: the spec's, or any shape after `leading` dimensions without one."""
+def _check_obs(name: str, obs: Any, spec: "EnvSpec | None", leading: tuple) -> None:
+    """Checks observations [*leading, *obs_shape] of the spec's dtype and shape (without a spec: any
+    observation dtype and shape)."""
     if spec is not None:
-        return spec.obs_shape
-    return (None,) * max(obs.ndim - leading, 0) if isinstance(obs, np.ndarray) else ()
+        _check_array(name, obs, spec.obs_dtype, (*leading, *spec.obs_shape), finite=True)
+        return
+    _require(isinstance(obs, np.ndarray), f"{name}: expected an array, got {type(obs).__name__}")
+    _require(obs.dtype.name in OBS_DTYPES, f"{name}: expected dtype {' or '.join(OBS_DTYPES)}, got {obs.dtype}")
+    _check_array(name, obs, obs.dtype.name, (*leading, *(None,) * max(obs.ndim - len(leading), 0)), finite=True)
 
 
 def _check_str(name: str, value: Any) -> None:
@@ -84,10 +99,12 @@ class Segment(Message):
 
     T steps are stored; the first `num_positions` are sampled for training, the rest are there so that
     n-step value targets and unrolls of the sampled positions can be computed.
-    obs          [T+1, *obs_shape] float32: o_0 .. o_T (o_T follows the last action)
+    obs          [T+1, *obs_shape] float32 or uint8 (EnvSpec.obs_dtype): o_0 .. o_T (o_T follows the last action)
     actions      [T] int64
     rewards      [T] float32: reward after each action
-    root_values  [T] float32: search value at each position
+    root_values  [T+1] float32: search value at each observation; the last is the value of o_T where the
+                 episode was truncated there (its n-step targets bootstrap from it), 0 where it terminated,
+                 and not used where the episode goes on (the next segment starts before o_T)
     policies     [T, A] float32: search visit distribution at each position
     legal_masks  [T, A] bool
     to_play      [T+1] int8: player to move at each observation (0 in single-player games)
@@ -124,11 +141,10 @@ class Segment(Message):
         _check_array("actions", self.actions, "int64", (None,))
         steps = self.actions.shape[0]
         _require(steps >= 1, "actions: a segment needs at least one step")
-        obs_shape = _obs_shape(spec, self.obs, 1)
         num_actions = spec.num_actions if spec else None
-        _check_array("obs", self.obs, "float32", (steps + 1, *obs_shape), finite=True)
+        _check_obs("obs", self.obs, spec, (steps + 1,))
         _check_array("rewards", self.rewards, "float32", (steps,), finite=True)
-        _check_array("root_values", self.root_values, "float32", (steps,), finite=True)
+        _check_array("root_values", self.root_values, "float32", (steps + 1,), finite=True)
         _check_array("policies", self.policies, "float32", (steps, num_actions), finite=True)
         _check_array("legal_masks", self.legal_masks, "bool", (steps, self.policies.shape[1]))
         _check_array("to_play", self.to_play, "int8", (steps + 1,))
@@ -184,13 +200,12 @@ class BatchRequest(Message):
 class Batch(Message):
     """Training targets for B positions unrolled K steps (k = 0 is the sampled position itself).
 
-    obs                 [B, *obs_shape] float32: observation at the sampled position
+    obs                 [B, *obs_shape] float32 or uint8: observation at the sampled position
     actions             [B, K] int64: actions taken at positions t .. t+K-1 (random past the episode end)
     target_rewards      [B, K] float32 and reward_weights [B, K]: reward after the k-th action
     target_policies     [B, K+1, A] float32 and policy_weights [B, K+1]
-    value_partial       [B, K+1] float32: discounted sum of the rewards inside the n-step window
-    bootstrap_obs       [B, K+1, *obs_shape] float32: observation whose value closes the window
-    bootstrap_discount  [B, K+1] float32: discount applied to that value (0: no bootstrap)
+    target_values       [B, K+1] float32: n-step value targets, bootstrapped from the search value stored
+                        with the position n steps on, or from a reanalyzer's fresh value (see `Replay`)
     value_weights       [B, K+1] float32
     positions           [B] int64: replay position ids, for priority updates
     weights             [B] float32: importance weights of prioritized sampling (1 when uniform)
@@ -205,9 +220,7 @@ class Batch(Message):
     reward_weights: np.ndarray
     target_policies: np.ndarray
     policy_weights: np.ndarray
-    value_partial: np.ndarray
-    bootstrap_obs: np.ndarray
-    bootstrap_discount: np.ndarray
+    target_values: np.ndarray
     value_weights: np.ndarray
     positions: np.ndarray
     weights: np.ndarray
@@ -217,15 +230,13 @@ class Batch(Message):
         _check_int("batch_id", self.batch_id)
         _check_array("actions", self.actions, "int64", (None, None))
         b, k = self.actions.shape
-        obs_shape = _obs_shape(spec, self.obs, 1)
         num_actions = spec.num_actions if spec else None
-        _check_array("obs", self.obs, "float32", (b, *obs_shape), finite=True)
+        _check_obs("obs", self.obs, spec, (b,))
         for name in ("target_rewards", "reward_weights"):
             _check_array(name, getattr(self, name), "float32", (b, k), finite=True)
         _check_array("target_policies", self.target_policies, "float32", (b, k + 1, num_actions), finite=True)
-        for name in ("policy_weights", "value_partial", "bootstrap_discount", "value_weights"):
+        for name in ("policy_weights", "target_values", "value_weights"):
             _check_array(name, getattr(self, name), "float32", (b, k + 1), finite=True)
-        _check_array("bootstrap_obs", self.bootstrap_obs, "float32", (b, k + 1, *obs_shape), finite=True)
         _check_array("positions", self.positions, "int64", (b,))
         _check_array("weights", self.weights, "float32", (b,), finite=True)
         _require(bool((self.weights >= 0).all()), "weights: must be >= 0")
@@ -339,27 +350,31 @@ class Control(Message):
 
 @dataclass(frozen=True)
 class ReanalyzeJob(Message):
-    """Observations whose policy targets a reanalyze worker recomputes with the newest weights.
+    """Observations whose targets a reanalyze worker recomputes with the newest weights.
 
-    obs   [N, *obs_shape] float32
+    obs        [N, *obs_shape]: positions whose policy targets are searched again
+    value_obs  [M, *obs_shape]: positions whose values bootstrap n-step value targets
     """
 
     KIND: ClassVar[str] = "reanalyze-job"
 
     job_id: int
     obs: np.ndarray
+    value_obs: np.ndarray
 
     def validate(self, spec: EnvSpec | None = None) -> None:
         super().validate(spec)
         _check_int("job_id", self.job_id)
-        _check_array("obs", self.obs, "float32", (None, *_obs_shape(spec, self.obs, 1)), finite=True)
+        _check_obs("obs", self.obs, spec, (None,))
+        _check_obs("value_obs", self.value_obs, spec, (None,))
 
 
 @dataclass(frozen=True)
 class ReanalyzeResult(Message):
-    """Fresh search policies for the observations of a job.
+    """Fresh targets for the observations of a job.
 
-    policies  [N, A] float32: each row a distribution
+    policies  [N, A] float32: search policies of `obs`, each row a distribution
+    values    [M] float32: the network's values of `value_obs`
     """
 
     KIND: ClassVar[str] = "reanalyze-result"
@@ -367,12 +382,14 @@ class ReanalyzeResult(Message):
     job_id: int
     model_version: int
     policies: np.ndarray
+    values: np.ndarray
 
     def validate(self, spec: EnvSpec | None = None) -> None:
         super().validate(spec)
         _check_int("job_id", self.job_id)
         _check_int("model_version", self.model_version)
         _check_array("policies", self.policies, "float32", (None, spec.num_actions if spec else None), finite=True)
+        _check_array("values", self.values, "float32", (None,), finite=True)
         _require(bool((self.policies >= 0).all()) and bool(np.allclose(self.policies.sum(axis=1), 1.0, atol=1e-3)),
                  "policies: each row must be a probability distribution")
 
@@ -402,5 +419,5 @@ def decode_message(payload: bytes, expected: type[Message], spec: EnvSpec | None
     return message
 
 
-__all__ = ["SCHEMA_VERSION", "MessageError", "EnvSpec", "Segment", "SegmentAck", "Weights", "BatchRequest", "Batch",
+__all__ = ["SCHEMA_VERSION", "OBS_DTYPES", "MessageError", "EnvSpec", "Segment", "SegmentAck", "Weights", "BatchRequest", "Batch",
            "Priorities", "LimiterState", "ReanalyzeJob", "ReanalyzeResult", "Metrics", "Control", "decode_message"]

@@ -51,7 +51,9 @@ class MuZeroNet(nn.Module):
         self.value_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, 2 * algo.value_support_size + 1))
 
     def represent(self, obs: torch.Tensor) -> torch.Tensor:
-        """Returns the latent state [B, D] of observations [B, *obs_shape]."""
+        """Returns the latent state [B, D] of observations [B, *obs_shape] (uint8 images are scaled to [0, 1])."""
+        if obs.dtype == torch.uint8:
+            obs = obs.float() / 255.0
         return _scale_latent(self.representation(obs.flatten(1)))
 
     def predict(self, latent: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -77,7 +79,8 @@ class InferenceModel:
     @torch.no_grad()
     def initial(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Returns latent [B, D], policy logits [B, A] and values [B] for observations [B, *obs]."""
-        latent = self.net.represent(torch.from_numpy(np.ascontiguousarray(obs, dtype=np.float32)))
+        obs = np.ascontiguousarray(obs if obs.dtype == np.uint8 else obs.astype(np.float32, copy=False))
+        latent = self.net.represent(torch.from_numpy(obs))
         logits, value_logits = self.net.predict(latent)
         value = support_to_scalar(value_logits, self.net.value_support)
         return latent.numpy(), logits.numpy(), value.numpy()

@@ -6,6 +6,11 @@ ring, writing starts again at row 0). Every row knows the row of its segment's o
 for any sampled position are gathered with array indexing. The oldest segments are evicted first, when
 the positions stored would exceed `capacity` or the ring needs their rows.
 
+Value targets are n-step returns bootstrapped from the search value stored with the position n steps on
+(the MuZero paper's targets when reanalyze is off); the arranger replaces the bootstraps of reanalyzed
+positions with a reanalyzer's fresh values (`value_parts`). So a batch carries one observation per
+sampled position, never the bootstrap observations.
+
 Each sampleable position has a priority; sampling is proportional to priority^alpha through a sum tree
 (uniform when priorities are off), with importance weights (N P(i))^-beta normalised by the batch's
 largest. A position's id is `lap * rows + row`, so updates for evicted positions are recognised.
@@ -21,7 +26,7 @@ from zenzero.messages import Batch, EnvSpec, Segment
 from zenzero.sumtree import SumTree
 
 PRIORITY_EPS = 1e-6
-_ROW_FIELDS = ("obs", "actions", "rewards", "policies", "to_play", "end", "terminated", "ids")
+_ROW_FIELDS = ("obs", "actions", "rewards", "values", "policies", "to_play", "end", "terminated", "ids")
 
 
 class Replay:
@@ -36,9 +41,10 @@ class Replay:
         self.prioritized = prioritized
         self.alpha = alpha
         self.rows = 2 * capacity + 1024
-        self.obs = np.zeros((self.rows, *spec.obs_shape), np.float32)
+        self.obs = np.zeros((self.rows, *spec.obs_shape), spec.obs_dtype)
         self.actions = np.zeros(self.rows, np.int64)
         self.rewards = np.zeros(self.rows, np.float32)
+        self.values = np.zeros(self.rows, np.float32)  # search value at each observation
         self.policies = np.zeros((self.rows, spec.num_actions), np.float32)
         self.to_play = np.zeros(self.rows, np.int8)
         self.end = np.zeros(self.rows, np.int64)       # row of the segment's final observation
@@ -69,6 +75,7 @@ class Replay:
         self.obs[rows] = segment.obs
         self.actions[rows] = np.append(segment.actions, 0)
         self.rewards[rows] = np.append(segment.rewards, 0.0)
+        self.values[rows] = segment.root_values
         self.policies[rows] = np.vstack([segment.policies, np.zeros((1, self.spec.num_actions), np.float32)])
         self.to_play[rows] = segment.to_play
         self.end[rows] = first + segment.num_steps
@@ -121,9 +128,31 @@ class Replay:
             self.max_priority = max(self.max_priority, float(values.max()))
         return int(live.sum()), int((~live).sum())
 
+    def value_parts(self, start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Returns the n-step value targets of positions at rows `start` [B] and their K unroll steps as
+        parts: (partial [B, K+1]: the discounted rewards inside the window, seen from the player to move;
+        discount [B, K+1]: the signed discount of the bootstrap value, 0 where there is none; boot [B, K+1]:
+        the row whose value closes the window). The target is partial + discount * value[boot]."""
+        k_steps, n = self.unroll_steps, self.td_steps
+        end = self.end[start][:, None]                               # [B, 1]
+        pos = start[:, None] + np.arange(k_steps + 1)[None, :]       # [B, K+1]
+        inside = pos < end                                           # an action was taken at pos
+        player = self.to_play[np.minimum(pos, end)]                  # [B, K+1]
+        # rewards and the bootstrap of the other player's positions count with the opposite sign
+        window = pos[..., None] + np.arange(n)                       # [B, K+1, n]
+        window_rows = np.minimum(window, end[..., None])
+        sign = np.where(self.to_play[window_rows] == player[..., None], 1.0, -1.0)
+        gathered = self.rewards[window_rows] * (window < end[..., None]) * sign
+        partial = (gathered * self.discount ** np.arange(n)).sum(-1)
+        boot = np.minimum(pos + n, end)
+        boot_sign = np.where(self.to_play[boot] == player, 1.0, -1.0)
+        discount = np.where(inside, boot_sign * self.discount ** (boot - pos).astype(np.float64), 0.0)
+        discount = np.where(inside & (boot == end) & self.terminated[start][:, None], 0.0, discount)
+        return partial, discount, boot
+
     def targets(self, start: np.ndarray, batch_id: int, sender: str, weights: np.ndarray | None = None) -> Batch:
         """Returns the training targets of positions at rows `start` [B] (see `Batch`)."""
-        k_steps, n = self.unroll_steps, self.td_steps
+        k_steps = self.unroll_steps
         end = self.end[start][:, None]                               # [B, 1]
         terminated = self.terminated[start][:, None]                 # [B, 1]
         pos = start[:, None] + np.arange(k_steps + 1)[None, :]       # [B, K+1]
@@ -134,36 +163,17 @@ class Replay:
                            self.rng.integers(0, self.spec.num_actions, size=(len(start), k_steps)))
         target_rewards = np.where(inside[:, :k_steps], self.rewards[safe[:, :k_steps]], 0.0)
         reward_weights = (inside[:, :k_steps] | terminated).astype(np.float32)
-
-        target_policies = self.policies[safe] * inside[..., None]
-        policy_weights = inside.astype(np.float32)
-
-        # values seen from the player to move at pos: rewards and the bootstrap of the other player flip sign
-        player = self.to_play[safe]                                  # [B, K+1]
-        window = pos[..., None] + np.arange(n)                       # [B, K+1, n]
-        in_window = window < end[..., None]
-        window_rows = np.minimum(window, end[..., None])
-        sign = np.where(self.to_play[window_rows] == player[..., None], 1.0, -1.0)
-        gathered = self.rewards[window_rows] * in_window * sign
-        value_partial = (gathered * self.discount ** np.arange(n)).sum(-1)
-        boot = np.minimum(pos + n, end)
-        boot_sign = np.where(self.to_play[boot] == player, 1.0, -1.0)
-        bootstrap_discount = np.where(inside, boot_sign * self.discount ** (boot - pos).astype(np.float64), 0.0)
-        bootstrap_discount = np.where(inside & (boot == end) & terminated, 0.0, bootstrap_discount)
-        value_weights = (inside | terminated).astype(np.float32)
-
+        partial, discount, boot = self.value_parts(start)
         return Batch(
             sender=sender, batch_id=batch_id,
             obs=self.obs[start],
             actions=actions.astype(np.int64),
             target_rewards=target_rewards.astype(np.float32),
             reward_weights=reward_weights,
-            target_policies=target_policies.astype(np.float32),
-            policy_weights=policy_weights,
-            value_partial=value_partial.astype(np.float32),
-            bootstrap_obs=self.obs[np.where(inside, boot, safe)],
-            bootstrap_discount=bootstrap_discount.astype(np.float32),
-            value_weights=value_weights,
+            target_policies=(self.policies[safe] * inside[..., None]).astype(np.float32),
+            policy_weights=inside.astype(np.float32),
+            target_values=(partial + discount * self.values[boot]).astype(np.float32),
+            value_weights=(inside | terminated).astype(np.float32),
             positions=self.ids[start],
             weights=np.ones(len(start), np.float32) if weights is None else weights,
         )
@@ -184,9 +194,14 @@ class Replay:
 
     def load_state(self, state: dict) -> None:
         """Restores a `state()`; raises ValueError if it does not fit this replay's shapes."""
-        if state["rows"] != self.rows or state["obs"].shape[1:] != self.obs.shape[1:]:
-            raise ValueError(f"the checkpoint's replay ({state['rows']} rows, observations {state['obs'].shape[1:]}) "
-                             f"does not fit this config ({self.rows} rows, {self.obs.shape[1:]})")
+        missing = [name for name in _ROW_FIELDS if name not in state]
+        if missing:
+            raise ValueError(f"the checkpoint's replay lacks {', '.join(missing)} (written by another version?)")
+        if (state["rows"] != self.rows or state["obs"].shape[1:] != self.obs.shape[1:]
+                or state["obs"].dtype != self.obs.dtype):
+            raise ValueError(f"the checkpoint's replay ({state['rows']} rows, observations {state['obs'].shape[1:]} "
+                             f"{state['obs'].dtype}) does not fit this config ({self.rows} rows, "
+                             f"{self.obs.shape[1:]} {self.obs.dtype})")
         used = len(state["ids"])
         for name in _ROW_FIELDS:
             getattr(self, name)[:used] = state[name]

@@ -37,7 +37,6 @@ learner:
   learning_rate: 0.003
   weight_decay: 0.0001
   grad_clip: 10.0
-  target_update_interval: 100
   publish_interval: 50
 evaluator:
   episodes: 20

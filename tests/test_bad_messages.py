@@ -9,19 +9,19 @@ import numpy as np
 from conftest import MetricsWatcher, quick_config_file, start_service, stop
 
 from zenzero import bus as topics
-from zenzero.messages import Batch, Control, Segment, Weights
+from zenzero.messages import SCHEMA_VERSION, Batch, Control, ReanalyzeResult, Segment, Weights
 
 
 def _garbage(valid_kind: str) -> list[bytes]:
     return [b"\x00\xffnot msgpack", msgpack.packb([1, 2, 3]), msgpack.packb({"schema": 99, "kind": valid_kind}),
-            msgpack.packb({"schema": 1, "kind": "something-else"})]
+            msgpack.packb({"schema": SCHEMA_VERSION, "kind": "something-else"})]
 
 
 def _bad_segments() -> list[bytes]:
     t = 4
     good = dict(sender="evil", collector_id="evil", seq=0, model_version=0,
                 obs=np.zeros((t + 1, 4), np.float32), actions=np.zeros(t, np.int64), rewards=np.ones(t, np.float32),
-                root_values=np.zeros(t, np.float32), policies=np.full((t, 2), 0.5, np.float32),
+                root_values=np.zeros(t + 1, np.float32), policies=np.full((t, 2), 0.5, np.float32),
                 legal_masks=np.ones((t, 2), bool), to_play=np.zeros(t + 1, np.int8), num_positions=t, terminated=True, incarnation=1)
     nan_obs = np.zeros((t + 1, 4), np.float32)
     nan_obs[2, 1] = np.nan
@@ -37,6 +37,14 @@ def _bad_weights() -> list[bytes]:
         Weights(sender="evil", version=10**6, learner_step=10**6, params={"representation.0.weight": nan}).to_bytes(),
         Weights(sender="evil", version=10**6, learner_step=10**6, params={"nope": np.zeros(2, np.float32)}).to_bytes(),
     ]
+
+
+def _bad_reanalyze_results() -> list[bytes]:
+    good = dict(sender="evil", job_id=0, model_version=0, policies=np.full((3, 2), 0.5, np.float32),
+                values=np.zeros(2, np.float32))
+    variants = [dict(values=np.full(2, np.nan, np.float32)), dict(policies=np.full((3, 2), 0.7, np.float32)),
+                dict(values=np.zeros((2, 1), np.float32)), dict(job_id=12345)]  # the last: no such job
+    return _garbage("reanalyze-result") + [ReanalyzeResult(**{**good, **v}).to_bytes() for v in variants]
 
 
 def test_every_service_drops_bad_messages_and_keeps_running(router, tmp_path):
@@ -56,6 +64,9 @@ def test_every_service_drops_bad_messages_and_keeps_running(router, tmp_path):
             segments.put(payload)
         for payload in _bad_weights():
             weights.put(payload)
+        results = bus.publisher(topics.REANALYZE_RESULT, reliable=True)
+        for payload in _bad_reanalyze_results():
+            results.put(payload)
         for payload in _garbage("control") + [Control(sender="evil", command="stop").to_bytes().replace(b"stop", b"nope")]:
             control.put(payload)
         for payload in _garbage("batch-request") + [b""]:
@@ -63,6 +74,7 @@ def test_every_service_drops_bad_messages_and_keeps_running(router, tmp_path):
 
         def dropped(m):
             return (m["arranger"].get("dropped/segment", 0) >= len(_bad_segments())
+                    and m["arranger"].get("dropped/reanalyze-result", 0) >= len(_bad_reanalyze_results())
                     and m["arranger"].get("dropped/batch-request", 0) >= 5
                     and all(m[s].get("dropped/control", 0) >= 5 for s in procs)
                     and all(m[s].get("dropped/weights", 0) >= len(_bad_weights()) - 1 for s in ("collector", "evaluator")))
@@ -90,8 +102,7 @@ def test_learner_drops_bad_batches_and_keeps_running(router, tmp_path):
         Batch(sender="evil", batch_id=0, obs=nan_obs, actions=np.zeros((b, k), np.int64),
               target_rewards=np.zeros((b, k), np.float32), reward_weights=np.zeros((b, k), np.float32),
               target_policies=np.full((b, k + 1, 2), 0.5, np.float32), policy_weights=np.ones((b, k + 1), np.float32),
-              value_partial=np.zeros((b, k + 1), np.float32), bootstrap_obs=np.zeros((b, k + 1, 4), np.float32),
-              bootstrap_discount=np.zeros((b, k + 1), np.float32), value_weights=np.ones((b, k + 1), np.float32),
+              target_values=np.zeros((b, k + 1), np.float32), value_weights=np.ones((b, k + 1), np.float32),
               positions=np.zeros(b, np.int64), weights=np.ones(b, np.float32)).to_bytes()]
     learner = start_service("learner", config, "learner", tmp_path)
     try:

@@ -12,7 +12,7 @@ def test_shipped_cartpole_config_holds_the_paper_defaults():
     algo = config.algorithm
     assert (algo.discount, algo.unroll_steps, algo.td_steps, algo.num_simulations) == (0.997, 5, 5, 50)
     assert (algo.pb_c_init, algo.pb_c_base, algo.dirichlet_alpha, algo.dirichlet_weight) == (1.25, 19652, 0.3, 0.25)
-    assert (config.learner.weight_decay, config.learner.grad_clip, config.learner.target_update_interval) == (1e-4, 10, 100)
+    assert (config.learner.weight_decay, config.learner.grad_clip) == (1e-4, 10)
     assert config.env.id == "CartPole-v0"
 
 

@@ -1,4 +1,4 @@
-"""Reanalyze: fresh policy targets computed by worker processes with the newest weights."""
+"""Reanalyze: fresh policy targets and value bootstraps computed by worker processes with the newest weights."""
 
 from __future__ import annotations
 
@@ -17,33 +17,67 @@ SPEC = EnvSpec((4,), 2)
 def _segment(seq: int, t: int = 6) -> Segment:
     return Segment(sender="c", collector_id="c", incarnation=1, seq=seq, model_version=0,
                    obs=np.arange((t + 1) * 4, dtype=np.float32).reshape(t + 1, 4) + 1000 * seq,
-                   actions=np.zeros(t, np.int64), rewards=np.ones(t, np.float32), root_values=np.zeros(t, np.float32),
+                   actions=np.zeros(t, np.int64), rewards=np.ones(t, np.float32), root_values=np.full(t + 1, 7.0, np.float32),
                    policies=np.full((t, 2), 0.5, np.float32), legal_masks=np.ones((t, 2), bool),
                    to_play=np.zeros(t + 1, np.int8), num_positions=t, terminated=True)
 
 
-def test_a_job_replaces_the_policy_targets_of_its_share_of_the_batch():
+def _expected_values(row: int, t: int, unroll: int, td: int, discount: float, value: float) -> list[float]:
+    """n-step targets of a terminated episode of t unit rewards whose every search value is `value`."""
+    out = []
+    for pos in range(row, row + unroll + 1):
+        steps = max(0, min(td, t - pos))
+        target = sum(discount**i for i in range(steps))
+        if pos < t and pos + td < t:
+            target += discount**td * value
+        out.append(target)
+    return out
+
+
+def test_a_job_replaces_the_targets_of_its_share_of_the_batch():
     config = load_config(CARTPOLE, ["arranger.min_size=10", "learner.batch_size=8", "arranger.reanalyze_ratio=0.5",
                                     "arranger.prioritized=false"])
     arranger = Arranger(SPEC, config, None, log=logging.getLogger("t"), rng=np.random.default_rng(0))
     for seq in range(4):
-        arranger.offer(_segment(seq), b"")
+        arranger.offer(_segment(seq, t=10), b"")
     arranger.store_pending()
     job = arranger.make_job("a", now=0.0)
-    batch, mask, _ = arranger.jobs[job.job_id]
+    batch, mask = arranger.jobs[job.job_id].batch, arranger.jobs[job.job_id].policy_mask
     assert mask.shape == (4, 6) and len(job.obs) == mask.sum()
+    algo = config.algorithm
+    rows = batch.positions % arranger.replay.rows
+    segment_rows = rows % 11  # each 10-step segment takes 11 rows, from row 0
+    # stored search values (7) bootstrap the batch as sampled
+    for i in range(8):
+        assert np.allclose(batch.target_values[i], _expected_values(segment_rows[i], 10, algo.unroll_steps,
+                                                                    algo.td_steps, algo.discount, 7.0), atol=1e-5)
+    # only unroll positions with a step of the episode n steps on bootstrap
+    assert len(job.value_obs) == sum(1 for r in segment_rows[:4] for k in range(6) if r + k + 5 < 10) > 0
     # the job's observations are those of the unrolled positions of the first half of the batch
     rows = batch.positions[:4] % arranger.replay.rows
     assert np.array_equal(job.obs[: mask[0].sum()], arranger.replay.obs[rows[0] + np.flatnonzero(mask[0])])
     fresh = np.tile(np.array([1.0, 0.0], np.float32), (len(job.obs), 1))
-    assert arranger.complete_job(ReanalyzeResult(sender="w", job_id=job.job_id, model_version=3, policies=fresh))
-    assert not arranger.complete_job(ReanalyzeResult(sender="w", job_id=job.job_id, model_version=3, policies=fresh))
+    values = np.full(len(job.value_obs), 100.0, np.float32)
+    result = ReanalyzeResult(sender="w", job_id=job.job_id, model_version=3, policies=fresh, values=values)
+    assert arranger.complete_job(result)
+    assert not arranger.complete_job(result)
     served = arranger.next_batch(8, "a")
     assert np.array_equal(served.target_policies[:4][mask], fresh)
     assert np.allclose(served.target_policies[4:][batch.policy_weights[4:] > 0], 0.5)
+    for i in range(8):  # fresh values bootstrap the reanalyzed half, stored ones the rest
+        value = 100.0 if i < 4 else 7.0
+        assert np.allclose(served.target_values[i], _expected_values(segment_rows[i], 10, algo.unroll_steps,
+                                                                     algo.td_steps, algo.discount, value), atol=1e-4)
     assert arranger.counts["reanalyzed_batches"] == 1 and arranger.counts["batches_served"] == 1
     plain = arranger.next_batch(8, "a")  # nothing ready: a fresh batch, not a wait
     assert np.allclose(plain.target_policies[plain.policy_weights > 0], 0.5)
+    # a result with the wrong number of values is refused, and its job dropped
+    job = arranger.make_job("a", now=0.0)
+    n = len(job.value_obs)
+    assert not arranger.complete_job(ReanalyzeResult(sender="w", job_id=job.job_id, model_version=3,
+                                                     policies=np.full((len(job.obs), 2), 0.5, np.float32),
+                                                     values=np.zeros(n + 1, np.float32)))
+    assert job.job_id not in arranger.jobs and not arranger.ready
 
 
 def test_reanalyzer_processes_feed_the_learner(router, tmp_path):

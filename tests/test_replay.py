@@ -18,7 +18,7 @@ def _chi_square(counts: np.ndarray, expected: np.ndarray) -> float:
 def _segment(t: int, seq: int = 0) -> Segment:
     return Segment(sender="c", collector_id="c", incarnation=0, seq=seq, model_version=0,
                    obs=np.zeros((t + 1, 1), np.float32), actions=np.zeros(t, np.int64), rewards=np.ones(t, np.float32),
-                   root_values=np.zeros(t, np.float32), policies=np.full((t, 2), 0.5, np.float32),
+                   root_values=np.zeros(t + 1, np.float32), policies=np.full((t, 2), 0.5, np.float32),
                    legal_masks=np.ones((t, 2), bool), to_play=np.zeros(t + 1, np.int8), num_positions=t,
                    terminated=True)
 
@@ -94,4 +94,4 @@ def test_the_ring_wraps_and_keeps_every_segment_contiguous():
     batch = replay.sample(256, 0, "a")
     live = replay.ids[batch.positions % replay.rows] == batch.positions
     assert live.all()
-    assert np.allclose(batch.value_partial[:, 0], 1.0)  # reward 1, one TD step, inside its own segment
+    assert np.allclose(batch.target_values[:, 0], 1.0)  # reward 1, one TD step (values 0), inside its own segment

@@ -41,14 +41,17 @@ SPEC = EnvSpec(obs_shape=(1,), num_actions=2)
 G = 0.9
 
 
-def _segment(rewards, *, terminated, positions=None, seq=0, to_play=None):
+def _segment(rewards, *, terminated, positions=None, seq=0, to_play=None, last_value=None):
+    """Observation k is [k + 100 seq] and its stored search value 10 + k (the last: `last_value`)."""
     t = len(rewards)
+    values = 10.0 + np.arange(t + 1, dtype=np.float32)
+    values[t] = values[t] if last_value is None else last_value
     return Segment(
         sender="c", collector_id="c", seq=seq, model_version=0,
         obs=np.arange(t + 1, dtype=np.float32)[:, None] + 100 * seq,
         actions=np.arange(t, dtype=np.int64) % 2,
         rewards=np.asarray(rewards, np.float32),
-        root_values=np.zeros(t, np.float32),
+        root_values=values,
         policies=np.tile(np.array([0.25, 0.75], np.float32), (t, 1)),
         legal_masks=np.ones((t, 2), bool), to_play=np.zeros(t + 1, np.int8) if to_play is None else np.asarray(to_play, np.int8), incarnation=0,
         num_positions=positions or t, terminated=terminated)
@@ -62,10 +65,11 @@ def test_targets_inside_an_episode():
     replay = _replay()
     replay.insert(_segment([1, 2, 3, 4, 5, 6], terminated=True))
     b = replay.targets(np.array([0]), 0, "a")
-    # position k: partial = r_k + G r_{k+1}; bootstrap from o_{k+2} with G^2
-    assert np.allclose(b.value_partial[0], [1 + G * 2, 2 + G * 3, 3 + G * 4])
-    assert np.allclose(b.bootstrap_obs[0, :, 0], [2, 3, 4])
-    assert np.allclose(b.bootstrap_discount[0], [G**2] * 3)
+    # position k: r_k + G r_{k+1}, then the search value of o_{k+2} (10 + k + 2) with G^2
+    assert np.allclose(b.target_values[0], [1 + G * 2 + G**2 * 12, 2 + G * 3 + G**2 * 13, 3 + G * 4 + G**2 * 14])
+    partial, discount, boot = replay.value_parts(np.array([0]))
+    assert np.allclose(partial[0], [1 + G * 2, 2 + G * 3, 3 + G * 4])
+    assert np.allclose(discount[0], [G**2] * 3) and np.array_equal(boot[0], [2, 3, 4])
     assert np.allclose(b.target_rewards[0], [1, 2]) and np.allclose(b.reward_weights[0], 1)
     assert np.array_equal(b.actions[0], [0, 1])
     assert np.allclose(b.policy_weights[0], 1) and np.allclose(b.target_policies[0, :, 1], 0.75)
@@ -77,8 +81,8 @@ def test_targets_at_a_terminal_end():
     b = replay.targets(np.array([1]), 0, "a")
     # position 1: r1 + G r2, window closes at the terminal o_3: no bootstrap
     # position 2: r2 only, terminal; position 3: absorbing terminal state, value 0, policy masked
-    assert np.allclose(b.value_partial[0], [2 + G * 3, 3, 0])
-    assert np.allclose(b.bootstrap_discount[0], [0, 0, 0])
+    assert np.allclose(b.target_values[0], [2 + G * 3, 3, 0])
+    assert np.allclose(replay.value_parts(np.array([1]))[1][0], [0, 0, 0])
     assert np.allclose(b.value_weights[0], [1, 1, 1])
     assert np.allclose(b.policy_weights[0], [1, 1, 0])
     assert np.allclose(b.target_policies[0, 2], 0)
@@ -89,12 +93,12 @@ def test_targets_at_a_terminal_end():
 
 def test_targets_at_a_truncated_end_bootstrap_from_the_last_observation():
     replay = _replay()
-    replay.insert(_segment([1, 2, 3], terminated=False))
+    replay.insert(_segment([1, 2, 3], terminated=False, last_value=50.0))
     b = replay.targets(np.array([1]), 0, "a")
-    # position 2: r2 then bootstrap o_3 with G^1; position 3: unknown beyond the cut -> weight 0
-    assert np.allclose(b.value_partial[0], [2 + G * 3, 3, 0])
-    assert np.allclose(b.bootstrap_discount[0], [G**2, G, 0])
-    assert np.allclose(b.bootstrap_obs[0, :2, 0], [3, 3])
+    # position 2: r2 then the value of the last observation o_3 (50) with G^1; position 3: beyond the cut
+    assert np.allclose(b.target_values[0], [2 + G * 3 + G**2 * 50, 3 + G * 50, 0])
+    partial, discount, boot = replay.value_parts(np.array([1]))
+    assert np.allclose(discount[0], [G**2, G, 0]) and np.array_equal(boot[0, :2], [3, 3])
     assert np.allclose(b.value_weights[0], [1, 1, 0]) and np.allclose(b.policy_weights[0], [1, 1, 0])
     b = replay.targets(np.array([2]), 0, "a")
     assert np.allclose(b.reward_weights[0], [1, 0])
@@ -107,7 +111,7 @@ def test_segment_tail_is_used_for_targets_but_not_sampled():
     rows = {int(r) for r in replay.sample(200, 0, "a").positions}
     assert rows == {0, 1}
     b = replay.targets(np.array([1]), 0, "a")
-    assert np.allclose(b.value_partial[0], [2 + G * 3, 3 + G * 4, 4 + G * 5])
+    assert np.allclose(b.target_values[0], [2 + G * 3 + G**2 * 13, 3 + G * 4 + G**2 * 14, 4 + G * 5 + G**2 * 15])
     assert np.allclose(b.value_weights[0], 1)
 
 
@@ -116,7 +120,7 @@ def test_two_segments_do_not_leak_into_each_other():
     replay.insert(_segment([1, 2], terminated=True, seq=0))
     replay.insert(_segment([7, 8, 9], terminated=True, seq=1))
     b = replay.targets(np.array([1]), 0, "a")
-    assert np.allclose(b.value_partial[0], [2, 0, 0])
+    assert np.allclose(b.target_values[0], [2, 0, 0])
     assert np.allclose(b.target_rewards[0], [2, 0])
 
 
@@ -134,9 +138,7 @@ def test_two_player_targets_flip_the_sign_of_the_other_players_rewards():
     # players alternate 0, 1, 0, 1; o_4 is terminal, to move: 0
     replay.insert(_segment([1, 2, 3, 4], terminated=True, to_play=[0, 1, 0, 1, 0]))
     b = replay.targets(np.array([0]), 0, "a")
-    # seen from player 0 at position 0: r0 - G r1 + G^2 r2, then o_3 (player 1's move) bootstraps with -G^3
-    assert np.allclose(b.value_partial[0, 0], 1 - G * 2 + G**2 * 3)
-    assert np.allclose(b.bootstrap_discount[0, 0], -(G**3))
+    # seen from player 0 at position 0: r0 - G r1 + G^2 r2, then o_3's value (13, player 1's) with -G^3
+    assert np.allclose(b.target_values[0, 0], 1 - G * 2 + G**2 * 3 - G**3 * 13)
     # from player 1 at position 1: r1 - G r2 + G^2 r3, window reaches the terminal o_4: no bootstrap
-    assert np.allclose(b.value_partial[0, 1], 2 - G * 3 + G**2 * 4)
-    assert b.bootstrap_discount[0, 1] == 0
+    assert np.allclose(b.target_values[0, 1], 2 - G * 3 + G**2 * 4)

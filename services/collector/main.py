@@ -31,7 +31,8 @@ def run(config: Config, ident: str | None, connect: list[str] | None) -> int:
         agent = SearchAgent(model, SearchParams.from_config(algo), np.random.default_rng(seed))
         sender = SegmentSender(runtime, config.collector.max_unacked_segments, config.collector.resend_after_s)
         builder = SegmentBuilder(runtime.ident, len(envs.envs), config.collector.segment_length,
-                                 tail=algo.unroll_steps + algo.td_steps, incarnation=sender.incarnation)
+                                 tail=algo.unroll_steps + algo.td_steps, incarnation=sender.incarnation,
+                                 obs_dtype=envs.spec.obs_dtype)
         runtime.log.info("search: %s, %d envs of %s", default_implementation(), len(envs.envs), config.env.id)
         if not runtime.wait_for_member("arranger", "the arranger") or not follower.wait_initial():
             return 0
@@ -61,8 +62,13 @@ def run(config: Config, ident: str | None, connect: list[str] | None) -> int:
             obs, legal = envs.obs, envs.legal_masks()
             decision = agent.act(obs, legal, temperature=temperature_at(algo.temperature_schedule, model.learner_step))
             step = envs.step(decision.actions)
+            final_values = None
+            if step.truncated.any():  # the truncated episodes' last targets bootstrap from these values
+                cut = np.flatnonzero(step.truncated)
+                final_values = np.zeros(len(envs.envs))
+                final_values[cut] = agent.values(step.final_obs[cut], np.ones((len(cut), envs.spec.num_actions), bool))
             for segment in builder.add(obs, legal, decision, step.rewards, step.final_obs, step.terminated,
-                                       step.truncated, model.version):
+                                       step.truncated, model.version, final_values):
                 sender.send(segment)
             env_steps += len(envs.envs)
             episodes += len(step.returns)

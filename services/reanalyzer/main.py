@@ -1,5 +1,6 @@
-"""Reanalyzer: a worker that takes observations from the arranger and recomputes their policy targets
-by searching again with the newest weights; run as many as there are cores to spare."""
+"""Reanalyzer: a worker that takes observations from the arranger and recomputes their targets with the
+newest weights: policies by searching again, bootstrap values with the network; run as many as there are
+cores to spare."""
 
 from __future__ import annotations
 
@@ -11,10 +12,10 @@ import torch
 from zenzero import bus as topics
 from zenzero.config import Config
 from zenzero.envs import env_spec
-from zenzero.messages import ReanalyzeJob, ReanalyzeResult
+from zenzero.messages import ReanalyzeJob
 from zenzero.model import InferenceModel, MuZeroNet
 from zenzero.search import SearchParams
-from zenzero.selfplay import SearchAgent
+from zenzero.selfplay import SearchAgent, reanalyze
 from zenzero.service import ServiceRuntime
 from zenzero.weights import WeightsFollower
 
@@ -37,11 +38,8 @@ def run(config: Config, ident: str | None, connect: list[str] | None) -> int:
             for reply in runtime.bus.get(topics.REANALYZE_JOB, timeout=5.0):
                 if reply.ok is not None:
                     job = runtime.receive(reply.ok, ReanalyzeJob, spec)
-            if job is not None and len(job.obs):
-                legal = np.ones((len(job.obs), spec.num_actions), bool)
-                policies = agent.act(np.asarray(job.obs), legal, temperature=None).policy.astype(np.float32)
-                results.put(ReanalyzeResult(sender=runtime.ident, job_id=job.job_id, model_version=model.version,
-                                            policies=policies).to_bytes())
+            if job is not None:
+                results.put(reanalyze(agent, job, spec.num_actions, runtime.ident).to_bytes())
                 done += 1
             else:
                 time.sleep(0.05)
