@@ -32,6 +32,8 @@ def option(default: Any, doc: str, *, min: float | None = None, max: float | Non
 
 @dataclass(frozen=True)
 class RunConfig:
+    """The run as a whole: its name, goal and limits, and what the launcher starts on one machine."""
+
     # identity and goal
     name: str = option("cartpole-muzero", "run name; every key expression starts with zenzero/<name>/")
     goal_return: float = option(195.0, "the launcher stops the run when the evaluator's mean return reaches this")
@@ -45,6 +47,8 @@ class RunConfig:
 
 @dataclass(frozen=True)
 class BusConfig:
+    """How the services reach each other over zenoh."""
+
     mode: str = option("client", "zenoh mode of the services", choices=("client", "peer"))
     router: str = option("tcp/127.0.0.1:7447", "endpoint the launcher's router listens on and services connect to")
     multicast_scouting: bool = option(False, "zenoh multicast scouting (off: peers are found through the router)")
@@ -53,6 +57,8 @@ class BusConfig:
 
 @dataclass(frozen=True)
 class EnvConfig:
+    """The environment: a gymnasium id or a `module:Class` of your own (Discrete actions, Box observations)."""
+
     id: str = option("CartPole-v0", "gymnasium environment id, or module:Class of an env of your own")
     kwargs: dict = option({}, "keyword arguments passed to the environment's constructor")
 
@@ -90,6 +96,8 @@ class AlgorithmConfig:
 
 @dataclass(frozen=True)
 class CollectorConfig:
+    """Self-play processes: batched search over several environments, game segments to the arranger."""
+
     num_envs: int = option(8, "environments stepped together by one collector (one batched search)", min=1)
     segment_length: int = option(200, "positions per game segment (200 for control, 400 for Atari)", min=1)
     max_unacked_segments: int = option(64, "segments kept until the arranger acknowledges them; then collecting pauses", min=1)
@@ -99,6 +107,8 @@ class CollectorConfig:
 
 @dataclass(frozen=True)
 class ArrangerConfig:
+    """The replay buffer: throughput limiter, priorities, reanalyze, datasets and snapshots."""
+
     capacity: int = option(1_000_000, "replay capacity in transitions; the oldest segments are evicted first", min=1)
     min_size: int = option(1000, "transitions stored before the first batch is served", min=1)
     # throughput limiter (Reverb's SampleToInsertRatio, counted in transitions)
@@ -128,6 +138,8 @@ class ArrangerConfig:
 
 @dataclass(frozen=True)
 class LearnerConfig:
+    """Training of the networks: batches, optimiser, weight publications and checkpoints."""
+
     batch_size: int = option(256, "positions per training batch", min=1)
     learning_rate: float = option(3e-3, "Adam learning rate", min=0.0, min_exclusive=True)
     weight_decay: float = option(1e-4, "Adam weight decay (L2)", min=0.0)
@@ -141,6 +153,8 @@ class LearnerConfig:
 
 @dataclass(frozen=True)
 class EvaluatorConfig:
+    """Evaluation episodes played with the newest weights and no exploration noise."""
+
     episodes: int = option(20, "episodes per evaluation, played together", min=1)
     num_simulations: int = option(0, "simulations per search in evaluation (0: the algorithm's)", min=0)
     min_interval_s: float = option(0.0, "seconds to wait between two evaluations", min=0.0)
