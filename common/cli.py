@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from zenzero.config import Config, ConfigError, load_config
 
@@ -19,7 +20,9 @@ def _parser() -> argparse.ArgumentParser:
                        help="override a config value (YAML syntax), e.g. --set learner.batch_size=64")
 
     launch = sub.add_parser("launch", help="start a router and every service of a run on this machine")
-    launch.add_argument("config", help="YAML config file, e.g. configs/cartpole_muzero.yaml")
+    launch.add_argument("config", nargs="?", help="YAML config file, e.g. configs/cartpole_muzero.yaml")
+    launch.add_argument("--resume", metavar="RUN_DIR", default=None,
+                        help="continue a stopped run in its directory (with its config.yaml; --set still applies)")
     common(launch)
     for name in SERVICES:
         p = sub.add_parser(name, help=f"start one {name} of a run")
@@ -63,6 +66,15 @@ def main(argv: list[str] | None = None) -> int:
         from zenzero.evaluation import main as eval_main
         return eval_main(args)
     config_path = args.config
+    if args.command == "launch":
+        if (config_path is None) == (args.resume is None):
+            print("zenzero launch: give either a CONFIG file or --resume RUN_DIR", file=sys.stderr)
+            return 2
+        if args.resume is not None:
+            config_path = str(Path(args.resume) / "config.yaml")
+            if not Path(config_path).is_file():
+                print(f"zenzero launch: {args.resume} is not a run directory (it has no config.yaml)", file=sys.stderr)
+                return 2
     try:
         config: Config = load_config(config_path, args.overrides)
     except ConfigError as exc:
@@ -70,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.command == "launch":
         from zenzero.launch import launch
-        return launch(config, config_path, args.overrides)
+        return launch(config, config_path, args.overrides, resume=args.resume)
     if args.command == "arranger":
         from zenzero.services.arranger.main import run
         return run(config, args.id, args.connect, args.run_dir)

@@ -91,6 +91,15 @@ def _run_dir(config: Config) -> Path:
     return path
 
 
+def _read_summary(run_dir: Path) -> dict:
+    """Returns the summary.json of an earlier session of a run, or {} when it has none (it was killed)."""
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text())
+    except (OSError, ValueError):
+        return {}
+    return summary if isinstance(summary, dict) else {}
+
+
 def _tail(path: Path, lines: int = 25) -> str:
     try:
         return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
@@ -98,17 +107,25 @@ def _tail(path: Path, lines: int = 25) -> str:
         return "(no log)"
 
 
-def launch(config: Config, config_path: str | None = None, overrides: list[str] = ()) -> int:
-    """Runs the whole system until the goal, a crash, Ctrl-C or the time limit; returns the exit status."""
+def launch(config: Config, config_path: str | None = None, overrides: list[str] = (), resume: str | None = None) -> int:
+    """Runs the whole system until the goal, a crash, Ctrl-C or the time limit; returns the exit status.
+    With `resume` (a stopped run's directory) the services continue from its checkpoints: the learner
+    from learner/checkpoint.pt, the arranger from arranger/, and the run's logs and metrics go on."""
     router = config.bus.router
     if endpoint_is_open(router):
         print(f"zenzero launch: something already listens on {router} (another run?); "
               f"choose another endpoint with --set bus.router=tcp/127.0.0.1:PORT", file=sys.stderr)
         return 1
-    run_dir = _run_dir(config)
+    run_dir = Path(resume) if resume else _run_dir(config)
+    previous_summary = _read_summary(run_dir) if resume else {}
     resolved = run_dir / "config.yaml"
     resolved.write_text(yaml.safe_dump(dataclasses.asdict(config), sort_keys=False))
-    print(f"zenzero: run {config.run.name} in {run_dir} (config {config_path or 'defaults'})", flush=True)
+    if resume:
+        print(f"zenzero: resuming run {config.run.name} in {run_dir} (stopped at learner step "
+              f"{previous_summary.get('learner_step', '?')}, eval return {previous_summary.get('eval_return', '?')})",
+              flush=True)
+    else:
+        print(f"zenzero: run {config.run.name} in {run_dir} (config {config_path or 'defaults'})", flush=True)
     try:
         bus = Bus.open(config.run.name, "router", listen=[router], multicast_scouting=config.bus.multicast_scouting)
     except zenoh.ZError as exc:
@@ -196,7 +213,7 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
 
 def _start(name: str, service: str, config_path: Path, router: str, run_dir: Path) -> Child:
     log_path = run_dir / "logs" / f"{name}.log"
-    log = log_path.open("w")
+    log = log_path.open("a")  # a resumed run's services go on writing their logs
     cmd = [sys.executable, "-m", "zenzero.cli", service, "--config", str(config_path), "--connect", router,
            "--id", name, "--run-dir", str(run_dir)]
     # a session of its own: Ctrl-C reaches only the launcher, which stops the services in order

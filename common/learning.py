@@ -6,8 +6,8 @@ import numpy as np
 import torch
 
 from zenzero.config import AlgorithmConfig, LearnerConfig
-from zenzero.messages import Batch, EnvSpec
-from zenzero.model import MuZeroNet
+from zenzero.messages import Batch, EnvSpec, MessageError
+from zenzero.model import MuZeroNet, check_params
 from zenzero.support import scalar_to_support, support_to_scalar
 
 
@@ -91,3 +91,20 @@ class MuZeroTrainer:
     def state(self) -> dict:
         """Returns what a checkpoint holds: weights, optimiser state and step."""
         return {"net": self.net.state_dict(), "optimizer": self.optimizer.state_dict(), "step": self.step}
+
+    def load_state(self, state) -> None:
+        """Restores a `state()`; raises ValueError saying what does not fit this trainer's config."""
+        if not isinstance(state, dict) or not {"net", "optimizer", "step"} <= state.keys():
+            raise ValueError("not a learner checkpoint (expected a mapping with net, optimizer and step)")
+        try:
+            check_params(self.net, {name: np.asarray(t) for name, t in state["net"].items()})
+        except (MessageError, AttributeError, TypeError) as exc:
+            raise ValueError(f"its network does not fit this config: {exc}") from None
+        if not isinstance(state["step"], int) or state["step"] < 0:
+            raise ValueError(f"step: expected an integer >= 0, got {state['step']!r}")
+        self.net.load_state_dict(state["net"])
+        try:
+            self.optimizer.load_state_dict(state["optimizer"])
+        except (ValueError, KeyError, TypeError) as exc:
+            raise ValueError(f"its optimizer state does not fit this config: {exc}") from None
+        self.step = state["step"]

@@ -52,7 +52,7 @@ class QueryTopic:
 
 
 QUERY_TOPICS = (QueryTopic(topics.BATCH, ("arranger", "batches_served")),
-                QueryTopic(topics.WEIGHTS_LATEST, None),
+                QueryTopic(topics.WEIGHTS_LATEST, ("learner", "weights_latest_served")),
                 QueryTopic(topics.REANALYZE_JOB, ("reanalyzer", "jobs_done")))
 
 

@@ -19,6 +19,7 @@ class WeightsPublisher:
         self.queryable = runtime.bus.queryable(topics.WEIGHTS_LATEST)
         self.latest: bytes | None = None
         self.version = -1
+        self.served = 0  # weights/latest queries answered
 
     def publish(self, net, learner_step: int) -> int:
         """Publishes the net's parameters with the next version; returns that version."""
@@ -34,6 +35,7 @@ class WeightsPublisher:
         while (query := self.queryable.try_recv()) is not None:
             if self.latest is not None:
                 query.reply(query.key_expr, self.latest)
+                self.served += 1
             else:
                 query.reply_err(b"no weights published yet")
 

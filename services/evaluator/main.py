@@ -25,6 +25,8 @@ def run(config: Config, ident: str | None, connect: list[str] | None) -> int:
         params = SearchParams.from_config(config.algorithm, config.evaluator.num_simulations or None)
         if not follower.wait_initial():
             return 0
+        # the same episode seeds every round: returns compare weights, not luck (and a resumed run's first
+        # evaluation replays the last one's episodes)
         evaluated_version, rounds, seed = -1, 0, config.run.seed + 10_000
         while runtime.running:
             follower.poll()
@@ -33,7 +35,7 @@ def run(config: Config, ident: str | None, connect: list[str] | None) -> int:
                 continue
             version, step = model.version, model.learner_step
             started = time.monotonic()
-            returns = evaluate(config.env, model, params, config.evaluator.episodes, seed + rounds,
+            returns = evaluate(config.env, model, params, config.evaluator.episodes, seed,
                                should_continue=lambda: runtime.running)
             if returns is None:
                 break

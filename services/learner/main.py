@@ -25,6 +25,18 @@ def save_atomically(state: dict, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def resume(trainer: MuZeroTrainer, path: Path) -> int:
+    """Loads a learner checkpoint into the trainer; returns the weights version it had published.
+    Raises ValueError saying what is wrong with the file."""
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises several unrelated types on a damaged or foreign file
+        raise ValueError(f"cannot read it: {type(exc).__name__}: {exc}") from None
+    trainer.load_state(state)
+    version = state.get("weights_version", -1)
+    return version if isinstance(version, int) else -1
+
+
 def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: str | None) -> int:
     torch.set_num_threads(1)
     runtime = ServiceRuntime("learner", ident, config, connect)
@@ -34,8 +46,17 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
         trainer = MuZeroTrainer(spec, config.algorithm, lcfg, seed=config.run.seed)
         weights = WeightsPublisher(runtime)
         priorities = runtime.bus.publisher(topics.PRIORITIES, reliable=False)
-        weights.publish(trainer.net, trainer.step)
         out = Path(run_dir) if run_dir else None
+        checkpoint = out / "learner" / "checkpoint.pt" if out else None
+        if checkpoint is not None and checkpoint.exists():
+            try:
+                weights.version = resume(trainer, checkpoint)
+            except ValueError as exc:
+                runtime.log.error("cannot resume from %s: %s (move it away to start from scratch)", checkpoint, exc)
+                return 2
+            runtime.log.info("resumed from %s: learner step %d, weights version %d", checkpoint, trainer.step,
+                             weights.version)
+        weights.publish(trainer.net, trainer.step)
         request = BatchRequest(sender=runtime.ident, batch_size=lcfg.batch_size).to_bytes()
         if not runtime.wait_for_member("arranger", "the arranger"):
             return 0
@@ -59,7 +80,7 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
                 if trainer.step % lcfg.publish_interval == 0:
                     weights.publish(trainer.net, trainer.step)
                 if out is not None and trainer.step % lcfg.checkpoint_interval == 0:
-                    save_atomically(trainer.state(), out / "learner" / "checkpoint.pt")
+                    save_atomically({**trainer.state(), "weights_version": weights.version}, checkpoint)
                 if lcfg.max_steps and trainer.step >= lcfg.max_steps:
                     runtime.stop(f"reached learner.max_steps = {lcfg.max_steps}")
             else:
@@ -71,11 +92,13 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
             if now - last_metrics >= lcfg.metrics_interval_s:
                 rate = window_steps / (now - window_start)
                 runtime.publish_metrics({"learner_step": trainer.step, "steps_per_s": rate,
-                                         "weights_version": weights.version, **losses})
+                                         "weights_version": weights.version, "weights_latest_served": weights.served,
+                                         **losses})
                 last_metrics, window_start, window_steps = now, now, 0
-        runtime.publish_metrics({"learner_step": trainer.step, "weights_version": weights.version, **losses})
+        runtime.publish_metrics({"learner_step": trainer.step, "weights_version": weights.version,
+                                 "weights_latest_served": weights.served, **losses})
         if out is not None:
-            save_atomically(trainer.state(), out / "learner" / "checkpoint.pt")
+            save_atomically({**trainer.state(), "weights_version": weights.version}, checkpoint)
             save_atomically({"net": trainer.net.state_dict(), "version": weights.version, "step": trainer.step},
                             out / "weights_final.pt")
             runtime.log.info("saved final weights (step %d) to %s", trainer.step, out / "weights_final.pt")

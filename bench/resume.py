@@ -1,0 +1,83 @@
+"""Stop a CartPole run part-way and resume it: does it go on where it stopped?
+
+    python bench/resume.py [--stop-at 120] [--runs 1] [--set KEY=VALUE ...]
+
+Launches the shipped CartPole config, sends Ctrl-C (SIGINT) once the evaluator's mean return reaches
+--stop-at, then runs `zenzero launch --resume RUN_DIR` until the goal. Prints, per run, the last eval
+return before the stop, the first one after the resume (the checkpoint's weights), their difference
+(goal: within 10%), and whether and when the resumed run reached the goal.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"
+
+
+def eval_returns(run_dir: Path, skip: int = 0) -> list[float]:
+    """Returns the evaluator's mean returns in metrics.jsonl, after the first `skip` lines."""
+    path = run_dir / "metrics.jsonl"
+    if not path.exists():
+        return []
+    lines = path.read_text().splitlines()[skip:]
+    records = [json.loads(line) for line in lines if line.strip()]
+    return [r["eval_return_mean"] for r in records if r.get("service") == "evaluator" and "eval_return_mean" in r]
+
+
+def first_session(runs_dir: Path, stop_at: float, overrides: list[str]) -> tuple[Path, float]:
+    """Runs until an eval return >= stop_at, stops with SIGINT; returns the run dir and the last eval return."""
+    cmd = [sys.executable, "-m", "zenzero.cli", "launch", str(CONFIG), f"--set=run.runs_dir={runs_dir}",
+           "--set=run.goal_return=1000", *[f"--set={o}" for o in overrides]]
+    launcher = subprocess.Popen(cmd)
+    while launcher.poll() is None:
+        dirs = list(runs_dir.iterdir())
+        if dirs and any(r >= stop_at for r in eval_returns(dirs[0])):
+            launcher.send_signal(signal.SIGINT)
+            break
+        time.sleep(0.5)
+    launcher.wait()
+    (run_dir,) = runs_dir.iterdir()
+    return run_dir, eval_returns(run_dir)[-1]
+
+
+def resumed_session(run_dir: Path, overrides: list[str]) -> tuple[float, dict]:
+    """Resumes until the goal; returns the first eval return after the resume and the summary."""
+    skip = len((run_dir / "metrics.jsonl").read_text().splitlines())
+    cmd = [sys.executable, "-m", "zenzero.cli", "launch", "--resume", str(run_dir),
+           *[f"--set={o}" for o in [f"run.goal_return=195", *overrides]]]
+    subprocess.run(cmd, check=False)
+    after = eval_returns(run_dir, skip)
+    return (after[0] if after else float("nan")), json.loads((run_dir / "summary.json").read_text())
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--stop-at", type=float, default=120.0, help="eval return at which the first session stops")
+    parser.add_argument("--runs", type=int, default=1)
+    parser.add_argument("--set", dest="overrides", action="append", default=[])
+    args = parser.parse_args()
+    rows = []
+    for _ in range(args.runs):
+        with tempfile.TemporaryDirectory() as tmp:
+            run_dir, before = first_session(Path(tmp), args.stop_at, args.overrides)
+            after, summary = resumed_session(run_dir, args.overrides)
+            rows.append((before, after, summary))
+    print(f"\n{'before stop':>12} {'after resume':>13} {'difference':>11} {'goal':>5} {'resumed wall s':>15} "
+          f"{'env steps':>10} {'learner step':>13}")
+    for before, after, summary in rows:
+        goal = summary.get("goal_reached")
+        print(f"{before:>12.1f} {after:>13.1f} {abs(after - before) / before:>10.1%} {'yes' if goal else 'no':>5} "
+              f"{summary['wall_s']:>15.0f} {summary['env_steps']:>10,} {summary['learner_step']:>13,}")
+
+
+if __name__ == "__main__":
+    main()
