@@ -132,15 +132,7 @@ def record_episode(env_config: EnvConfig, model: InferenceModel, params: SearchP
     of T steps gives T + 1 frames. Each carries the step and the return so far in its top-left corner
     (which also keeps GIF writers from merging two frames that look the same).
     """
-    import dataclasses
-    import os
-
-    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # pygame without a display
-    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
-    try:
-        env = make_env(dataclasses.replace(env_config, kwargs={**env_config.kwargs, "render_mode": "rgb_array"}))
-    except EnvError as exc:
-        raise EvalError(f"--record: {exc} (does the environment take render_mode='rgb_array'?)") from None
+    env = make_render_env(env_config)
     try:
         shape, num_actions = env.observation_space.shape, int(env.action_space.n)
         agent = SearchAgent(model, params, np.random.default_rng(seed))
@@ -157,6 +149,19 @@ def record_episode(env_config: EnvConfig, model: InferenceModel, params: SearchP
         return total, frames
     finally:
         env.close()
+
+
+def make_render_env(env_config: EnvConfig):
+    """Returns the environment made with render_mode="rgb_array"; raises EvalError if it cannot be."""
+    import dataclasses
+    import os
+
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # pygame without a display
+    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    try:
+        return make_env(dataclasses.replace(env_config, kwargs={**env_config.kwargs, "render_mode": "rgb_array"}))
+    except EnvError as exc:
+        raise EvalError(f"--record: {exc} (does the environment take render_mode='rgb_array'?)") from None
 
 
 def _frame(env, env_id: str, step: int, total: float) -> np.ndarray:
@@ -205,9 +210,12 @@ def _eval(args) -> int:
     checkpoint = Path(args.checkpoint)
     config_path, config, model = load_for_eval(checkpoint, args.config, args.overrides)
     params = SearchParams.from_config(config.algorithm, config.evaluator.num_simulations or None)
+    if record is not None:
+        make_render_env(config.env).close()  # fail before playing, not after
+    episodes = f"{args.episodes} episode{'s' if args.episodes > 1 else ''}"
     print(f"checkpoint {checkpoint} (learner step {model.learner_step}, weights v{model.version}), config "
-          f"{config_path}: {config.env.id}, {args.episodes} episodes, {params.num_simulations} simulations, "
-          f"seed {args.seed}", flush=True)
+          f"{config_path}: {config.env.id}, {episodes}, {params.num_simulations} simulations, seed {args.seed}",
+          flush=True)
     torch.set_num_threads(1)  # as the services: small batches, and far faster on a busy machine
     returns = evaluate(config.env, model, params, args.episodes, args.seed)
     stats = return_statistics(returns)

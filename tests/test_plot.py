@@ -1,4 +1,5 @@
-"""`zenzero plot`: learning curves of run directories, grouped by config, mean and +-1 std band."""
+"""A run's metrics on disk (RunLog: metrics.jsonl and TensorBoard scalars), and `zenzero plot`: learning
+curves of run directories, grouped by config, mean and +-1 std band."""
 
 from __future__ import annotations
 
@@ -14,7 +15,8 @@ from matplotlib.collections import PolyCollection
 from PIL import Image
 
 from zenzero.config import load_config
-from zenzero.plotting import GRID_POINTS, learning_curves_figure
+from zenzero.plotting import GRID_POINTS, eval_curve, learning_curves_figure, read_records
+from zenzero.run_log import RunLog
 
 
 def write_run(run_dir, seed: int, overrides=(), ticks: int = 30) -> tuple[np.ndarray, np.ndarray]:
@@ -107,3 +109,31 @@ def test_plot_rejects_a_folder_without_metrics(tmp_path):
     done = plot_cli(str(empty))
     assert done.returncode == 2
     assert str(empty / "metrics.jsonl") in done.stderr and "Traceback" not in done.stderr
+
+
+def test_run_log_writes_json_lines_and_tensorboard_scalars(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    log = RunLog(tmp_path, flush_s=0.0)  # flush on every message
+    t0 = 1_800_000_000.0
+    log.write("collector", "collector-0", {"env_steps": 400, "episodes": 3}, now=t0)
+    log.write("collector", "collector-1", {"env_steps": 600, "episodes": 2}, now=t0 + 1)
+    log.write("learner", "learner", {"learner_step": 70, "loss": 2.5, "steps_per_s": 9.0}, now=t0 + 2)
+    log.write("evaluator", "evaluator", {"eval_return_mean": 42.0, "model_version": 3}, now=t0 + 3)
+    log.write("collector", "collector-0", {"env_steps": 900}, now=t0 + 4)
+    log.write("evaluator", "evaluator", {"eval_return_mean": 61.0, "model_version": 4}, now=t0 + 5)
+    # flushed: a live TensorBoard sees the scalars before the log is closed
+    live = EventAccumulator(str(tmp_path / "tensorboard"))
+    live.Reload()
+    assert [(e.step, e.value) for e in live.Scalars("evaluator/eval_return_mean")] == [(1000, 42.0), (1500, 61.0)]
+    log.close()
+
+    records = read_records(tmp_path)
+    assert records[2] == {"time": t0 + 2, "service": "learner", "id": "learner", "learner_step": 70, "loss": 2.5,
+                          "steps_per_s": 9.0}
+    assert [tuple(a) for a in eval_curve(records)] == [(1000.0, 1500.0), (42.0, 61.0)]
+    events = EventAccumulator(str(tmp_path / "tensorboard"))
+    events.Reload()
+    assert [(e.step, e.value, e.wall_time) for e in events.Scalars("learner/loss")] == [(70, 2.5, t0 + 2)]
+    assert [e.step for e in events.Scalars("collector-0/env_steps")] == [400, 1500]
+    assert {"collector-1/episodes", "learner/steps_per_s", "evaluator/model_version"} <= set(events.Tags()["scalars"])
