@@ -4,9 +4,9 @@ Left panel: env steps -> evaluation return (`eval_return_mean` of the evaluator)
 evaluation being the sum over collectors of their latest cumulative `env_steps` before it in
 `metrics.jsonl`. Right panel: learner step -> `loss` of the learner.
 
-Runs are grouped by their `config.yaml` without the keys that do not change what is learned (`run.name`,
-`run.seed`, where the run is written, its time limit and its bus endpoints; `IGNORED_KEYS`); a run
-directory without `config.yaml` is a group of its own. Each group is one colour: a thin line per run,
+Runs are grouped by their `config.yaml` without the keys that do not change what is learned
+(`IGNORED_KEYS`: `run.name`, `run.seed`, the bus section, and how the run was driven: its directory, time
+limit, goal and progress interval); a run directory without `config.yaml` is a group of its own. Each group is one colour: a thin line per run,
 and the mean over the group's runs on a common grid (200 points over the x range that all of them cover,
 each run interpolated linearly) with a band of +-1 standard deviation (over runs, ddof 0) around it, as
 in the LightZero paper's figures. A group is labelled by the config keys in which the groups differ, or
