@@ -53,7 +53,7 @@ def resumed_session(run_dir: Path, overrides: list[str]) -> tuple[float, dict]:
     """Resumes until the goal; returns the first eval return after the resume and the summary."""
     skip = len((run_dir / "metrics.jsonl").read_text().splitlines())
     cmd = [sys.executable, "-m", "zenzero.cli", "launch", "--resume", str(run_dir),
-           *[f"--set={o}" for o in [f"run.goal_return=195", *overrides]]]
+           *[f"--set={o}" for o in ["run.goal_return=195", *overrides]]]
     subprocess.run(cmd, check=False)
     after = eval_returns(run_dir, skip)
     return (after[0] if after else float("nan")), json.loads((run_dir / "summary.json").read_text())

@@ -24,7 +24,7 @@ from zenzero import bus as topics
 from zenzero.bus import Bus, endpoint_is_open
 from zenzero.config import Config
 from zenzero.messages import Control, MessageError, Metrics, decode_message
-from zenzero.run_log import RunLog
+from zenzero.run_log import EnvSteps, RunLog
 
 STOP_GRACE_S = 15.0
 
@@ -42,7 +42,7 @@ class Progress:
     """What the launcher knows of the run from the metrics topic."""
 
     started: float
-    collector_steps: dict = dataclasses.field(default_factory=dict)
+    steps: EnvSteps
     learner_step: int = 0
     learner_rate: float = 0.0
     replay_positions: int = 0
@@ -54,12 +54,11 @@ class Progress:
 
     @property
     def env_steps(self) -> int:
-        return int(sum(self.collector_steps.values()))
+        return self.steps.total
 
     def update(self, m: Metrics) -> None:
         v = m.values
         if m.service == "collector" and "env_steps" in v:
-            self.collector_steps[m.sender] = v["env_steps"]
             self.collector_versions[m.sender] = v.get("model_version", 0)
         elif m.service == "learner" and "learner_step" in v:
             self.learner_step = int(v["learner_step"])
@@ -139,7 +138,7 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     children: list[Child] = []
     run_log = RunLog(run_dir)
-    progress = Progress(started=time.monotonic())
+    progress = Progress(started=time.monotonic(), steps=run_log.steps)
     code, reason = 0, ""
     try:
         metrics = bus.session.declare_subscriber(bus.key(topics.METRICS, "**"), zenoh.handlers.FifoChannel(10_000))

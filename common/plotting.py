@@ -1,8 +1,8 @@
 """`zenzero plot RUN_DIR [RUN_DIR ...]`: learning and loss curves of runs, as one PNG.
 
 Left panel: env steps -> evaluation return (`eval_return_mean` of the evaluator), the env steps of an
-evaluation being the sum over collectors of their latest cumulative `env_steps` before it in
-`metrics.jsonl`. Right panel: learner step -> `loss` of the learner.
+evaluation being the run's total env steps before it in `metrics.jsonl` (`zenzero.run_log.EnvSteps`:
+the collectors' cumulative counts, continued across resumed launches). Right panel: learner step -> `loss` of the learner.
 
 Runs are grouped by their `config.yaml` without the keys that do not change what is learned
 (`IGNORED_KEYS`: `run.name`, `run.seed`, the bus section, and how the run was driven: its directory, time
@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+
+from zenzero.run_log import EnvSteps, read_jsonl
 
 GRID_POINTS = 200
 IGNORED_KEYS = ("run.name", "run.seed", "run.runs_dir", "run.max_wall_s", "run.progress_interval_s",
@@ -56,17 +58,9 @@ def read_records(run_dir: Path) -> list[dict]:
     if not run_dir.is_dir():
         raise PlotError(f"{run_dir}: not a directory")
     try:
-        lines = path.read_text().splitlines()
+        records = read_jsonl(path)
     except OSError as exc:
         raise PlotError(f"{path}: cannot read the run's metrics: {exc.strerror}") from None
-    records = []
-    for line in lines:
-        try:
-            record = json.loads(line)
-        except json.JSONDecodeError:
-            continue  # the last line of a live run may be half written
-        if isinstance(record, dict) and "service" in record and "id" in record:
-            records.append(record)
     if not records:
         raise PlotError(f"{path}: no metrics records (is it a run directory made by `zenzero launch`?)")
     return records
@@ -74,13 +68,12 @@ def read_records(run_dir: Path) -> list[dict]:
 
 def eval_curve(records: list[dict]) -> tuple[np.ndarray, np.ndarray]:
     """Returns (total env steps [E], eval_return_mean [E]) of the evaluator's records, in file order."""
-    latest: dict[str, float] = {}
+    env_steps = EnvSteps()
     steps, returns = [], []
     for r in records:
-        if r["service"] == "collector" and "env_steps" in r:
-            latest[r["id"]] = float(r["env_steps"])
-        elif r["service"] == "evaluator" and "eval_return_mean" in r:
-            steps.append(sum(latest.values()))
+        env_steps.update(r)
+        if r["service"] == "evaluator" and "eval_return_mean" in r:
+            steps.append(env_steps.total)
             returns.append(float(r["eval_return_mean"]))
     return np.asarray(steps, dtype=float), np.asarray(returns, dtype=float)
 

@@ -22,6 +22,53 @@ import time
 from pathlib import Path
 
 FLUSH_S = 5.0
+SESSION_KEY = "session_start"  # in the launcher's record at the start of each launch of a run
+
+
+class EnvSteps:
+    """A run's total env steps from its collectors' cumulative counts, across restarts.
+
+    Each collector process counts from 0. A new launch of the run (the launcher's `session_start`
+    record: `zenzero launch --resume`) or a count that goes down (a collector started again under the
+    same id) banks what the earlier processes had counted, so the total never goes back.
+    """
+
+    def __init__(self):
+        self.latest: dict[str, float] = {}
+        self.banked = 0.0
+
+    @property
+    def total(self) -> int:
+        return int(self.banked + sum(self.latest.values()))
+
+    def update(self, record: dict) -> None:
+        """Takes one metrics record ({"service", "id", ...values})."""
+        if record.get("service") == "launcher" and SESSION_KEY in record:
+            self.banked += sum(self.latest.values())
+            self.latest.clear()
+        elif record.get("service") == "collector" and isinstance(record.get("env_steps"), (int, float)):
+            count, before = float(record["env_steps"]), self.latest.get(record["id"], 0.0)
+            if count < before:
+                self.banked += before
+            self.latest[record["id"]] = count
+
+
+def read_jsonl(path: Path) -> list[dict]:
+    """Returns the metrics records of a metrics.jsonl ([] when there is none); a line that does not parse
+    (the last line of a killed run may be half written) is skipped."""
+    try:
+        lines = path.read_text().splitlines()
+    except FileNotFoundError:
+        return []
+    records = []
+    for line in lines:
+        try:
+            record = json.loads(line)
+        except json.JSONDecodeError:
+            continue
+        if isinstance(record, dict) and "service" in record and "id" in record:
+            records.append(record)
+    return records
 
 
 class RunLog:
@@ -32,25 +79,30 @@ class RunLog:
 
         self.run_dir = Path(run_dir)
         self.flush_s = flush_s
-        self.jsonl = (self.run_dir / "metrics.jsonl").open("a")
+        self.steps = EnvSteps()
+        path = self.run_dir / "metrics.jsonl"
+        sessions = 0
+        for record in read_jsonl(path):  # a resumed run's steps go on from where they were
+            self.steps.update(record)
+            sessions += record.get("service") == "launcher" and SESSION_KEY in record
+        self.jsonl = path.open("a")
         # the writer's own thread flushes every flush_s seconds, even while no message arrives
         self.writer = SummaryWriter(str(self.run_dir / "tensorboard"), flush_secs=max(1, round(flush_s)))
         self.opened = time.time()
         self.last_flush = time.monotonic()
-        self.collector_steps: dict[str, float] = {}
+        self.write("launcher", "launcher", {SESSION_KEY: sessions + 1})
 
     @property
     def env_steps(self) -> int:
-        """Returns the run's total env steps: the sum of the collectors' latest counts."""
-        return int(sum(self.collector_steps.values()))
+        """Returns the run's total env steps (see `EnvSteps`)."""
+        return self.steps.total
 
     def write(self, service: str, sender: str, values: dict, now: float | None = None) -> dict:
         """Writes one metrics message of `sender` (a process of `service`); returns its JSON record."""
         now = time.time() if now is None else now
         record = {"time": now, "service": service, "id": sender, **values}
         self.jsonl.write(json.dumps(record) + "\n")
-        if service == "collector" and "env_steps" in values:
-            self.collector_steps[sender] = values["env_steps"]
+        self.steps.update(record)
         step = self.step_of(service, values, now)
         for name, value in values.items():
             if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):

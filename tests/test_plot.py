@@ -129,7 +129,8 @@ def test_run_log_writes_json_lines_and_tensorboard_scalars(tmp_path):
     log.close()
 
     records = read_records(tmp_path)
-    assert records[2] == {"time": t0 + 2, "service": "learner", "id": "learner", "learner_step": 70, "loss": 2.5,
+    assert records[0]["service"] == "launcher" and records[0]["session_start"] == 1
+    assert records[3] == {"time": t0 + 2, "service": "learner", "id": "learner", "learner_step": 70, "loss": 2.5,
                           "steps_per_s": 9.0}
     assert [tuple(a) for a in eval_curve(records)] == [(1000.0, 1500.0), (42.0, 61.0)]
     events = EventAccumulator(str(tmp_path / "tensorboard"))
@@ -137,3 +138,28 @@ def test_run_log_writes_json_lines_and_tensorboard_scalars(tmp_path):
     assert [(e.step, e.value, e.wall_time) for e in events.Scalars("learner/loss")] == [(70, 2.5, t0 + 2)]
     assert [e.step for e in events.Scalars("collector-0/env_steps")] == [400, 1500]
     assert {"collector-1/episodes", "learner/steps_per_s", "evaluator/model_version"} <= set(events.Tags()["scalars"])
+
+
+def test_env_steps_go_on_across_a_resumed_launch_and_a_restarted_collector(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    t0 = 1_800_000_000.0
+    first = RunLog(tmp_path, flush_s=0.0)
+    first.write("collector", "collector-0", {"env_steps": 400}, now=t0)
+    first.write("collector", "collector-1", {"env_steps": 600}, now=t0 + 1)
+    first.write("evaluator", "evaluator", {"eval_return_mean": 50.0}, now=t0 + 2)
+    first.close()
+    resumed = RunLog(tmp_path, flush_s=0.0)  # `zenzero launch --resume`: new collector processes count from 0
+    assert resumed.env_steps == 1000
+    resumed.write("collector", "collector-0", {"env_steps": 700}, now=t0 + 3)   # above its old 400: still new
+    resumed.write("collector", "collector-1", {"env_steps": 300}, now=t0 + 4)
+    resumed.write("collector", "collector-1", {"env_steps": 100}, now=t0 + 5)   # restarted by hand
+    resumed.write("evaluator", "evaluator", {"eval_return_mean": 90.0}, now=t0 + 6)
+    assert resumed.env_steps == 1000 + 700 + 300 + 100
+    resumed.close()
+    records = read_records(tmp_path)
+    assert [r["session_start"] for r in records if r["service"] == "launcher"] == [1, 2]
+    assert [tuple(a) for a in eval_curve(records)] == [(1000.0, 2100.0), (50.0, 90.0)]
+    events = EventAccumulator(str(tmp_path / "tensorboard"))
+    events.Reload()
+    assert [e.step for e in events.Scalars("evaluator/eval_return_mean")] == [1000, 2100]

@@ -64,7 +64,9 @@ def test_a_stopped_run_resumes_where_it_stopped(stopped_run, tmp_path):
     after = _learner_records(run_dir)[records_before:]
     assert after and min(r["learner_step"] for r in after) >= 40 and max(r["learner_step"] for r in after) == 80
     assert min(r["weights_version"] for r in after) > version_before  # versions go on, never restart at 0
-    assert json.loads((run_dir / "summary.json").read_text())["learner_step"] == 80
+    resumed = json.loads((run_dir / "summary.json").read_text())
+    assert resumed["learner_step"] == 80
+    assert resumed["env_steps"] > summary["env_steps"] > 0  # new collector processes count on from the total
     assert torch.load(run_dir / "learner" / "checkpoint.pt", weights_only=True)["step"] == 80
 
 
