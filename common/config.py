@@ -43,6 +43,9 @@ class RunConfig:
     collectors: int = option(2, "number of collector processes the launcher starts", min=0)
     runs_dir: str = option("runs", "folder under which the launcher creates the run directory")
     progress_interval_s: float = option(5.0, "seconds between the launcher's progress lines", min=0.1)
+    final_eval_timeout_s: float = option(60.0, "on a stop before the goal, the launcher stops the learner first and "
+                                         "waits up to this long for the evaluator to evaluate its final weights "
+                                         "(0: no final evaluation)", min=0.0)
 
 
 @dataclass(frozen=True)

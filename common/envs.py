@@ -54,12 +54,12 @@ def env_spec(config: EnvConfig) -> EnvSpec:
         env.close()
 
 
-def check_observation(obs, shape: tuple, env_id: str, dtype: str = "float32") -> np.ndarray:
-    """Returns the observation as an array of `dtype`; raises EnvError if its shape is wrong or it is not
-    finite."""
-    array = np.asarray(obs, dtype=dtype)
-    if array.shape != tuple(shape):
-        raise EnvError(f"env.id {env_id!r}: observation of shape {array.shape}, expected {tuple(shape)}")
+def check_observation(obs, spec: EnvSpec, env_id: str) -> np.ndarray:
+    """Returns the observation as an array of the spec's dtype; raises EnvError if its shape is wrong or it
+    is not finite."""
+    array = np.asarray(obs, dtype=spec.obs_dtype)
+    if array.shape != spec.obs_shape:
+        raise EnvError(f"env.id {env_id!r}: observation of shape {array.shape}, expected {spec.obs_shape}")
     if not np.isfinite(array).all():
         raise EnvError(f"env.id {env_id!r}: observation with NaN or infinite values")
     return array
@@ -128,7 +128,7 @@ class EnvBatch:
         return StepResult(next_obs, final_obs, rewards, terminated, truncated, returns)
 
     def _check_obs(self, obs) -> np.ndarray:
-        return check_observation(obs, self.spec.obs_shape, self.config.id, self.spec.obs_dtype)
+        return check_observation(obs, self.spec, self.config.id)
 
     def close(self) -> None:
         for env in self.envs:

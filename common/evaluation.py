@@ -12,7 +12,7 @@ from typing import Callable
 import numpy as np
 
 from zenzero.config import EnvConfig
-from zenzero.envs import EnvError, check_observation, check_reward, make_env
+from zenzero.envs import EnvError, check_observation, check_reward, make_env, spec_of
 from zenzero.model import InferenceModel
 from zenzero.search import SearchParams
 from zenzero.selfplay import SearchAgent
@@ -25,10 +25,10 @@ def evaluate(env_config: EnvConfig, model: InferenceModel, params: SearchParams,
     Only the episodes still running are searched, so the batch shrinks as episodes end.
     """
     envs = [make_env(env_config) for _ in range(episodes)]
-    shape = envs[0].observation_space.shape
-    num_actions = int(envs[0].action_space.n)
+    spec = spec_of(envs[0])
+    num_actions = spec.num_actions
     agent = SearchAgent(model, params, np.random.default_rng(seed))
-    obs = [check_observation(env.reset(seed=seed + i)[0], shape, env_config.id) for i, env in enumerate(envs)]
+    obs = [check_observation(env.reset(seed=seed + i)[0], spec, env_config.id) for i, env in enumerate(envs)]
     returns = [0.0] * episodes
     active = list(range(episodes))
     try:
@@ -42,7 +42,7 @@ def evaluate(env_config: EnvConfig, model: InferenceModel, params: SearchParams,
                 o, reward, terminated, truncated, _ = envs[i].step(int(action))
                 returns[i] += check_reward(reward, env_config.id)
                 if not (terminated or truncated):
-                    obs[i] = check_observation(o, shape, env_config.id)
+                    obs[i] = check_observation(o, spec, env_config.id)
                     still.append(i)
             active = still
         return returns
@@ -134,9 +134,10 @@ def record_episode(env_config: EnvConfig, model: InferenceModel, params: SearchP
     """
     env = make_render_env(env_config)
     try:
-        shape, num_actions = env.observation_space.shape, int(env.action_space.n)
+        spec = spec_of(env)
+        num_actions = spec.num_actions
         agent = SearchAgent(model, params, np.random.default_rng(seed))
-        obs = check_observation(env.reset(seed=seed)[0], shape, env_config.id)
+        obs = check_observation(env.reset(seed=seed)[0], spec, env_config.id)
         frames, total, done = [_frame(env, env_config.id, 0, 0.0)], 0.0, False
         while not done:
             decision = agent.act(obs[None], np.ones((1, num_actions), bool), temperature=None)
@@ -145,7 +146,7 @@ def record_episode(env_config: EnvConfig, model: InferenceModel, params: SearchP
             frames.append(_frame(env, env_config.id, len(frames), total))
             done = terminated or truncated
             if not done:
-                obs = check_observation(o, shape, env_config.id)
+                obs = check_observation(o, spec, env_config.id)
         return total, frames
     finally:
         env.close()

@@ -44,6 +44,7 @@ class Progress:
     started: float
     steps: EnvSteps
     learner_step: int = 0
+    learner_version: int | None = None
     learner_rate: float = 0.0
     replay_positions: int = 0
     eval_return: float | None = None
@@ -62,6 +63,7 @@ class Progress:
             self.collector_versions[m.sender] = v.get("model_version", 0)
         elif m.service == "learner" and "learner_step" in v:
             self.learner_step = int(v["learner_step"])
+            self.learner_version = int(v.get("weights_version", -1))
             self.learner_rate = float(v.get("steps_per_s", self.learner_rate))
         elif m.service == "arranger":
             self.replay_positions = int(v.get("replay_positions", 0))
@@ -190,6 +192,9 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
                 print(progress.line(), flush=True)
             time.sleep(0.05)
         print(f"stopping: {reason}", flush=True)
+        if config.run.final_eval_timeout_s > 0 and progress.goal_reached_at is None and code != 1:
+            _final_evaluation(children, control, progress, drain_metrics, config.run.final_eval_timeout_s,
+                              stop_requested)
         control.put(Control(sender="launcher", command="stop").to_bytes())
         _stop_all(children, on_wait=drain_metrics)
         time.sleep(0.2)
@@ -208,6 +213,36 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
     print(f"run directory: {run_dir}", flush=True)
     return code
+
+
+def _final_evaluation(children: list[Child], control, progress: Progress, drain_metrics, timeout_s: float,
+                      stop_requested: list) -> None:
+    """Stops the learner (it saves and publishes its final weights), then waits until the evaluator has
+    evaluated them, so that the run's last eval return is that of its checkpoint (what a resumed run
+    starts from). Gives up after `timeout_s`, on another Ctrl-C, or when a service needed has exited."""
+    learner = next((c for c in children if c.service == "learner"), None)
+    evaluator = next((c for c in children if c.service == "evaluator"), None)
+    if (learner is None or evaluator is None or evaluator.process.poll() is not None
+            or progress.eval_version is None or progress.learner_step == 0):
+        return  # nothing trained or evaluated yet: the evaluator may still wait for its first weights
+    signals = len(stop_requested)
+    print(f"stopping the learner, then evaluating its final weights (up to {timeout_s:.0f} s; "
+          "Ctrl-C again to skip)", flush=True)
+    control.put(Control(sender="launcher", command="stop", service="learner").to_bytes())
+    deadline = time.monotonic() + timeout_s
+    while learner.process.poll() is None and time.monotonic() < deadline and len(stop_requested) == signals:
+        drain_metrics()
+        time.sleep(0.05)
+    drain_metrics()
+    final = progress.learner_version
+    while (time.monotonic() < deadline and len(stop_requested) == signals and evaluator.process.poll() is None
+           and final is not None and (progress.eval_version is None or progress.eval_version < final)):
+        drain_metrics()
+        time.sleep(0.05)
+    if final is not None and progress.eval_version is not None and progress.eval_version >= final:
+        print(f"final weights v{final}: eval return {progress.eval_return:.1f}", flush=True)
+    else:
+        print("no evaluation of the final weights before stopping", flush=True)
 
 
 def _start(name: str, service: str, config_path: Path, router: str, run_dir: Path) -> Child:

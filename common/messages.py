@@ -336,16 +336,19 @@ CONTROL_COMMANDS = ("stop",)
 
 @dataclass(frozen=True)
 class Control(Message):
-    """An operator's command to every service of the run."""
+    """An operator's command to every service of the run, or to the services of one kind (`service`)."""
 
     KIND: ClassVar[str] = "control"
 
     command: str
+    service: str = ""  # "": every service
 
     def validate(self, spec: EnvSpec | None = None) -> None:
         super().validate(spec)
         _require(self.command in CONTROL_COMMANDS,
                  f"command: expected one of {', '.join(CONTROL_COMMANDS)}, got {self.command!r}")
+        _require(isinstance(self.service, str) and len(self.service) <= 64,
+                 f"service: expected a service name or \"\", got {self.service!r}")
 
 
 @dataclass(frozen=True)

@@ -95,7 +95,7 @@ class ServiceRuntime:
         """Returns False once a stop was asked for (signal, control message or `stop`)."""
         while (sample := self.control.try_recv()) is not None:
             control = self.receive(sample, Control)
-            if control is not None and control.command == "stop":
+            if control is not None and control.command == "stop" and control.service in ("", self.service):
                 self.stop(f"control stop from {control.sender}")
         return self._stop_reason is None
 

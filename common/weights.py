@@ -20,6 +20,7 @@ class WeightsPublisher:
         self.latest: bytes | None = None
         self.version = -1
         self.served = 0  # weights/latest queries answered
+        self.published_step = -1
 
     def publish(self, net, learner_step: int) -> int:
         """Publishes the net's parameters with the next version; returns that version."""
@@ -28,6 +29,7 @@ class WeightsPublisher:
                           params=export_params(net))
         self.latest = message.to_bytes()
         self.publisher.put(self.latest)
+        self.published_step = learner_step
         return self.version
 
     def serve(self) -> None:

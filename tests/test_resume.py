@@ -11,8 +11,9 @@ from pathlib import Path
 
 import pytest
 import torch
-from conftest import launch_command
+from conftest import CARTPOLE, launch_command
 
+from zenzero import cli
 from zenzero.bus import free_tcp_endpoint
 
 
@@ -70,10 +71,12 @@ def test_a_stopped_run_resumes_where_it_stopped(stopped_run, tmp_path):
     assert torch.load(run_dir / "learner" / "checkpoint.pt", weights_only=True)["step"] == 80
 
 
-def test_resume_refuses_what_it_cannot_continue(stopped_run, tmp_path):
+def test_resume_refuses_what_it_cannot_continue(stopped_run, tmp_path, capsys):
     endpoint = free_tcp_endpoint()
     missing = _resume(tmp_path / "nowhere", endpoint)
     assert missing.returncode == 2 and "is not a run directory" in missing.stderr
+    assert cli.main(["launch"]) == 2 and cli.main(["launch", str(CARTPOLE), "--resume", str(stopped_run)]) == 2
+    assert "give either a CONFIG file or --resume RUN_DIR" in capsys.readouterr().err
 
     run_dir = _copy(stopped_run, tmp_path)
     checkpoint = run_dir / "learner" / "checkpoint.pt"

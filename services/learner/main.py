@@ -95,6 +95,8 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
                                          "weights_version": weights.version, "weights_latest_served": weights.served,
                                          **losses})
                 last_metrics, window_start, window_steps = now, now, 0
+        if weights.published_step != trainer.step:
+            weights.publish(trainer.net, trainer.step)  # the final weights, for the evaluator's last round
         runtime.publish_metrics({"learner_step": trainer.step, "weights_version": weights.version,
                                  "weights_latest_served": weights.served, **losses})
         if out is not None:
