@@ -81,6 +81,8 @@ def serve_rate(obs_shape: tuple, collectors: int, steps: int, seconds: float,
             while (s := sub.try_recv()) is not None:
                 metrics.append((time.monotonic(), decode_message(s.payload.to_bytes(), Metrics).values))
             stop.set()
+            for t in (*sims, learner):
+                t.join(timeout=10)
         finally:
             peers.close()
             arranger.terminate()
