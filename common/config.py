@@ -161,6 +161,8 @@ class EvaluatorConfig:
     episodes: int = option(20, "episodes per evaluation, played together", min=1)
     num_simulations: int = option(0, "simulations per search in evaluation (0: the algorithm's)", min=0)
     min_interval_s: float = option(0.0, "seconds to wait between two evaluations", min=0.0)
+    metrics_interval_s: float = option(2.0, "seconds between metrics messages (besides one after each evaluation)",
+                                       min=0.1)
 
 
 @dataclass(frozen=True)

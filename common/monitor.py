@@ -430,12 +430,17 @@ class Monitor:
 
     def _evaluator(self, now: float) -> EvalView | None:
         s = self._latest("evaluator", "eval_return_mean")
+        if s is not None:
+            v = s.values
+            return EvalView(s.ident, float(v["eval_return_mean"]), _float_or_none(v.get("eval_return_std")),
+                            _int_or_none(v.get("eval_episodes")), _int_or_none(v.get("model_version")),
+                            _int_or_none(v.get("learner_step")), now - s.received)
+        s = self._latest("evaluator", "last_eval_return_mean")  # no round ended while listening: its heartbeat
         if s is None:
             return None
         v = s.values
-        return EvalView(s.ident, float(v["eval_return_mean"]), _float_or_none(v.get("eval_return_std")),
-                        _int_or_none(v.get("eval_episodes")), _int_or_none(v.get("model_version")),
-                        _int_or_none(v.get("learner_step")), now - s.received)
+        return EvalView(s.ident, float(v["last_eval_return_mean"]), None, None,
+                        _int_or_none(v.get("last_eval_version")), None, now - s.received)
 
     def close(self) -> None:
         for declared in (self._data, self._alive):

@@ -28,15 +28,26 @@ def run(config: Config, ident: str | None, connect: list[str] | None) -> int:
         # the same episode seeds every round: returns compare weights, not luck (and a resumed run's first
         # evaluation replays the last one's episodes)
         evaluated_version, rounds, seed = -1, 0, config.run.seed + 10_000
-        while runtime.running:
+        heartbeat = {"eval_rounds": 0}
+        last_beat = time.monotonic()
+
+        def go_on() -> bool:
+            """Publishes the latest round's results now and then, also during a long evaluation (for the
+            monitor); returns whether to go on."""
+            nonlocal last_beat
+            if time.monotonic() - last_beat >= config.evaluator.metrics_interval_s:
+                runtime.publish_metrics(heartbeat)
+                last_beat = time.monotonic()
+            return runtime.running
+
+        while go_on():
             follower.poll()
             if model.version == evaluated_version:
                 time.sleep(0.1)
                 continue
             version, step = model.version, model.learner_step
             started = time.monotonic()
-            returns = evaluate(config.env, model, params, config.evaluator.episodes, seed,
-                               should_continue=lambda: runtime.running)
+            returns = evaluate(config.env, model, params, config.evaluator.episodes, seed, should_continue=go_on)
             if returns is None:
                 break
             rounds += 1
@@ -47,6 +58,8 @@ def run(config: Config, ident: str | None, connect: list[str] | None) -> int:
                                      "eval_return_std": float(np.std(returns)),
                                      "eval_episodes": len(returns), "model_version": version,
                                      "learner_step": step, "eval_rounds": rounds})
+            heartbeat = {"eval_rounds": rounds, "last_eval_return_mean": float(np.mean(returns)),
+                         "last_eval_version": version}
             if config.evaluator.min_interval_s:
                 time.sleep(config.evaluator.min_interval_s)
         return 0
