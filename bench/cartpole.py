@@ -7,6 +7,11 @@ LightZero 0.2.0 is not run here (its install pulls in DI-engine and a torch of i
 the reference measured on this kind of machine with its shipped CartPole MuZero config (8 envs,
 25 simulations, batch 256, 100 updates per collect): first eval return of 200 (over 3 episodes) after
 4,413 env steps and 542 s.
+
+"env steps to goal" is the total when the evaluator reported the goal; "trained on" the total when the
+learner published the weights that reached it (the evaluator runs behind the learner, so the first is
+the wall-clock view and the second the sample-efficiency view; LightZero evaluates in line, where the
+two are the same).
 """
 
 from __future__ import annotations
@@ -47,23 +52,26 @@ def main() -> int:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         results = [one_run(Path(tmp), args.overrides) for _ in range(args.runs)]
-    print(f"\n{'run':>4} {'env steps/s':>12} {'env steps to goal':>18} {'wall s to goal':>15}  result")
+    print(f"\n{'run':>4} {'env steps/s':>12} {'env steps to goal':>18} {'trained on':>11} {'wall s to goal':>15}  result")
     reached = []
     for i, r in enumerate(results):
         goal = r["goal_reached"]
         if goal:
             reached.append(goal)
-            print(f"{i:>4} {r['env_steps_per_s']:>12.0f} {goal['env_steps']:>18,} {goal['wall_s']:>15.0f}  "
-                  f"eval return {goal['eval_return']:.1f}")
+            print(f"{i:>4} {r['env_steps_per_s']:>12.0f} {goal['env_steps']:>18,} {goal['weights_env_steps']:>11,} "
+                  f"{goal['wall_s']:>15.0f}  eval return {goal['eval_return']:.1f}")
         else:
-            print(f"{i:>4} {r['env_steps_per_s']:>12.0f} {'-':>18} {'-':>15}  {r['reason']}")
-    print(f"{'LZ':>4} {'':>12} {LIGHTZERO['env_steps']:>18,} {LIGHTZERO['wall_s']:>15.0f}  LightZero 0.2.0 (reference)")
+            print(f"{i:>4} {r['env_steps_per_s']:>12.0f} {'-':>18} {'-':>11} {'-':>15}  {r['reason']}")
+    print(f"{'LZ':>4} {'':>12} {LIGHTZERO['env_steps']:>18,} {'':>11} {LIGHTZERO['wall_s']:>15.0f}  "
+          "LightZero 0.2.0 (reference)")
     if reached:
         wall = statistics.median(g["wall_s"] for g in reached)
         steps = statistics.median(g["env_steps"] for g in reached)
+        trained = statistics.median(g["weights_env_steps"] for g in reached)
         print(f"\nmedian over {len(reached)} of {len(results)} runs: wall-clock to goal {wall:.0f} s "
               f"({LIGHTZERO['wall_s'] / wall:.2f}x faster than LightZero), env steps to goal {steps:,.0f} "
-              f"({steps / LIGHTZERO['env_steps']:.1f}x LightZero's)")
+              f"({steps / LIGHTZERO['env_steps']:.1f}x LightZero's); env steps when the goal's weights were "
+              f"published {trained:,.0f} ({trained / LIGHTZERO['env_steps']:.1f}x)")
     return 0 if len(reached) == len(results) else 1
 
 

@@ -168,7 +168,9 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
             if progress.eval_return is not None and progress.eval_return >= config.run.goal_return:
                 progress.goal_reached_at = {"wall_s": time.monotonic() - progress.started,
                                             "env_steps": progress.env_steps, "learner_step": progress.learner_step,
-                                            "eval_return": progress.eval_return}
+                                            "eval_return": progress.eval_return,
+                                            "weights_version": progress.eval_version,
+                                            "weights_env_steps": progress.steps.at_version(progress.eval_version)}
                 reason = f"goal reached: eval return {progress.eval_return:.1f} >= {config.run.goal_return}"
                 break
             exited = next((c for c in children if c.process.poll() is not None), None)

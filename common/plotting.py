@@ -1,8 +1,9 @@
 """`zenzero plot RUN_DIR [RUN_DIR ...]`: learning and loss curves of runs, as one PNG.
 
 Left panel: env steps -> evaluation return (`eval_return_mean` of the evaluator), the env steps of an
-evaluation being the run's total env steps before it in `metrics.jsonl` (`zenzero.run_log.EnvSteps`:
-the collectors' cumulative counts, continued across resumed launches). Right panel: learner step -> `loss` of the learner.
+evaluation being the run's total env steps when the learner first reported the weights it evaluated
+(the evaluator runs behind the learner), from `metrics.jsonl` (`zenzero.run_log.EnvSteps`: the
+collectors' cumulative counts, continued across resumed launches). Right panel: learner step -> `loss` of the learner.
 
 Runs are grouped by their `config.yaml` without the keys that do not change what is learned
 (`IGNORED_KEYS`: `run.name`, `run.seed`, the bus section, and how the run was driven: its directory, time
@@ -73,7 +74,8 @@ def eval_curve(records: list[dict]) -> tuple[np.ndarray, np.ndarray]:
     for r in records:
         env_steps.update(r)
         if r["service"] == "evaluator" and "eval_return_mean" in r:
-            steps.append(env_steps.total)
+            version = r.get("model_version")
+            steps.append(env_steps.at_version(version if isinstance(version, int) else None))
             returns.append(float(r["eval_return_mean"]))
     return np.asarray(steps, dtype=float), np.asarray(returns, dtype=float)
 

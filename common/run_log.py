@@ -6,7 +6,8 @@ scalar per value, tagged `<id>/<name>` (for example `learner/loss`, `evaluator/e
 
 - learner: its `learner_step`;
 - evaluator and collectors: the run's total env steps, the sum over collectors of their latest
-  cumulative `env_steps` (the x-axis of the LightZero paper's learning curves);
+  cumulative `env_steps` (the x-axis of the LightZero paper's learning curves); for an evaluation, the
+  total when its weights version was first reported by the learner (`EnvSteps.at_version`);
 - every other service (arranger, reanalyzers, ...): whole seconds since the log was opened.
 
 Each event also carries the message's wall time, so TensorBoard's "Relative" and "Wall" x-axes show any
@@ -31,11 +32,21 @@ class EnvSteps:
     Each collector process counts from 0. A new launch of the run (the launcher's `session_start`
     record: `zenzero launch --resume`) or a count that goes down (a collector started again under the
     same id) banks what the earlier processes had counted, so the total never goes back.
+
+    It also notes the total when each weights version first shows in the learner's records, so that an
+    evaluation (which runs behind the learner) can be placed at the env steps its weights were trained on.
     """
 
     def __init__(self):
         self.latest: dict[str, float] = {}
         self.banked = 0.0
+        self.version_steps: dict[int, int] = {}  # weights version -> total env steps when first reported
+
+    def at_version(self, version: int | None) -> int:
+        """Returns the env steps when weights `version` was first reported by the learner (to within one
+        learner metrics interval), or the current total when it is unknown."""
+        known = [v for v in self.version_steps if version is not None and v >= version]
+        return self.version_steps[min(known)] if known else self.total
 
     @property
     def total(self) -> int:
@@ -46,6 +57,8 @@ class EnvSteps:
         if record.get("service") == "launcher" and SESSION_KEY in record:
             self.banked += sum(self.latest.values())
             self.latest.clear()
+        elif record.get("service") == "learner" and isinstance(record.get("weights_version"), int):
+            self.version_steps.setdefault(record["weights_version"], self.total)
         elif record.get("service") == "collector" and isinstance(record.get("env_steps"), (int, float)):
             count, before = float(record["env_steps"]), self.latest.get(record["id"], 0.0)
             if count < before:
@@ -115,6 +128,8 @@ class RunLog:
         """Returns the TensorBoard step of a message of `service` (see the module's docstring)."""
         if service == "learner" and "learner_step" in values:
             return int(values["learner_step"])
+        if service == "evaluator" and isinstance(values.get("model_version"), int):
+            return self.steps.at_version(values["model_version"])
         if service in ("evaluator", "collector"):
             return self.env_steps
         return int(now - self.opened)

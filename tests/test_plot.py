@@ -163,3 +163,19 @@ def test_env_steps_go_on_across_a_resumed_launch_and_a_restarted_collector(tmp_p
     events = EventAccumulator(str(tmp_path / "tensorboard"))
     events.Reload()
     assert [e.step for e in events.Scalars("evaluator/eval_return_mean")] == [1000, 2100]
+
+
+def test_an_evaluation_is_placed_at_the_env_steps_its_weights_were_trained_on():
+    records = [
+        {"service": "collector", "id": "c", "env_steps": 100},
+        {"service": "learner", "id": "learner", "learner_step": 10, "weights_version": 2},
+        {"service": "collector", "id": "c", "env_steps": 300},
+        {"service": "learner", "id": "learner", "learner_step": 30, "weights_version": 6},
+        {"service": "collector", "id": "c", "env_steps": 700},
+        {"service": "evaluator", "id": "e", "eval_return_mean": 20.0, "model_version": 2},
+        {"service": "evaluator", "id": "e", "eval_return_mean": 30.0, "model_version": 4},  # between reports
+        {"service": "evaluator", "id": "e", "eval_return_mean": 40.0, "model_version": 9},  # not reported yet
+        {"service": "evaluator", "id": "e", "eval_return_mean": 50.0},                      # no version: now
+    ]
+    steps, returns = eval_curve(records)
+    assert list(steps) == [100, 300, 700, 700] and list(returns) == [20, 30, 40, 50]
