@@ -24,6 +24,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from zenzero.run_log import EnvSteps, read_jsonl
+
 ROOT = Path(__file__).resolve().parent.parent
 LIGHTZERO = {"env_steps": 4413, "wall_s": 542.0}
 
@@ -34,13 +36,13 @@ def one_run(runs_dir: Path, overrides: list[str]) -> dict:
     subprocess.run(cmd, check=False)
     run_dir = max(runs_dir.iterdir(), key=lambda p: p.stat().st_mtime)
     summary = json.loads((run_dir / "summary.json").read_text())
-    records = [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
+    records = read_jsonl(run_dir / "metrics.jsonl")
     collector = [r for r in records if r["service"] == "collector"]
     first, last = min(r["time"] for r in collector), max(r["time"] for r in collector)
-    steps = {}
+    steps = EnvSteps()
     for r in collector:
-        steps[r["id"]] = r["env_steps"]
-    summary["env_steps_per_s"] = sum(steps.values()) / max(last - first, 1e-9)
+        steps.update(r)
+    summary["env_steps_per_s"] = steps.total / max(last - first, 1e-9)
     summary["run_dir"] = str(run_dir)
     return summary
 

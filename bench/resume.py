@@ -21,18 +21,16 @@ import tempfile
 import time
 from pathlib import Path
 
+from zenzero.run_log import read_jsonl
+
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"
 
 
 def eval_returns(run_dir: Path, skip: int = 0) -> list[float]:
-    """Returns the evaluator's mean returns in metrics.jsonl, after the first `skip` lines."""
-    path = run_dir / "metrics.jsonl"
-    if not path.exists():
-        return []
-    lines = path.read_text().splitlines()[skip:]
-    records = [json.loads(line) for line in lines if line.strip()]
-    return [r["eval_return_mean"] for r in records if r.get("service") == "evaluator" and "eval_return_mean" in r]
+    """Returns the evaluator's mean returns in metrics.jsonl, after the first `skip` records."""
+    records = read_jsonl(run_dir / "metrics.jsonl")[skip:]
+    return [r["eval_return_mean"] for r in records if r["service"] == "evaluator" and "eval_return_mean" in r]
 
 
 def first_session(runs_dir: Path, band: tuple[float, float], overrides: list[str]) -> tuple[Path, float]:
@@ -54,7 +52,7 @@ def first_session(runs_dir: Path, band: tuple[float, float], overrides: list[str
 
 def resumed_session(run_dir: Path, overrides: list[str]) -> tuple[float, dict]:
     """Resumes until the goal; returns the first eval return after the resume and the summary."""
-    skip = len((run_dir / "metrics.jsonl").read_text().splitlines())
+    skip = len(read_jsonl(run_dir / "metrics.jsonl"))
     cmd = [sys.executable, "-m", "zenzero.cli", "launch", "--resume", str(run_dir),
            *[f"--set={o}" for o in ["run.goal_return=195", *overrides]]]
     subprocess.run(cmd, check=False)

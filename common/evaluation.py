@@ -18,19 +18,39 @@ from zenzero.search import SearchParams
 from zenzero.selfplay import SearchAgent
 
 
+class Recorder:
+    """Renders the first episode of an evaluation: `frames` [H, W, 3] uint8, the reset state then one after
+    each step (an episode of T steps gives T + 1 frames), each with the step and the return so far in its
+    top-left corner (which also keeps GIF writers from merging two frames that look the same)."""
+
+    def __init__(self, env_config: EnvConfig):
+        self.env_config = env_config
+        self.frames: list[np.ndarray] = []
+
+    def make_env(self):
+        return make_render_env(self.env_config)
+
+    def capture(self, env, total: float) -> None:
+        self.frames.append(_frame(env, self.env_config.id, len(self.frames), total))
+
+
 def evaluate(env_config: EnvConfig, model: InferenceModel, params: SearchParams, episodes: int, seed: int,
-             should_continue: Callable[[], bool] = lambda: True) -> list[float] | None:
-    """Returns the returns of `episodes` episodes played together, or None if stopped first.
+             should_continue: Callable[[], bool] = lambda: True, recorder: Recorder | None = None) \
+        -> list[float] | None:
+    """Returns the returns of `episodes` episodes played together, or None if stopped first. With a
+    recorder, the first episode (seed `seed`) is rendered into it as it is played.
 
     Only the episodes still running are searched, so the batch shrinks as episodes end.
     """
-    envs = [make_env(env_config) for _ in range(episodes)]
+    envs = [recorder.make_env() if recorder is not None and i == 0 else make_env(env_config) for i in range(episodes)]
     spec = spec_of(envs[0])
     num_actions = spec.num_actions
     agent = SearchAgent(model, params, np.random.default_rng(seed))
     obs = [check_observation(env.reset(seed=seed + i)[0], spec, env_config.id) for i, env in enumerate(envs)]
     returns = [0.0] * episodes
     active = list(range(episodes))
+    if recorder is not None:
+        recorder.capture(envs[0], 0.0)
     try:
         while active:
             if not should_continue():
@@ -41,6 +61,8 @@ def evaluate(env_config: EnvConfig, model: InferenceModel, params: SearchParams,
             for i, action in zip(active, decision.actions):
                 o, reward, terminated, truncated, _ = envs[i].step(int(action))
                 returns[i] += check_reward(reward, env_config.id)
+                if recorder is not None and i == 0:
+                    recorder.capture(envs[0], returns[0])
                 if not (terminated or truncated):
                     obs[i] = check_observation(o, spec, env_config.id)
                     still.append(i)
@@ -79,15 +101,15 @@ def load_checkpoint(path: str | Path) -> dict:
     """Returns a checkpoint's contents (weights_final.pt or learner/checkpoint.pt); raises EvalError."""
     import torch
 
+    from zenzero.checkpoint import read_checkpoint
+
     path = Path(path)
     if not path.is_file():
         raise EvalError(f"{path}: no such checkpoint file")
     try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises several kinds for a file that is not a checkpoint
-        first_line = (str(exc).splitlines() or [""])[0][:160]
-        raise EvalError(f"{path}: not a torch checkpoint file (torch.load with weights_only=True failed: "
-                        f"{type(exc).__name__}: {first_line})") from None
+        state = read_checkpoint(path)
+    except ValueError as exc:
+        raise EvalError(f"{path}: {exc}") from None
     if not isinstance(state, dict) or not isinstance(state.get("net"), dict):
         raise EvalError(f"{path}: not a zenzero checkpoint (expected a dict with the network's state dict "
                         f"under 'net', as weights_final.pt and learner/checkpoint.pt hold)")
@@ -122,34 +144,6 @@ def model_of(state: dict, path: Path, config, spec) -> InferenceModel:
     model.version = int(state.get("version", 0))
     model.learner_step = int(state.get("step", 0))
     return model
-
-
-def record_episode(env_config: EnvConfig, model: InferenceModel, params: SearchParams, seed: int) \
-        -> tuple[float, list[np.ndarray]]:
-    """Plays one episode as `evaluate` does, rendering it; returns its return and its frames.
-
-    The frames are [H, W, 3] uint8: the first is the reset state, then one after each step, so an episode
-    of T steps gives T + 1 frames. Each carries the step and the return so far in its top-left corner
-    (which also keeps GIF writers from merging two frames that look the same).
-    """
-    env = make_render_env(env_config)
-    try:
-        spec = spec_of(env)
-        num_actions = spec.num_actions
-        agent = SearchAgent(model, params, np.random.default_rng(seed))
-        obs = check_observation(env.reset(seed=seed)[0], spec, env_config.id)
-        frames, total, done = [_frame(env, env_config.id, 0, 0.0)], 0.0, False
-        while not done:
-            decision = agent.act(obs[None], np.ones((1, num_actions), bool), temperature=None)
-            o, reward, terminated, truncated, _ = env.step(int(decision.actions[0]))
-            total += check_reward(reward, env_config.id)
-            frames.append(_frame(env, env_config.id, len(frames), total))
-            done = terminated or truncated
-            if not done:
-                obs = check_observation(o, spec, env_config.id)
-        return total, frames
-    finally:
-        env.close()
 
 
 def make_render_env(env_config: EnvConfig):
@@ -211,26 +205,25 @@ def _eval(args) -> int:
     checkpoint = Path(args.checkpoint)
     config_path, config, model = load_for_eval(checkpoint, args.config, args.overrides)
     params = SearchParams.from_config(config.algorithm, config.evaluator.num_simulations or None)
-    if record is not None:
-        make_render_env(config.env).close()  # fail before playing, not after
     episodes = f"{args.episodes} episode{'s' if args.episodes > 1 else ''}"
     print(f"checkpoint {checkpoint} (learner step {model.learner_step}, weights v{model.version}), config "
           f"{config_path}: {config.env.id}, {episodes}, {params.num_simulations} simulations, seed {args.seed}",
           flush=True)
     torch.set_num_threads(1)  # as the services: small batches, and far faster on a busy machine
-    returns = evaluate(config.env, model, params, args.episodes, args.seed)
+    recorder = Recorder(config.env) if record is not None else None
+    returns = evaluate(config.env, model, params, args.episodes, args.seed, recorder=recorder)
     stats = return_statistics(returns)
     print("returns: " + " ".join(f"{r:g}" for r in returns))
     print(f"mean {stats['mean']:.2f}  std {stats['std']:.2f}  median {stats['median']:.2f}  "
           f"IQM {stats['iqm']:.2f}  CVaR {CVAR_LEVEL:.0%} {stats['cvar']:.2f}  "
           f"min {stats['min']:.2f}  max {stats['max']:.2f}")
-    if record is not None:
-        total, frames = record_episode(config.env, model, params, args.seed)
+    if recorder is not None:
+        frames = recorder.frames
         try:
             write_gif(frames, record)
         except OSError as exc:
             raise EvalError(f"--record {record}: cannot write: {exc}") from None
-        print(f"recorded episode (seed {args.seed}): return {total:g}, {len(frames) - 1} steps, "
+        print(f"recorded episode (seed {args.seed}): return {returns[0]:g}, {len(frames) - 1} steps, "
               f"{len(frames)} frames -> {record}")
     return 0
 

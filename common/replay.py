@@ -128,15 +128,21 @@ class Replay:
             self.max_priority = max(self.max_priority, float(values.max()))
         return int(live.sum()), int((~live).sum())
 
+    def _unroll(self, start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Returns, for positions at rows `start` [B], the row of their segment's final observation
+        end [B, 1], the rows of their K unroll steps pos [B, K+1], and inside [B, K+1]: an action was
+        taken at pos (it is before the end)."""
+        end = self.end[start][:, None]
+        pos = start[:, None] + np.arange(self.unroll_steps + 1)[None, :]
+        return end, pos, pos < end
+
     def value_parts(self, start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Returns the n-step value targets of positions at rows `start` [B] and their K unroll steps as
         parts: (partial [B, K+1]: the discounted rewards inside the window, seen from the player to move;
         discount [B, K+1]: the signed discount of the bootstrap value, 0 where there is none; boot [B, K+1]:
         the row whose value closes the window). The target is partial + discount * value[boot]."""
-        k_steps, n = self.unroll_steps, self.td_steps
-        end = self.end[start][:, None]                               # [B, 1]
-        pos = start[:, None] + np.arange(k_steps + 1)[None, :]       # [B, K+1]
-        inside = pos < end                                           # an action was taken at pos
+        n = self.td_steps
+        end, pos, inside = self._unroll(start)
         player = self.to_play[np.minimum(pos, end)]                  # [B, K+1]
         # rewards and the bootstrap of the other player's positions count with the opposite sign
         window = pos[..., None] + np.arange(n)                       # [B, K+1, n]
@@ -153,10 +159,8 @@ class Replay:
     def targets(self, start: np.ndarray, batch_id: int, sender: str, weights: np.ndarray | None = None) -> Batch:
         """Returns the training targets of positions at rows `start` [B] (see `Batch`)."""
         k_steps = self.unroll_steps
-        end = self.end[start][:, None]                               # [B, 1]
+        end, pos, inside = self._unroll(start)
         terminated = self.terminated[start][:, None]                 # [B, 1]
-        pos = start[:, None] + np.arange(k_steps + 1)[None, :]       # [B, K+1]
-        inside = pos < end                                           # an action was taken at pos
         safe = np.minimum(pos, end)
 
         actions = np.where(inside[:, :k_steps], self.actions[safe[:, :k_steps]],

@@ -40,6 +40,7 @@ class EnvSteps:
     def __init__(self):
         self.latest: dict[str, float] = {}
         self.banked = 0.0
+        self.sessions = 0  # launches of the run seen
         self.version_steps: dict[int, int] = {}  # weights version -> total env steps when first reported
 
     def at_version(self, version: int | None) -> int:
@@ -55,6 +56,7 @@ class EnvSteps:
     def update(self, record: dict) -> None:
         """Takes one metrics record ({"service", "id", ...values})."""
         if record.get("service") == "launcher" and SESSION_KEY in record:
+            self.sessions += 1
             self.banked += sum(self.latest.values())
             self.latest.clear()
         elif record.get("service") == "learner" and isinstance(record.get("weights_version"), int):
@@ -94,16 +96,14 @@ class RunLog:
         self.flush_s = flush_s
         self.steps = EnvSteps()
         path = self.run_dir / "metrics.jsonl"
-        sessions = 0
         for record in read_jsonl(path):  # a resumed run's steps go on from where they were
             self.steps.update(record)
-            sessions += record.get("service") == "launcher" and SESSION_KEY in record
         self.jsonl = path.open("a")
         # the writer's own thread flushes every flush_s seconds, even while no message arrives
         self.writer = SummaryWriter(str(self.run_dir / "tensorboard"), flush_secs=max(1, round(flush_s)))
         self.opened = time.time()
         self.last_flush = time.monotonic()
-        self.write("launcher", "launcher", {SESSION_KEY: sessions + 1})
+        self.write("launcher", "launcher", {SESSION_KEY: self.steps.sessions + 1})
 
     @property
     def env_steps(self) -> int:

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-import os
 import time
 from pathlib import Path
 
 import torch
 
 from zenzero import bus as topics
+from zenzero.checkpoint import read_checkpoint, save_checkpoint
 from zenzero.config import Config
 from zenzero.envs import env_spec
 from zenzero.learning import MuZeroTrainer
@@ -17,21 +17,10 @@ from zenzero.service import ServiceRuntime
 from zenzero.weights import WeightsPublisher
 
 
-def save_atomically(state: dict, path: Path) -> None:
-    """Writes a torch checkpoint so that a crash mid-write leaves the previous file intact."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save(state, tmp)
-    os.replace(tmp, path)
-
-
 def resume(trainer: MuZeroTrainer, path: Path) -> int:
     """Loads a learner checkpoint into the trainer; returns the weights version it had published.
     Raises ValueError saying what is wrong with the file."""
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises several unrelated types on a damaged or foreign file
-        raise ValueError(f"cannot read it: {type(exc).__name__}: {exc}") from None
+    state = read_checkpoint(path)
     trainer.load_state(state)
     version = state.get("weights_version", -1)
     return version if isinstance(version, int) else -1
@@ -80,7 +69,7 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
                 if trainer.step % lcfg.publish_interval == 0:
                     weights.publish(trainer.net, trainer.step)
                 if out is not None and trainer.step % lcfg.checkpoint_interval == 0:
-                    save_atomically({**trainer.state(), "weights_version": weights.version}, checkpoint)
+                    save_checkpoint({**trainer.state(), "weights_version": weights.version}, checkpoint)
                 if lcfg.max_steps and trainer.step >= lcfg.max_steps:
                     runtime.stop(f"reached learner.max_steps = {lcfg.max_steps}")
             else:
@@ -100,8 +89,8 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
         runtime.publish_metrics({"learner_step": trainer.step, "weights_version": weights.version,
                                  "weights_latest_served": weights.served, **losses})
         if out is not None:
-            save_atomically({**trainer.state(), "weights_version": weights.version}, checkpoint)
-            save_atomically({"net": trainer.net.state_dict(), "version": weights.version, "step": trainer.step},
+            save_checkpoint({**trainer.state(), "weights_version": weights.version}, checkpoint)
+            save_checkpoint({"net": trainer.net.state_dict(), "version": weights.version, "step": trainer.step},
                             out / "weights_final.pt")
             runtime.log.info("saved final weights (step %d) to %s", trainer.step, out / "weights_final.pt")
         return 0
