@@ -21,12 +21,12 @@ import torch
 import zenoh
 from simulated import Collector, Learner, obs_dtype, segment, start_arranger
 
-from zenzero import bus as topics
-from zenzero.bus import Bus, free_tcp_endpoint
+from zenzero.bus import topics
+from zenzero.bus.messages import EnvSpec, Metrics, decode_message
+from zenzero.bus.session import Bus, free_tcp_endpoint
 from zenzero.config import load_config
-from zenzero.learning import MuZeroTrainer
-from zenzero.messages import EnvSpec, Metrics, decode_message
-from zenzero.replay import Replay
+from zenzero.learning.trainer import MuZeroTrainer
+from zenzero.replay.replay import Replay
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"

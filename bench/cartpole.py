@@ -24,7 +24,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from zenzero.run_log import EnvSteps, read_jsonl
+from zenzero.tools.run_log import EnvSteps, read_jsonl
 
 ROOT = Path(__file__).resolve().parent.parent
 LIGHTZERO = {"env_steps": 4413, "wall_s": 542.0}

@@ -18,11 +18,11 @@ from pathlib import Path
 import zenoh
 from simulated import Collector, Learner, start_arranger
 
-from zenzero import bus as topics
-from zenzero.bus import Bus, free_tcp_endpoint
+from zenzero.bus import topics
+from zenzero.bus.messages import LimiterState, decode_message
+from zenzero.bus.session import Bus, free_tcp_endpoint
 from zenzero.config import load_config
-from zenzero.messages import LimiterState, decode_message
-from zenzero.rate_limiter import build_limiter
+from zenzero.replay.rate_limiter import build_limiter
 
 ROOT = Path(__file__).resolve().parent.parent
 SEGMENT, BATCH, MIN_SIZE = 50, 256, 2000

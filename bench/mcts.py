@@ -19,6 +19,7 @@ import time
 
 import numpy as np
 
+from zenzero.models.protocol import RecurrentOutput, RootOutput
 from zenzero.search import SearchParams, muzero_search
 
 SIMULATIONS = 50
@@ -37,8 +38,9 @@ def fake_model(rng: np.random.Generator, num_actions: int):
         n = len(actions)
         key = (n, num_actions)
         if key not in _POOLS:
-            _POOLS[key] = [(rng.standard_normal((n, LATENT), np.float32), rng.standard_normal(n, np.float32),
-                            rng.standard_normal((n, num_actions), np.float32), rng.standard_normal(n, np.float32))
+            _POOLS[key] = [RecurrentOutput(rng.standard_normal((n, LATENT), np.float32), rng.standard_normal(n, np.float32),
+                                           rng.standard_normal((n, num_actions), np.float32),
+                                           rng.standard_normal(n, np.float32))
                            for _ in range(64)]
         counter[0] += 1
         return _POOLS[key][counter[0] % 64]
@@ -49,8 +51,9 @@ def zenzero_search(batch: int, num_actions: int, rng: np.random.Generator) -> No
     params = SearchParams(num_simulations=SIMULATIONS)
     legal = np.ones((batch, num_actions), bool)
     noise = rng.dirichlet([0.3] * num_actions, size=batch)
-    muzero_search(rng.standard_normal((batch, LATENT), np.float32), rng.standard_normal((batch, num_actions), np.float32),
-                  rng.standard_normal(batch, np.float32), legal, fake_model(rng, num_actions), params, noise=noise)
+    root = RootOutput(rng.standard_normal((batch, LATENT), np.float32),
+                      rng.standard_normal((batch, num_actions), np.float32), rng.standard_normal(batch, np.float32))
+    muzero_search(root, legal, fake_model(rng, num_actions), params, noise=noise)
 
 
 def load_lightzero(path: str | None):

@@ -21,7 +21,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from zenzero.run_log import read_jsonl
+from zenzero.tools.run_log import read_jsonl
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from zenzero import bus as topics
-from zenzero.bus import Bus
-from zenzero.messages import Batch, BatchRequest, LimiterState, Priorities, Segment, SegmentAck, decode_message
+from zenzero.bus import topics
+from zenzero.bus.messages import Batch, BatchRequest, LimiterState, Priorities, Segment, SegmentAck, decode_message
+from zenzero.bus.session import Bus
 
 
 def obs_dtype(obs_shape: tuple) -> str:

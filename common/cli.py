@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 import argparse
+import importlib
+import signal
 import sys
 from pathlib import Path
 
 from zenzero.config import Config, ConfigError, load_config
 
-SERVICES = ("collector", "arranger", "learner", "evaluator", "reanalyzer")
+# every service is a module with `run(runtime: ServiceRuntime) -> int`, started the same way
+SERVICES = {
+    "collector": "zenzero.services.collector.main",
+    "arranger": "zenzero.services.arranger.main",
+    "learner": "zenzero.services.learner.main",
+    "evaluator": "zenzero.services.evaluator.main",
+    "reanalyzer": "zenzero.services.reanalyzer.main",
+}
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -54,16 +63,29 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def check_run_config(config: Config) -> None:
+    """Raises ConfigError for settings that the services of a run could not work with together (checked
+    here, above the layers that own each rule, before anything starts)."""
+    from zenzero.models.registry import network_class
+    from zenzero.replay.rate_limiter import LimiterError, build_limiter
+
+    try:
+        build_limiter(config)
+    except LimiterError as exc:
+        raise ConfigError(f"arranger.error_buffer: {exc}") from None
+    network_class(config.algorithm.network)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     if args.command == "monitor":
-        from zenzero.monitor import main as monitor_main
+        from zenzero.tools.monitor import main as monitor_main
         return monitor_main(args)
     if args.command == "plot":
-        from zenzero.plotting import main as plot_main
+        from zenzero.tools.plot import main as plot_main
         return plot_main(args)
     if args.command == "eval":
-        from zenzero.evaluation import main as eval_main
+        from zenzero.tools.eval import main as eval_main
         return eval_main(args)
     config_path = args.config
     if args.command == "launch":
@@ -77,25 +99,27 @@ def main(argv: list[str] | None = None) -> int:
                 return 2
     try:
         config: Config = load_config(config_path, args.overrides)
+        check_run_config(config)
     except ConfigError as exc:
         print(f"zenzero: config error: {exc}", file=sys.stderr)
         return 2
     if args.command == "launch":
-        from zenzero.launch import launch
+        from zenzero.tools.launch import launch
         return launch(config, config_path, args.overrides, resume=args.resume)
-    if args.command == "arranger":
-        from zenzero.services.arranger.main import run
-        return run(config, args.id, args.connect, args.run_dir)
-    if args.command == "collector":
-        from zenzero.services.collector.main import run
-    elif args.command == "evaluator":
-        from zenzero.services.evaluator.main import run
-    elif args.command == "reanalyzer":
-        from zenzero.services.reanalyzer.main import run
-    else:
-        from zenzero.services.learner.main import run
-        return run(config, args.id, args.connect, args.run_dir)
-    return run(config, args.id, args.connect)
+    return run_service(args.command, config, ident=args.id, connect=args.connect, run_dir=args.run_dir)
+
+
+def run_service(service: str, config: Config, *, ident: str | None, connect: list[str] | None,
+                run_dir: str | None) -> int:
+    """Runs one service as this process: its own session to the run's router; SIGINT and SIGTERM ask it to
+    stop cleanly. Returns its exit status."""
+    from zenzero.bus.runtime import ServiceRuntime
+
+    run = importlib.import_module(SERVICES[service]).run
+    with ServiceRuntime.open(service, config, ident=ident, connect=connect, run_dir=run_dir) as runtime:
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(signum, lambda sig, _frame: runtime.stop(f"signal {signal.Signals(sig).name}"))
+        return run(runtime)
 
 
 if __name__ == "__main__":

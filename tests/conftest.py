@@ -11,10 +11,10 @@ from pathlib import Path
 import pytest
 import zenoh
 
-from zenzero import bus as topics
-from zenzero.bus import Bus, free_tcp_endpoint
+from zenzero.bus import topics
+from zenzero.bus.messages import Metrics, decode_message
+from zenzero.bus.session import Bus, free_tcp_endpoint
 from zenzero.config import load_config
-from zenzero.messages import Metrics, decode_message
 
 ROOT = Path(__file__).resolve().parent.parent
 CARTPOLE = ROOT / "configs" / "cartpole_muzero.yaml"

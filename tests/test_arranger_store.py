@@ -6,20 +6,18 @@ import numpy as np
 import pytest
 from conftest import CARTPOLE
 
-from zenzero.arranger import Arranger
-from zenzero.arranger_store import ArrangerStore, StoreError
+from zenzero.bus.messages import DataSpec, Segment
 from zenzero.config import load_config
-from zenzero.messages import EnvSpec, Segment
+from zenzero.replay.arranger import Arranger
+from zenzero.replay.store import ArrangerStore, StoreError
+from zenzero.testing.fakes import segment
 
-SPEC = EnvSpec((4,), 2)
+SPEC = DataSpec.discrete((4,), 2)
 
 
 def _segment(seq: int, t: int = 5, collector: str = "c", incarnation: int = 7) -> Segment:
-    return Segment(sender=collector, collector_id=collector, incarnation=incarnation, seq=seq, model_version=0,
-                   obs=np.full((t + 1, 4), seq, np.float32), actions=np.zeros(t, np.int64),
-                   rewards=np.ones(t, np.float32), root_values=np.zeros(t + 1, np.float32),
-                   policies=np.full((t, 2), 0.5, np.float32), legal_masks=np.ones((t, 2), bool),
-                   to_play=np.zeros(t + 1, np.int8), num_positions=t, terminated=True)
+    return segment(SPEC, t, seq=seq, collector=collector, incarnation=incarnation,
+                   obs=np.full((t + 1, 4), seq, np.float32), actions=np.zeros(t, np.int64))
 
 
 def _arranger(store, extra=()):

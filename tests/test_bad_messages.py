@@ -8,8 +8,8 @@ import msgpack
 import numpy as np
 from conftest import MetricsWatcher, quick_config_file, start_service, stop
 
-from zenzero import bus as topics
-from zenzero.messages import SCHEMA_VERSION, Batch, Control, ReanalyzeResult, Segment, Weights
+from zenzero.bus import topics
+from zenzero.bus.messages import SCHEMA_VERSION, Batch, BatchRequest, Control, ReanalyzeResult, Segment, Weights
 
 
 def _garbage(valid_kind: str) -> list[bytes]:
@@ -22,12 +22,21 @@ def _bad_segments() -> list[bytes]:
     good = dict(sender="evil", collector_id="evil", seq=0, model_version=0,
                 obs=np.zeros((t + 1, 4), np.float32), actions=np.zeros(t, np.int64), rewards=np.ones(t, np.float32),
                 root_values=np.zeros(t + 1, np.float32), policies=np.full((t, 2), 0.5, np.float32),
-                legal_masks=np.ones((t, 2), bool), to_play=np.zeros(t + 1, np.int8), num_positions=t, terminated=True, incarnation=1)
+                legal_masks=np.ones((t, 2), bool), to_play=np.full(t + 1, -1, np.int8), num_positions=t, terminated=True,
+                incarnation=1)
     nan_obs = np.zeros((t + 1, 4), np.float32)
     nan_obs[2, 1] = np.nan
+    illegal = np.ones((t, 2), bool)
+    illegal[1, 0] = False  # action 0 is played at every position
     variants = [dict(obs=nan_obs), dict(obs=np.zeros((t + 1, 3), np.float32)), dict(actions=np.full(t, 7, np.int64)),
                 dict(policies=np.full((t, 2), 0.9, np.float32)), dict(num_positions=t + 1),
-                dict(rewards=np.ones(t, np.float64))]
+                dict(rewards=np.ones(t, np.float64)),
+                # the fields of schema 3
+                dict(actions=np.zeros(t, np.float32)), dict(actions=np.zeros((t, 2), np.int64)),
+                dict(to_play=np.zeros(t + 1, np.int8)),            # CartPole has one player: -1
+                dict(legal_masks=np.ones((t, 3), bool)), dict(legal_masks=illegal),
+                dict(sampled_actions=np.zeros((t, 2), np.int64)),  # no sampled search in this run
+                dict(chance_outcomes=np.zeros(t, np.int64))]       # CartPole exposes no chance
     return _garbage("segment") + [Segment(**{**good, **v}).to_bytes() for v in variants]
 
 
@@ -43,7 +52,8 @@ def _bad_reanalyze_results() -> list[bytes]:
     good = dict(sender="evil", job_id=0, model_version=0, policies=np.full((3, 2), 0.5, np.float32),
                 values=np.zeros(2, np.float32))
     variants = [dict(values=np.full(2, np.nan, np.float32)), dict(policies=np.full((3, 2), 0.7, np.float32)),
-                dict(values=np.zeros((2, 1), np.float32)), dict(job_id=12345)]  # the last: no such job
+                dict(values=np.zeros((2, 1), np.float32)), dict(sampled_actions=np.zeros((3, 2), np.int64)),
+                dict(job_id=12345)]  # the last: no such job
     return _garbage("reanalyze-result") + [ReanalyzeResult(**{**good, **v}).to_bytes() for v in variants]
 
 
@@ -69,13 +79,14 @@ def test_every_service_drops_bad_messages_and_keeps_running(router, tmp_path):
             results.put(payload)
         for payload in _garbage("control") + [Control(sender="evil", command="stop").to_bytes().replace(b"stop", b"nope")]:
             control.put(payload)
-        for payload in _garbage("batch-request") + [b""]:
+        unknown_extra = BatchRequest(sender="evil", batch_size=8, extras=["everything"]).to_bytes()
+        for payload in _garbage("batch-request") + [b"", unknown_extra]:
             list(bus.get(topics.BATCH, payload=payload, timeout=5))
 
         def dropped(m):
             return (m["arranger"].get("dropped/segment", 0) >= len(_bad_segments())
                     and m["arranger"].get("dropped/reanalyze-result", 0) >= len(_bad_reanalyze_results())
-                    and m["arranger"].get("dropped/batch-request", 0) >= 5
+                    and m["arranger"].get("dropped/batch-request", 0) >= 6
                     and all(m[s].get("dropped/control", 0) >= 5 for s in procs)
                     and all(m[s].get("dropped/weights", 0) >= len(_bad_weights()) - 1 for s in ("collector", "evaluator")))
 
@@ -98,12 +109,21 @@ def test_learner_drops_bad_batches_and_keeps_running(router, tmp_path):
     b, k = 32, 5
     nan_obs = np.zeros((b, 4), np.float32)
     nan_obs[0, 0] = np.inf
-    bad = _garbage("batch") + [
-        Batch(sender="evil", batch_id=0, obs=nan_obs, actions=np.zeros((b, k), np.int64),
-              target_rewards=np.zeros((b, k), np.float32), reward_weights=np.zeros((b, k), np.float32),
-              target_policies=np.full((b, k + 1, 2), 0.5, np.float32), policy_weights=np.ones((b, k + 1), np.float32),
-              target_values=np.zeros((b, k + 1), np.float32), value_weights=np.ones((b, k + 1), np.float32),
-              positions=np.zeros(b, np.int64), weights=np.ones(b, np.float32)).to_bytes()]
+    good = dict(sender="evil", batch_id=0, obs=np.zeros((b, 4), np.float32), actions=np.zeros((b, k), np.int64),
+                target_rewards=np.zeros((b, k), np.float32), reward_weights=np.zeros((b, k), np.float32),
+                target_policies=np.full((b, k + 1, 2), 0.5, np.float32), policy_weights=np.ones((b, k + 1), np.float32),
+                target_values=np.zeros((b, k + 1), np.float32), value_weights=np.ones((b, k + 1), np.float32),
+                to_play=np.full((b, k + 1), -1, np.int8), positions=np.zeros(b, np.int64),
+                importance_weights=np.ones(b, np.float32))
+    variants = [dict(obs=nan_obs), dict(actions=np.full((b, k), 2, np.int64)),
+                dict(target_policies=np.full((b, k + 1, 2), 0.7, np.float32)),
+                dict(to_play=np.ones((b, k + 1), np.int8)), dict(importance_weights=-np.ones(b, np.float32)),
+                dict(unroll_obs=np.full((b, k, 4), np.nan, np.float32)),
+                dict(bootstrap_obs=np.zeros((b, k + 1, 4), np.float32)),  # without its partials and discounts
+                dict(bootstrap_obs=np.zeros((b, k + 1, 4), np.float32), value_partials=np.zeros((b, k + 1), np.float32),
+                     bootstrap_discounts=np.full((b, k + 1), 3.0, np.float32)),
+                dict(sampled_actions=np.zeros((b, k + 1, 2), np.int64)), dict(chance_outcomes=np.zeros((b, k), np.int64))]
+    bad = _garbage("batch") + [Batch(**{**good, **v}).to_bytes() for v in variants]
     learner = start_service("learner", config, "learner", tmp_path)
     try:
         answered = 0

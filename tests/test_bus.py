@@ -4,18 +4,15 @@ import time
 
 import numpy as np
 
-from zenzero import bus as topics
-from zenzero.bus import Bus
-from zenzero.messages import Segment, decode_message
+from zenzero.bus import topics
+from zenzero.bus.messages import DataSpec, Segment, decode_message
+from zenzero.bus.session import Bus
+from zenzero.testing.fakes import segment
 
 
 def _segment(seq: int) -> Segment:
-    t = 5
-    return Segment(sender="c1", collector_id="c1", seq=seq, model_version=3,
-                   obs=np.random.default_rng(seq).normal(size=(t + 1, 4)).astype(np.float32),
-                   actions=np.zeros(t, np.int64), rewards=np.ones(t, np.float32), root_values=np.ones(t + 1, np.float32),
-                   policies=np.full((t, 2), 0.5, np.float32), legal_masks=np.ones((t, 2), bool),
-                   to_play=np.zeros(t + 1, np.int8), num_positions=t, terminated=False, incarnation=1)
+    return segment(DataSpec.discrete((4,), 2), 5, seq=seq, collector="c1", incarnation=1, terminated=False,
+                   rng=np.random.default_rng(seq))
 
 
 def test_block_publisher_delivers_a_burst_in_order(router):

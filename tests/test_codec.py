@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from zenzero.codec import DecodeError, decode, encode
+from zenzero.bus.codec import DecodeError, decode, encode
 
 DTYPES = st.sampled_from(["bool", "int8", "uint8", "int32", "int64", "float16", "float32", "float64"])
 arrays = DTYPES.flatmap(lambda d: hnp.arrays(dtype=d, shape=hnp.array_shapes(min_dims=0, max_dims=4, min_side=0,

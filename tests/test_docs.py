@@ -1,4 +1,4 @@
-"""docs/config.md is what `python -m zenzero.config_docs` generates from the config dataclasses."""
+"""docs/config.md is what `python -m zenzero.config.docs` generates from the config dataclasses."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import typing
 from conftest import ROOT
 
 from zenzero.config import Config
-from zenzero.config_docs import REGENERATE, allowed, field_groups, generate, section_text
+from zenzero.config.docs import REGENERATE, allowed, field_groups, generate, section_text
 
 CONFIG_MD = ROOT / "docs" / "config.md"
 
@@ -18,7 +18,7 @@ CONFIG_MD = ROOT / "docs" / "config.md"
 def test_committed_config_reference_is_up_to_date():
     assert CONFIG_MD.exists(), f"docs/config.md is missing; generate it: {REGENERATE}"
     assert CONFIG_MD.read_text() == generate(), (
-        f"docs/config.md differs from the config dataclasses in common/config.py; regenerate it: {REGENERATE}")
+        f"docs/config.md differs from the config dataclasses in common/config/schema.py; regenerate it: {REGENERATE}")
 
 
 def test_every_field_is_documented_with_its_default_and_range():
@@ -47,6 +47,6 @@ def test_ranges_and_groups_are_read_from_the_options():
 
 
 def test_the_module_prints_the_reference():
-    done = subprocess.run([sys.executable, "-m", "zenzero.config_docs"], capture_output=True, text=True, timeout=60)
+    done = subprocess.run([sys.executable, "-m", "zenzero.config.docs"], capture_output=True, text=True, timeout=60)
     assert done.returncode == 0, done.stderr
     assert done.stdout == generate()

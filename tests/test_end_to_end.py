@@ -11,7 +11,7 @@ import time
 
 from conftest import last_metrics, launch_command, start_service, stop
 
-from zenzero.bus import free_tcp_endpoint
+from zenzero.bus.session import free_tcp_endpoint
 
 
 def test_launch_short_run(tmp_path):

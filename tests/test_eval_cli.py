@@ -16,9 +16,9 @@ from PIL import Image
 
 from zenzero import cli
 from zenzero.config import load_config
-from zenzero.envs import env_spec
-from zenzero.evaluation import return_statistics
-from zenzero.model import MuZeroNet
+from zenzero.envs.adapters import env_spec
+from zenzero.models.registry import make_model
+from zenzero.tools.eval import return_statistics
 
 CARTPOLE_FRAME = (600, 400)  # gymnasium's CartPole rgb_array rendering, width x height
 
@@ -29,7 +29,7 @@ def run_dir(tmp_path):
     config = load_config(CARTPOLE, QUICK)
     (tmp_path / "config.yaml").write_text(yaml.safe_dump(dataclasses.asdict(config)))
     torch.manual_seed(0)
-    net = MuZeroNet(env_spec(config.env), config.algorithm)
+    net = make_model(env_spec(config.env), config)
     torch.save({"net": net.state_dict(), "version": 7, "step": 35}, tmp_path / "weights_final.pt")
     return tmp_path
 
@@ -94,7 +94,7 @@ def test_a_text_file_is_not_a_checkpoint(run_dir):
 def test_weights_of_another_model_do_not_fit(run_dir, capsys):
     config = load_config(CARTPOLE, [*QUICK, "algorithm.hidden_size=48"])
     wrong = run_dir / "wrong.pt"
-    torch.save({"net": MuZeroNet(env_spec(config.env), config.algorithm).state_dict()}, wrong)
+    torch.save({"net": make_model(env_spec(config.env), config).state_dict()}, wrong)
     status, err = eval_in_process(capsys, str(wrong), "--episodes", "1")
     assert status == 2
     assert str(wrong) in err and "does not fit" in err and "expected shape (32, 4), got (48, 4)" in err

@@ -13,9 +13,9 @@ import time
 import pytest
 from conftest import launch_command, start_service, stop
 
-from zenzero import bus as topics
-from zenzero.bus import Bus, free_tcp_endpoint
-from zenzero.monitor import Monitor
+from zenzero.bus import topics
+from zenzero.bus.session import Bus, free_tcp_endpoint
+from zenzero.tools.monitor import Monitor
 
 RUN = "monitored"
 PUBSUB = (topics.SEGMENT, topics.SEGMENT_ACK, topics.WEIGHTS, topics.PRIORITIES, topics.LIMITER, topics.METRICS)

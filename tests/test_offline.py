@@ -7,9 +7,9 @@ import subprocess
 
 from conftest import last_metrics, launch_command
 
-from zenzero.arranger_store import read_records
-from zenzero.bus import free_tcp_endpoint
-from zenzero.messages import Segment, decode_message
+from zenzero.bus.messages import Segment, decode_message
+from zenzero.bus.session import free_tcp_endpoint
+from zenzero.replay.store import read_records
 
 
 def _launch(tmp_path, name: str, extra: list[str]) -> tuple[int, str, dict]:

@@ -15,8 +15,8 @@ from matplotlib.collections import PolyCollection
 from PIL import Image
 
 from zenzero.config import load_config
-from zenzero.plotting import GRID_POINTS, eval_curve, learning_curves_figure, read_records
-from zenzero.run_log import RunLog
+from zenzero.tools.plot import GRID_POINTS, eval_curve, learning_curves_figure, read_records
+from zenzero.tools.run_log import RunLog
 
 
 def write_run(run_dir, seed: int, overrides=(), ticks: int = 30) -> tuple[np.ndarray, np.ndarray]:

@@ -4,7 +4,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from zenzero.rate_limiter import LimiterError, SampleToInsertRatio, smallest_error_buffer
+from zenzero.replay.rate_limiter import LimiterError, SampleToInsertRatio, smallest_error_buffer
 
 
 def reverb_can_insert(inserts, samples, size, n, spi, min_size, min_diff, max_diff):

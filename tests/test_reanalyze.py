@@ -7,19 +7,17 @@ import logging
 import numpy as np
 from conftest import CARTPOLE, MetricsWatcher, quick_config_file, start_service, stop
 
-from zenzero.arranger import Arranger
+from zenzero.bus.messages import DataSpec, ReanalyzeResult, Segment
 from zenzero.config import load_config
-from zenzero.messages import EnvSpec, ReanalyzeResult, Segment
+from zenzero.replay.arranger import Arranger
+from zenzero.testing.fakes import segment
 
-SPEC = EnvSpec((4,), 2)
+SPEC = DataSpec.discrete((4,), 2)
 
 
 def _segment(seq: int, t: int = 6) -> Segment:
-    return Segment(sender="c", collector_id="c", incarnation=1, seq=seq, model_version=0,
-                   obs=np.arange((t + 1) * 4, dtype=np.float32).reshape(t + 1, 4) + 1000 * seq,
-                   actions=np.zeros(t, np.int64), rewards=np.ones(t, np.float32), root_values=np.full(t + 1, 7.0, np.float32),
-                   policies=np.full((t, 2), 0.5, np.float32), legal_masks=np.ones((t, 2), bool),
-                   to_play=np.zeros(t + 1, np.int8), num_positions=t, terminated=True)
+    return segment(SPEC, t, seq=seq, incarnation=1, obs=np.arange((t + 1) * 4, dtype=np.float32).reshape(t + 1, 4) + 1000 * seq,
+                   actions=np.zeros(t, np.int64), root_values=np.full(t + 1, 7.0, np.float32))
 
 
 def _expected_values(row: int, t: int, unroll: int, td: int, discount: float, value: float) -> list[float]:
@@ -42,8 +40,10 @@ def test_a_job_replaces_the_targets_of_its_share_of_the_batch():
         arranger.offer(_segment(seq, t=10), b"")
     arranger.store_pending()
     job = arranger.make_job("a", now=0.0)
-    batch, mask = arranger.jobs[job.job_id].batch, arranger.jobs[job.job_id].policy_mask
+    batch, mask, share = (getattr(arranger.jobs[job.job_id], name) for name in ("batch", "policy_mask", "share"))
     assert mask.shape == (4, 6) and len(job.obs) == mask.sum()
+    assert set(share) == set(np.argsort(batch.positions)[:4])  # the oldest half of the batch
+    rest = np.setdiff1d(np.arange(8), share)
     algo = config.algorithm
     rows = batch.positions % arranger.replay.rows
     segment_rows = rows % 11  # each 10-step segment takes 11 rows, from row 0
@@ -52,20 +52,23 @@ def test_a_job_replaces_the_targets_of_its_share_of_the_batch():
         assert np.allclose(batch.target_values[i], _expected_values(segment_rows[i], 10, algo.unroll_steps,
                                                                     algo.td_steps, algo.discount, 7.0), atol=1e-5)
     # only unroll positions with a step of the episode n steps on bootstrap
-    assert len(job.value_obs) == sum(1 for r in segment_rows[:4] for k in range(6) if r + k + 5 < 10) > 0
-    # the job's observations are those of the unrolled positions of the first half of the batch
-    rows = batch.positions[:4] % arranger.replay.rows
+    assert len(job.value_obs) == sum(1 for r in segment_rows[share] for k in range(6) if r + k + 5 < 10) > 0
+    # the job's observations are those of the unrolled positions of the reanalyzed share, with their legal
+    # masks and players
+    rows = batch.positions[share] % arranger.replay.rows
     assert np.array_equal(job.obs[: mask[0].sum()], arranger.replay.obs[rows[0] + np.flatnonzero(mask[0])])
+    assert job.legal_masks.shape == (len(job.obs), 2) and (job.to_play == -1).all()
+    job.validate(SPEC)
     fresh = np.tile(np.array([1.0, 0.0], np.float32), (len(job.obs), 1))
     values = np.full(len(job.value_obs), 100.0, np.float32)
     result = ReanalyzeResult(sender="w", job_id=job.job_id, model_version=3, policies=fresh, values=values)
     assert arranger.complete_job(result)
     assert not arranger.complete_job(result)
     served = arranger.next_batch(8, "a")
-    assert np.array_equal(served.target_policies[:4][mask], fresh)
-    assert np.allclose(served.target_policies[4:][batch.policy_weights[4:] > 0], 0.5)
+    assert np.array_equal(served.target_policies[share][mask], fresh)
+    assert np.allclose(served.target_policies[rest][batch.policy_weights[rest] > 0], 0.5)
     for i in range(8):  # fresh values bootstrap the reanalyzed half, stored ones the rest
-        value = 100.0 if i < 4 else 7.0
+        value = 100.0 if i in share else 7.0
         assert np.allclose(served.target_values[i], _expected_values(segment_rows[i], 10, algo.unroll_steps,
                                                                      algo.td_steps, algo.discount, value), atol=1e-4)
     assert arranger.counts["reanalyzed_batches"] == 1 and arranger.counts["batches_served"] == 1
@@ -78,6 +81,26 @@ def test_a_job_replaces_the_targets_of_its_share_of_the_batch():
                                                      policies=np.full((len(job.obs), 2), 0.5, np.float32),
                                                      values=np.zeros(n + 1, np.float32)))
     assert job.job_id not in arranger.jobs and not arranger.ready
+
+
+def test_after_the_ring_wraps_the_oldest_positions_are_reanalyzed():
+    """Stratified sampling returns positions in row order; once the ring wraps, the lowest rows hold the
+    newest segments, so the first rows of a batch would be the newest positions, not the oldest."""
+    config = load_config(CARTPOLE, ["arranger.min_size=10", "arranger.capacity=40", "learner.batch_size=16",
+                                    "arranger.reanalyze_ratio=0.25", "arranger.prioritized=false"])
+    arranger = Arranger(SPEC, config, None, log=logging.getLogger("t"), rng=np.random.default_rng(1))
+    wrapped = 0
+    for seq in range(200):
+        arranger.offer(_segment(seq, t=10), b"")
+        arranger.store_pending()
+        if arranger.replay.lap == 0 or seq % 10:
+            continue
+        job = arranger.make_job("a", now=0.0)
+        pending = arranger.jobs.pop(job.job_id)
+        ids = pending.batch.positions
+        assert np.sort(ids[pending.share]).tolist() == np.sort(ids)[:4].tolist()  # the four oldest
+        wrapped += not np.array_equal(np.sort(ids[:4]), np.sort(ids)[:4])  # the first four were not
+    assert wrapped > 0
 
 
 def test_reanalyzer_processes_feed_the_learner(router, tmp_path):

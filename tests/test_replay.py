@@ -2,11 +2,12 @@
 
 import numpy as np
 
-from zenzero.messages import EnvSpec, Segment
-from zenzero.replay import Replay
-from zenzero.sumtree import SumTree
+from zenzero.bus.messages import DataSpec, Segment
+from zenzero.replay.replay import Replay
+from zenzero.replay.sumtree import MaxTree, SumTree
+from zenzero.testing.fakes import segment
 
-SPEC = EnvSpec(obs_shape=(1,), num_actions=2)
+SPEC = DataSpec.discrete((1,), 2)
 # chi-square critical values at p = 0.001
 CRITICAL = {7: 24.32, 9: 27.88}
 
@@ -16,11 +17,7 @@ def _chi_square(counts: np.ndarray, expected: np.ndarray) -> float:
 
 
 def _segment(t: int, seq: int = 0) -> Segment:
-    return Segment(sender="c", collector_id="c", incarnation=0, seq=seq, model_version=0,
-                   obs=np.zeros((t + 1, 1), np.float32), actions=np.zeros(t, np.int64), rewards=np.ones(t, np.float32),
-                   root_values=np.zeros(t + 1, np.float32), policies=np.full((t, 2), 0.5, np.float32),
-                   legal_masks=np.ones((t, 2), bool), to_play=np.zeros(t + 1, np.int8), num_positions=t,
-                   terminated=True)
+    return segment(SPEC, t, seq=seq, obs=np.zeros((t + 1, 1), np.float32), actions=np.zeros(t, np.int64))
 
 
 def _replay(capacity=1000, prioritized=True, alpha=0.6, seed=0):
@@ -55,7 +52,7 @@ def test_uniform_sampling_when_priorities_are_off():
     counts = np.zeros(8)
     for i in range(100):
         batch = replay.sample(128, i, "a")
-        assert np.all(batch.weights == 1)
+        assert np.all(batch.importance_weights == 1)
         counts += np.bincount(batch.positions, minlength=8)
     assert _chi_square(counts, np.full(8, counts.sum() / 8)) < CRITICAL[7]
     assert replay.update_priorities(np.arange(8, dtype=np.int64), np.ones(8, np.float32)) == (0, 8)
@@ -69,19 +66,29 @@ def test_importance_weights_hand_computed():
     probs = np.array([1, 1, 2, 4]) / 8.0
     expected = (4 * probs) ** -0.5
     expected /= expected[batch.positions].max()
-    assert np.allclose(batch.weights, expected[batch.positions], rtol=1e-4)
-    assert batch.weights.max() == 1.0
+    assert np.allclose(batch.importance_weights, expected[batch.positions], rtol=1e-4)
+    assert batch.importance_weights.max() == 1.0
 
 
-def test_new_positions_get_the_maximum_priority_and_updates_for_evicted_ones_are_ignored():
+def test_max_tree_keeps_the_largest_leaf():
+    tree = MaxTree(5)
+    tree.set(np.arange(5), np.array([1.0, 0.0, 3.0, 0.0, 6.0]))
+    assert tree.total == 6.0
+    tree.set(np.array([4]), np.array([0.0]))
+    assert tree.total == 3.0
+
+
+def test_new_positions_get_the_current_maximum_priority_and_updates_for_evicted_ones_are_ignored():
     replay = _replay(capacity=10, alpha=1.0)
     replay.insert(_segment(5, seq=0))
     replay.update_priorities(np.arange(5, dtype=np.int64), np.array([1, 2, 9, 1, 1], np.float32))
     replay.insert(_segment(5, seq=1))  # 10 positions: at capacity
     new_rows = np.arange(6, 11)
-    assert np.allclose(replay.tree.values(new_rows), 9.0, rtol=1e-5)  # the maximum so far
-    replay.insert(_segment(5, seq=2))  # evicts segment 0
+    assert np.allclose(replay.tree.values(new_rows), 9.0, rtol=1e-5)  # the largest stored now
+    replay.update_priorities(np.arange(6, 11, dtype=np.int64), np.full(5, 3.0, np.float32))
+    replay.insert(_segment(5, seq=2))  # evicts segment 0, whose 9 was the largest ever
     assert replay.evicted_positions == 5 and replay.num_positions == 10
+    assert np.allclose(replay.tree.values(np.arange(12, 17)), 3.0, rtol=1e-5)  # the largest stored now, not 9
     applied, ignored = replay.update_priorities(np.array([0, 1, 6], np.int64), np.ones(3, np.float32))
     assert (applied, ignored) == (1, 2)
 

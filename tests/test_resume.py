@@ -14,7 +14,7 @@ import torch
 from conftest import CARTPOLE, launch_command
 
 from zenzero import cli
-from zenzero.bus import free_tcp_endpoint
+from zenzero.bus.session import free_tcp_endpoint
 
 
 def _learner_records(run_dir) -> list[dict]:

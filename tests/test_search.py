@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from zenzero.games.tictactoe import TicTacToe
+from zenzero.models.protocol import AfterstateOutput, PredictionOutput, RecurrentOutput, RootOutput
 from zenzero.search import (
     SearchParams,
     SearchTrees,
@@ -30,7 +31,7 @@ def bandit(arm_rewards: np.ndarray):
         at_root = latent[:, 0] == 0
         reward = np.where(at_root, arm_rewards[latent[:, 1].astype(int), actions], 0.0)
         next_latent = np.stack([actions + 1.0, latent[:, 1]], axis=1).astype(np.float32)
-        return next_latent, reward, np.zeros((len(actions), arms)), np.zeros(len(actions))
+        return RecurrentOutput(next_latent, reward, np.zeros((len(actions), arms)), np.zeros(len(actions)))
 
     return recurrent
 
@@ -39,11 +40,16 @@ def _roots(batch: int) -> np.ndarray:
     return np.stack([np.zeros(batch), np.arange(batch)], axis=1).astype(np.float32)
 
 
+def _muzero(latent, logits, values, legal, recurrent_fn, params, **kwargs):
+    """muzero_search from the roots' latent, logits and values."""
+    return muzero_search(RootOutput(latent, logits, values), legal, recurrent_fn, params, **kwargs)
+
+
 @pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
 def test_bandit_best_arm_gets_the_most_visits(implementation):
     rng = np.random.default_rng(0)
     arm_rewards = rng.uniform(0, 1, size=(64, 5))
-    result = muzero_search(_roots(64), np.zeros((64, 5), np.float32), np.zeros(64, np.float32), np.ones((64, 5), bool),
+    result = _muzero(_roots(64), np.zeros((64, 5), np.float32), np.zeros(64, np.float32), np.ones((64, 5), bool),
                            bandit(arm_rewards), SearchParams(num_simulations=50, discount=1.0),
                            implementation=implementation)
     assert np.array_equal(result.visit_counts.argmax(1), arm_rewards.argmax(1))
@@ -57,7 +63,7 @@ def test_bandit_best_arm_gets_the_most_visits(implementation):
 def test_illegal_root_actions_are_never_visited(implementation):
     arm_rewards = np.array([[0.1, 0.9, 0.5, 0.2]])
     legal = np.array([[True, False, True, True]])
-    result = muzero_search(_roots(1), np.zeros((1, 4), np.float32), np.zeros(1, np.float32), legal,
+    result = _muzero(_roots(1), np.zeros((1, 4), np.float32), np.zeros(1, np.float32), legal,
                            bandit(arm_rewards), SearchParams(num_simulations=30, discount=1.0),
                            implementation=implementation)
     assert result.visit_counts[0, 1] == 0 and result.visit_counts[0].argmax() == 2
@@ -72,11 +78,11 @@ def test_gumbel_beats_puct_with_few_simulations():
     best = arm_rewards.argmax(1)
     args = (_roots(batch), logits, np.zeros(batch, np.float32), np.ones((batch, arms), bool), bandit(arm_rewards))
     for sims in range(2, 9):
-        puct = muzero_search(*args, SearchParams(num_simulations=sims, discount=1.0))
+        puct = _muzero(*args, SearchParams(num_simulations=sims, discount=1.0))
         rates = {"puct": (puct.visit_counts.argmax(1) == best).mean()}
         for scale in (1.0, 0.0):
             gumbel = (rng.gumbel(size=(batch, arms)) * scale).astype(np.float32)
-            result = muzero_search(*args, SearchParams(num_simulations=sims, discount=1.0, gumbel=True), gumbel=gumbel)
+            result = _muzero(*args, SearchParams(num_simulations=sims, discount=1.0, gumbel=True), gumbel=gumbel)
             rates[scale] = (result.action == best).mean()
         assert rates[1.0] > rates["puct"], (sims, rates)
         assert rates[0.0] > rates["puct"] + 0.1, (sims, rates)
@@ -86,7 +92,7 @@ def test_gumbel_beats_puct_with_few_simulations():
 def test_gumbel_improved_policy_is_a_distribution_favouring_the_best_arm(implementation):
     rng = np.random.default_rng(3)
     arm_rewards = rng.uniform(0, 1, (32, 6))
-    result = muzero_search(_roots(32), np.zeros((32, 6), np.float32), np.zeros(32, np.float32), np.ones((32, 6), bool),
+    result = _muzero(_roots(32), np.zeros((32, 6), np.float32), np.zeros(32, np.float32), np.ones((32, 6), bool),
                            bandit(arm_rewards), SearchParams(num_simulations=24, discount=1.0, gumbel=True),
                            gumbel=rng.gumbel(size=(32, 6)).astype(np.float32), implementation=implementation)
     assert np.allclose(result.policy.sum(1), 1.0)
@@ -107,16 +113,16 @@ def test_stochastic_search_gets_the_expected_value_of_a_dice_game(implementation
         roll = first & (actions == 0)
         logits = np.where(roll[:, None], np.log(PROBS)[None, :], np.where(np.arange(6) == 0, 0.0, -np.inf))
         phase = np.where(first, 1.0, 9.0)
-        return np.stack([phase, actions], 1).astype(np.float32), logits, np.zeros(len(actions))
+        return AfterstateOutput(np.stack([phase, actions], 1).astype(np.float32), logits, np.zeros(len(actions)))
 
     def dynamics(afterstate_latent, outcomes):
         paid = afterstate_latent[:, 0] == 1
         reward = np.where(paid, np.where(afterstate_latent[:, 1] == 0, FACES[outcomes], 3.0), 0.0)
         next_latent = np.stack([np.full(len(outcomes), 9.0), np.zeros(len(outcomes))], 1).astype(np.float32)
-        return next_latent, reward, np.zeros((len(outcomes), 2)), np.zeros(len(outcomes))
+        return RecurrentOutput(next_latent, reward, np.zeros((len(outcomes), 2)), np.zeros(len(outcomes)))
 
-    result = stochastic_search(np.zeros((1, 2), np.float32), np.zeros((1, 2), np.float32), np.zeros(1, np.float32),
-                               np.ones((1, 2), bool), afterstate, dynamics, 6,
+    root = RootOutput(np.zeros((1, 2), np.float32), np.zeros((1, 2), np.float32), np.zeros(1, np.float32))
+    result = stochastic_search(root, np.ones((1, 2), bool), afterstate, dynamics, 6,
                                SearchParams(num_simulations=200, discount=1.0), implementation=implementation)
     # the model says nothing of the value (0 everywhere): the expectation comes from the outcomes searched
     expected = float(PROBS @ FACES)
@@ -158,7 +164,7 @@ def _forced_win_positions() -> list[TicTacToe]:
 
 def _exact_evaluator(games):
     values = np.array([_solve(g.board.tobytes(), g.player) for g in games], np.float32)
-    return np.zeros((len(games), 9), np.float32), values
+    return PredictionOutput(np.zeros((len(games), 9), np.float32), values)
 
 
 @pytest.mark.parametrize("gumbel", [False, True])
@@ -178,7 +184,8 @@ def test_alphazero_with_exact_values_never_gives_up_a_forced_win(gumbel):
 def test_alphazero_terminal_outcomes_are_backed_up_with_the_right_sign(implementation):
     # x to move can win at once in cell 2; every other move lets o win or draw
     game = TicTacToe.from_string("xx.oo....")
-    result = alphazero_search([game], lambda gs: (np.zeros((len(gs), 9), np.float32), np.zeros(len(gs), np.float32)),
+    result = alphazero_search([game], lambda gs: PredictionOutput(np.zeros((len(gs), 9), np.float32),
+                                                                  np.zeros(len(gs), np.float32)),
                               SearchParams(num_simulations=60, discount=1.0), implementation=implementation)
     assert result.visit_counts[0].argmax() == 2
     assert result.q_values[0, 2] == 1.0
@@ -295,10 +302,10 @@ def test_sampled_search_finds_the_best_sampled_continuous_action(implementation)
         at_root = latent[:, 0] == 0
         reward = np.where(at_root, -((actions - target[latent[:, 1].astype(int)]) ** 2).sum(-1), 0.0)
         next_latent = np.stack([np.ones(len(latent)), latent[:, 1]], 1).astype(np.float32)
-        return next_latent, reward, np.zeros((len(latent), 2 * dims)), np.zeros(len(latent))
+        return RecurrentOutput(next_latent, reward, np.zeros((len(latent), 2 * dims)), np.zeros(len(latent)))
 
-    result, root_actions = sampled_search(_roots(batch), np.zeros((batch, 2 * dims)), np.zeros(batch, np.float32),
-                                          recurrent, GaussianSampler(k=8, dims=dims), SearchParams(num_simulations=40,
+    root = RootOutput(_roots(batch), np.zeros((batch, 2 * dims)), np.zeros(batch, np.float32))
+    result, root_actions = sampled_search(root, recurrent, GaussianSampler(k=8, dims=dims), SearchParams(num_simulations=40,
                                                                                                   discount=1.0),
                                           rng, implementation=implementation)
     rewards = -((root_actions - target[:, None, :]) ** 2).sum(-1)

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import torch
 
-from zenzero.messages import EnvSpec, Segment
-from zenzero.replay import Replay
-from zenzero.support import inverse_value_transform, scalar_to_support, support_to_scalar, value_transform
+from zenzero.bus.messages import BOOTSTRAPS, UNROLL_OBS, DataSpec, Segment
+from zenzero.models.support import inverse_value_transform, scalar_to_support, support_to_scalar, value_transform
+from zenzero.replay.replay import Replay
 
 
 def test_value_transform_hand_computed():
@@ -37,7 +37,7 @@ def test_support_round_trip_through_logits():
     assert torch.allclose(support_to_scalar(torch.log(probs + 1e-12), 25), x, atol=1e-3)
 
 
-SPEC = EnvSpec(obs_shape=(1,), num_actions=2)
+SPEC = DataSpec.discrete((1,), 2)
 G = 0.9
 
 
@@ -53,7 +53,8 @@ def _segment(rewards, *, terminated, positions=None, seq=0, to_play=None, last_v
         rewards=np.asarray(rewards, np.float32),
         root_values=values,
         policies=np.tile(np.array([0.25, 0.75], np.float32), (t, 1)),
-        legal_masks=np.ones((t, 2), bool), to_play=np.zeros(t + 1, np.int8) if to_play is None else np.asarray(to_play, np.int8), incarnation=0,
+        legal_masks=np.ones((t, 2), bool), incarnation=0,
+        to_play=np.full(t + 1, -1, np.int8) if to_play is None else np.asarray(to_play, np.int8),
         num_positions=positions or t, terminated=terminated)
 
 
@@ -142,3 +143,27 @@ def test_two_player_targets_flip_the_sign_of_the_other_players_rewards():
     assert np.allclose(b.target_values[0, 0], 1 - G * 2 + G**2 * 3 - G**3 * 13)
     # from player 1 at position 1: r1 - G r2 + G^2 r3, window reaches the terminal o_4: no bootstrap
     assert np.allclose(b.target_values[0, 1], 2 - G * 3 + G**2 * 4)
+
+
+def test_batches_carry_the_unroll_observations_and_bootstraps_only_when_asked():
+    replay = _replay()
+    replay.insert(_segment([1, 2, 3, 4, 5, 6], terminated=True))
+    plain = replay.targets(np.array([1]), 0, "a")
+    assert plain.unroll_obs is None and plain.bootstrap_obs is None and plain.extras == ()
+    b = replay.targets(np.array([1]), 0, "a", extras=(UNROLL_OBS, BOOTSTRAPS))
+    assert set(b.extras) == {UNROLL_OBS, BOOTSTRAPS}
+    assert np.array_equal(b.unroll_obs[0, :, 0], [2, 3])                 # o_2, o_3: after each of the 2 actions
+    assert np.array_equal(b.bootstrap_obs[0, :, 0], [3, 4, 5])           # o_{k+2}: 2 TD steps on
+    assert np.allclose(b.value_partials[0], [2 + G * 3, 3 + G * 4, 4 + G * 5])
+    assert np.allclose(b.bootstrap_discounts[0], G**2)
+    # the stored-value targets are exactly partial + discount * stored value of the bootstrap observation
+    assert np.allclose(b.target_values[0], b.value_partials[0] + b.bootstrap_discounts[0] * (10 + np.array([3, 4, 5])))
+    b.validate(SPEC)
+
+
+def test_batches_carry_the_player_to_move_and_the_played_actions():
+    replay = _replay(unroll=2, td=1)
+    replay.insert(_segment([1, 2, 3], terminated=True, to_play=[0, 1, 0, 1]))
+    b = replay.targets(np.array([1]), 0, "a")
+    assert np.array_equal(b.to_play[0], [1, 0, 1])   # positions 1, 2 and the terminal o_3
+    assert b.actions[0, 0] == 1 and b.actions[0, 1] == 0  # actions 1 % 2 and 2 % 2

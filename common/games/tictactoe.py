@@ -50,3 +50,10 @@ class TicTacToe:
 
     def to_play(self) -> int:
         return self.player
+
+    def observation(self) -> np.ndarray:
+        """Returns planes [3, 3, 3] float32: the stones of the player to move, the opponent's, and a plane of
+        the player to move (all 0 for player 0, all 1 for player 1)."""
+        board = self.board.reshape(3, 3)
+        return np.stack([board == self.player, board == 1 - self.player,
+                         np.full((3, 3), self.player, bool)]).astype(np.float32)

@@ -1,11 +1,14 @@
 """The search loops: traverse (trees) -> one batched network or simulator call (Python) -> expand (trees).
 
-Each variant is a loop over the same `SearchTrees`; they differ only in how a leaf is evaluated:
-- `muzero_search`: a learned model, `recurrent_fn(latent, action)`; MuZero, EfficientZero (value prefix)
-  and Gumbel MuZero by `SearchParams`;
+Each variant is a loop over the same `SearchTrees`; they differ only in how a leaf is evaluated, through
+the typed outputs of `zenzero.models.protocol`:
+- `muzero_search`: a learned model, `recurrent_fn(latent, action) -> RecurrentOutput`; MuZero,
+  EfficientZero (value prefix) and Gumbel MuZero by `SearchParams`;
 - `sampled_search`: K actions sampled per node from the policy (Sampled MuZero);
-- `stochastic_search`: afterstates and chance outcomes (Stochastic MuZero);
-- `alphazero_search`: a real simulator, `game.clone()` and `game.step(action)` (AlphaZero).
+- `stochastic_search`: `afterstate_fn -> AfterstateOutput` and `chance_fn -> RecurrentOutput` (Stochastic
+  MuZero);
+- `alphazero_search`: a real simulator, `game.clone()` and `game.step(action)`, and
+  `evaluate_fn(games) -> PredictionOutput` (AlphaZero).
 """
 
 from __future__ import annotations
@@ -14,11 +17,14 @@ from typing import Callable, Protocol, Sequence
 
 import numpy as np
 
+from zenzero.games import Game
+from zenzero.models.protocol import AfterstateOutput, PredictionOutput, RecurrentOutput, RootOutput
 from zenzero.search.trees import SearchTrees
 from zenzero.search.types import SearchParams, SearchResult
 
-# recurrent_fn(latent [N, D], actions [N]) -> (next latent [N, D], reward or value prefix [N], logits [N, A], value [N])
-RecurrentFn = Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
+# recurrent_fn(latent [N, ...], actions [N, *action_shape]) -> the next latents, rewards (or value prefixes),
+# policy logits and values
+RecurrentFn = Callable[[np.ndarray, np.ndarray], RecurrentOutput]
 
 
 def mix_noise(logits: np.ndarray, legal: np.ndarray, noise: np.ndarray | None, weight: float) -> np.ndarray:
@@ -42,18 +48,17 @@ def _f32(x) -> np.ndarray:
     return np.ascontiguousarray(x, dtype=np.float32)
 
 
-def muzero_search(root_latent: np.ndarray, root_logits: np.ndarray, root_values: np.ndarray, legal: np.ndarray,
-                  recurrent_fn: RecurrentFn, params: SearchParams, *, noise: np.ndarray | None = None,
-                  gumbel: np.ndarray | None = None, to_play: np.ndarray | None = None,
+def muzero_search(root: RootOutput, legal: np.ndarray, recurrent_fn: RecurrentFn, params: SearchParams, *,
+                  noise: np.ndarray | None = None, gumbel: np.ndarray | None = None, to_play: np.ndarray | None = None,
                   implementation: str | None = None) -> SearchResult:
-    """Searches B roots with a learned model. root_latent [B, D], root_logits [B, A], root_values [B],
+    """Searches B roots with a learned model: root (latent [B, ...], policy logits [B, A], values [B]),
     legal [B, A] bool; noise [B, A] (Dirichlet, mixed into the root priors), gumbel [B, A] (Gumbel rule),
     to_play [B] int8 for two-player games."""
-    batch, width = root_logits.shape
+    batch, width = root.policy_logits.shape
     trees = SearchTrees(batch, width, params, implementation=implementation)
-    trees.reset(mix_noise(root_logits, legal, noise, params.dirichlet_weight), _f32(root_values), legal, to_play,
-                None if gumbel is None else _f32(gumbel))
-    latents = _node_table(root_latent, params.num_simulations)
+    trees.reset(mix_noise(root.policy_logits, legal, noise, params.dirichlet_weight), _f32(root.value), legal,
+                to_play, None if gumbel is None else _f32(gumbel))
+    latents = _node_table(root.latent, params.num_simulations)
     horizon = params.value_prefix_horizon
     traverse, expand = trees.traverse, trees.expand
     # No terminal nodes and every interior action legal: simulation s ends at a new leaf in every tree,
@@ -61,9 +66,10 @@ def muzero_search(root_latent: np.ndarray, root_logits: np.ndarray, root_values:
     # action (a view that the next traverse overwrites: recurrent_fn must not keep it).
     for s in range(params.num_simulations):
         traverse()
-        next_latent, reward, logits, value = recurrent_fn(latents[trees.leaf_parent_row], trees.leaf_slot)
-        latents[(s + 1) * batch:(s + 2) * batch] = next_latent
-        expand(_f32(logits), _f32(value), _f32(reward), None, None, (trees.depth % horizon == 0) if horizon else None)
+        out = recurrent_fn(latents[trees.leaf_parent_row], trees.leaf_slot)
+        latents[(s + 1) * batch:(s + 2) * batch] = out.latent
+        expand(_f32(out.policy_logits), _f32(out.value), _f32(out.reward), None, None,
+               (trees.depth % horizon == 0) if horizon else None)
     return _result(trees)
 
 
@@ -80,46 +86,47 @@ class ActionSampler(Protocol):
         """Returns K sampled actions per row [N, K, ...], their prior logits [N, K] and legal [N, K]."""
 
 
-def sampled_search(root_latent: np.ndarray, root_policy: np.ndarray, root_values: np.ndarray,
-                   recurrent_fn: Callable, sampler: ActionSampler, params: SearchParams, rng: np.random.Generator,
-                   *, to_play: np.ndarray | None = None, implementation: str | None = None):
-    """Sampled MuZero: each node's children are K actions sampled from its policy; the trees see their
-    prior logits log(beta_hat * pi / beta). recurrent_fn(latent, actions [N, ...]) returns
-    (next latent, reward, policy parameters, value). Returns (SearchResult, root actions [B, K, ...])."""
-    batch = root_latent.shape[0]
-    root_actions, root_logits, root_legal = sampler.sample(root_policy, rng)
+def sampled_search(root: RootOutput, recurrent_fn: RecurrentFn, sampler: ActionSampler, params: SearchParams,
+                   rng: np.random.Generator, *, to_play: np.ndarray | None = None,
+                   implementation: str | None = None) -> tuple[SearchResult, np.ndarray]:
+    """Sampled MuZero: each node's children are K actions sampled from its policy (root.policy_logits and
+    the recurrent outputs' are the sampler's policy parameters); the trees see their prior logits
+    log(beta_hat * pi / beta). Returns (SearchResult over the K slots, root actions [B, K, ...])."""
+    batch = root.latent.shape[0]
+    root_actions, root_logits, root_legal = sampler.sample(root.policy_logits, rng)
     k = root_logits.shape[1]
     trees = SearchTrees(batch, k, params, implementation=implementation)
-    trees.reset(_f32(root_logits), _f32(root_values), root_legal, to_play)
-    latents = _node_table(root_latent, params.num_simulations)
+    trees.reset(_f32(root_logits), _f32(root.value), root_legal, to_play)
+    latents = _node_table(root.latent, params.num_simulations)
     actions = _node_table(root_actions, params.num_simulations)  # the K sampled actions of every node
     # as in muzero_search, simulation s adds node s + 1 to every tree (each node has a legal slot)
     for s in range(params.num_simulations):
         trees.traverse()
         parents, slots = trees.leaf_parent_row, trees.leaf_slot
-        next_latent, reward, policy, value = recurrent_fn(latents[parents], actions[parents, slots])
-        latents[(s + 1) * batch:(s + 2) * batch] = next_latent
-        node_actions, logits, legal = sampler.sample(policy, rng)
+        out = recurrent_fn(latents[parents], actions[parents, slots])
+        latents[(s + 1) * batch:(s + 2) * batch] = out.latent
+        node_actions, logits, legal = sampler.sample(out.policy_logits, rng)
         actions[(s + 1) * batch:(s + 2) * batch] = node_actions
-        trees.expand(_f32(logits), _f32(value), _f32(reward), legal=legal)
+        trees.expand(_f32(logits), _f32(out.value), _f32(out.reward), legal=legal)
     return _result(trees), root_actions
 
 
-def stochastic_search(root_latent: np.ndarray, root_logits: np.ndarray, root_values: np.ndarray, legal: np.ndarray,
-                      afterstate_fn: Callable, dynamics_fn: Callable, num_chances: int, params: SearchParams, *,
+def stochastic_search(root: RootOutput, legal: np.ndarray, afterstate_fn: Callable[..., AfterstateOutput],
+                      chance_fn: RecurrentFn, num_chances: int, params: SearchParams, *,
                       noise: np.ndarray | None = None, to_play: np.ndarray | None = None,
                       implementation: str | None = None) -> SearchResult:
-    """Stochastic MuZero. afterstate_fn(latent, action) -> (afterstate, chance logits [N, C], Q [N]);
-    dynamics_fn(afterstate, outcome) -> (latent, reward, logits [N, A], value [N]). Results cover the
-    A actions of the roots."""
+    """Stochastic MuZero. afterstate_fn(latent, action) gives the afterstate, its C chance logits and its
+    value (Q of the action); chance_fn(afterstate, outcome) the next latent, reward, policy logits [N, A]
+    and value. Results cover the A actions of the roots."""
+    root_logits = root.policy_logits
     batch, num_actions = root_logits.shape
     width = max(num_actions, num_chances)
     pad = width - num_actions
     trees = SearchTrees(batch, width, params, stochastic=True, implementation=implementation)
-    root = mix_noise(root_logits, legal, noise, params.dirichlet_weight)
-    trees.reset(np.pad(root, ((0, 0), (0, pad)), constant_values=-np.inf), _f32(root_values),
+    priors = mix_noise(root_logits, legal, noise, params.dirichlet_weight)
+    trees.reset(np.pad(priors, ((0, 0), (0, pad)), constant_values=-np.inf), _f32(root.value),
                 np.pad(legal, ((0, 0), (0, pad))), to_play)
-    latents = _node_table(root_latent, params.num_simulations)
+    latents = _node_table(root.latent, params.num_simulations)
     action_legal = np.zeros(width, bool)
     action_legal[:num_actions] = True
     chance_legal = np.zeros(width, bool)
@@ -138,15 +145,17 @@ def stochastic_search(root_latent: np.ndarray, root_logits: np.ndarray, root_val
                 continue
             parent_latent = latents[trees.leaf_parent_row[rows]]
             if is_chance_parent:
-                latent, reward, out_logits, value = dynamics_fn(parent_latent, slots[rows])
-                logits[rows, :num_actions] = out_logits
-                rewards[rows] = reward
+                out = chance_fn(parent_latent, slots[rows])
+                logits[rows, :num_actions] = out.policy_logits
+                rewards[rows] = out.reward
                 legal_out[rows] = action_legal
+                latent = out.latent
             else:
-                latent, out_logits, value = afterstate_fn(parent_latent, slots[rows])
-                logits[rows, :num_chances] = out_logits
+                after = afterstate_fn(parent_latent, slots[rows])
+                logits[rows, :num_chances] = after.chance_logits
                 legal_out[rows] = chance_legal
-            values[rows] = value
+                latent, out = after.afterstate, after
+            values[rows] = out.value
             latents[trees.new_node_row[rows]] = latent
         trees.expand(logits, values, rewards, legal=legal_out)
     result = _result(trees)
@@ -155,25 +164,15 @@ def stochastic_search(root_latent: np.ndarray, root_logits: np.ndarray, root_val
                         action=result.action)
 
 
-class Game(Protocol):
-    """What AlphaZero search needs of a game: a copyable simulator."""
-
-    def clone(self) -> "Game": ...
-    def step(self, action: int) -> float: ...          # returns the reward of the player who acted
-    def legal_mask(self) -> np.ndarray: ...            # [A] bool
-    def is_terminal(self) -> bool: ...
-    def terminal_value(self) -> float: ...             # outcome seen from the player to move at the end
-    def to_play(self) -> int: ...                      # -1 in one-player games, else 0 or 1
-
-
-def alphazero_search(games: Sequence[Game], evaluate_fn: Callable, params: SearchParams, *,
-                     noise: np.ndarray | None = None, gumbel: np.ndarray | None = None,
+def alphazero_search(games: Sequence[Game], evaluate_fn: Callable[[list[Game]], PredictionOutput],
+                     params: SearchParams, *, noise: np.ndarray | None = None, gumbel: np.ndarray | None = None,
                      implementation: str | None = None) -> SearchResult:
     """AlphaZero: leaves are reached by playing the tree's action path on a copy of each root game;
-    evaluate_fn(games) -> (logits [N, A], values [N]) seen from each game's player to move; terminal
-    leaves back up their true outcome."""
+    evaluate_fn(games) gives policy logits [N, A] and values [N] seen from each game's player to move;
+    terminal leaves back up their true outcome."""
     batch = len(games)
-    root_logits, root_values = evaluate_fn(list(games))
+    root = evaluate_fn(list(games))
+    root_logits, root_values = root.policy_logits, root.value
     legal = np.stack([g.legal_mask() for g in games]).astype(bool)
     to_play = np.array([g.to_play() for g in games], dtype=np.int8)
     width = legal.shape[1]
@@ -204,8 +203,8 @@ def alphazero_search(games: Sequence[Game], evaluate_fn: Callable, params: Searc
                 to_evaluate.append(b)
                 leaves.append(game)
         if leaves:
-            leaf_logits, leaf_values = evaluate_fn(leaves)
-            logits[to_evaluate] = leaf_logits
-            values[to_evaluate] = leaf_values
+            leaf = evaluate_fn(leaves)
+            logits[to_evaluate] = leaf.policy_logits
+            values[to_evaluate] = leaf.value
         trees.expand(logits, values, rewards, legal=leaf_legal, terminal=terminal)
     return _result(trees)

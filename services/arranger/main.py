@@ -1,34 +1,137 @@
 """Arranger: stores the collectors' segments exactly once, keeps samples per insert in its band, and
-answers the learner's batch requests; see zenzero.arranger for the logic."""
+answers the learner's batch requests and the reanalyzers' job requests; see zenzero.replay.arranger for
+the logic. Each turn of the loop is a sequence of named steps, batches first (the learner waits on them)."""
 
 from __future__ import annotations
 
 import time
 from collections import deque
-from pathlib import Path
 
 import numpy as np
 
-from zenzero import bus as topics
-from zenzero.arranger import Arranger
-from zenzero.arranger_store import ArrangerStore, StoreError
-from zenzero.config import Config
-from zenzero.envs import env_spec
-from zenzero.messages import BatchRequest, LimiterState, Priorities, ReanalyzeResult, Segment, SegmentAck
-from zenzero.service import ServiceRuntime
+from zenzero.bus import topics
+from zenzero.bus.messages import BatchRequest, LimiterState, Priorities, ReanalyzeResult, Segment, SegmentAck
+from zenzero.bus.runtime import ServiceRuntime
+from zenzero.replay.arranger import Arranger
+from zenzero.replay.store import ArrangerStore, StoreError
 
 MAX_SEGMENTS_PER_TURN = 64
 INSERT_TURN_S = 0.01  # at most this long inserting before looking at batch requests again
 QUERY_MAX_AGE_S = 30.0
 
 
-def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: str | None = None) -> int:
-    spec = env_spec(config.env)
-    store = ArrangerStore(Path(run_dir) / "arranger") if run_dir else None
-    runtime = ServiceRuntime("arranger", ident, config, connect)
-    arranger = None
+class ArrangerService:
+    """The arranger's topics, and one step of its loop per method; each step returns whether it did work."""
+
+    def __init__(self, runtime: ServiceRuntime, arranger: Arranger):
+        self.runtime, self.arranger = runtime, arranger
+        self.config = runtime.config.arranger
+        bus = runtime.bus
+        self.segments = bus.subscriber(topics.SEGMENT, "*", capacity=1024)
+        self.priorities = bus.subscriber(topics.PRIORITIES, capacity=4096)
+        self.batches = bus.queryable(topics.BATCH)
+        self.jobs = bus.queryable(topics.REANALYZE_JOB)
+        self.results = bus.subscriber(topics.REANALYZE_RESULT, capacity=64)
+        self.limiter = bus.publisher(topics.LIMITER, reliable=False)
+        self.ack_publishers: dict[str, object] = {}
+        self.waiting: deque = deque()  # batch queries held while sampling is closed
+        self.limiter_timer = runtime.every(self.config.limiter_interval_s)
+        self.last_flags = None
+
+    def serve_batches(self) -> bool:
+        """Takes new batch requests and answers the waiting ones the limiter lets through (the oldest first);
+        requests that waited too long get an error."""
+        busy = False
+        while (query := self.batches.try_recv()) is not None:
+            busy = True
+            request = self.runtime.receive_payload(query.payload.to_bytes() if query.payload else b"", BatchRequest)
+            if request is None:
+                query.reply_err(b"malformed batch request")
+            else:
+                self.waiting.append((query, request, time.monotonic()))
+        while self.waiting and self.arranger.batch_available(self.waiting[0][1].batch_size):
+            query, request, _ = self.waiting.popleft()
+            batch = self.arranger.next_batch(request.batch_size, self.runtime.ident, request.extras)
+            query.reply(query.key_expr, batch.to_bytes())
+        while self.waiting and time.monotonic() - self.waiting[0][2] > QUERY_MAX_AGE_S:
+            self.waiting.popleft()[0].reply_err(b"sampling stayed closed")
+        return busy
+
+    def serve_jobs(self) -> bool:
+        """Answers reanalyze workers' job requests with a job, or an error when there is no work now."""
+        busy = False
+        while (query := self.jobs.try_recv()) is not None:
+            busy = True
+            job = self.arranger.make_job(self.runtime.ident, time.monotonic())
+            if job is None:
+                query.reply_err(b"no reanalyze work now")
+            else:
+                query.reply(query.key_expr, job.to_bytes())
+        return busy
+
+    def take_results(self) -> bool:
+        """Puts reanalyze results into their batches (a result for no known job is counted as dropped)."""
+        busy = False
+        while (sample := self.results.try_recv()) is not None:
+            busy = True
+            result = self.runtime.receive(sample, ReanalyzeResult, self.runtime.spec)
+            if result is not None and not self.arranger.complete_job(result):
+                self.runtime.drops.drop(ReanalyzeResult.KIND, f"job {result.job_id} is unknown or does not match")
+        return busy
+
+    def take_priorities(self) -> bool:
+        busy = False
+        while (sample := self.priorities.try_recv()) is not None:
+            busy = True
+            message = self.runtime.receive(sample, Priorities)
+            if message is not None:
+                self.arranger.update_priorities(message)
+        return busy
+
+    def take_segments(self) -> bool:
+        """Takes segments for at most INSERT_TURN_S, then stores those the limiter lets in. While too many
+        wait, it takes none: the zenoh channel fills and the collectors' BLOCK publishers wait."""
+        busy = False
+        turn_end = time.monotonic() + INSERT_TURN_S
+        for _ in range(MAX_SEGMENTS_PER_TURN):
+            if len(self.arranger.pending) >= self.config.max_pending_segments or time.monotonic() > turn_end:
+                break
+            sample = self.segments.try_recv()
+            if sample is None:
+                break
+            busy = True
+            payload = sample.payload.to_bytes()
+            segment = self.runtime.receive_payload(payload, Segment, self.runtime.spec)
+            if segment is not None:
+                self.arranger.offer(segment, payload)
+        self.arranger.store_pending()
+        return busy
+
+    def send_acks(self) -> None:
+        """Acknowledges what is stored durably, on each collector's own topic."""
+        for cid, inc, seq in self.arranger.acks():
+            if cid not in self.ack_publishers:
+                self.ack_publishers[cid] = self.runtime.bus.publisher(topics.SEGMENT_ACK, cid, reliable=True)
+            ack = SegmentAck(sender=self.runtime.ident, collector_id=cid, incarnation=inc, seq=seq)
+            self.ack_publishers[cid].put(ack.to_bytes())
+
+    def publish_limiter(self) -> None:
+        """Publishes the limiter's state when inserts or samples open or close, and every limiter interval."""
+        fields = self.arranger.limiter_fields()
+        flags = (fields["insert_open"], fields["sample_open"])
+        if flags != self.last_flags or self.limiter_timer.due():
+            self.limiter.put(LimiterState(sender=self.runtime.ident, **fields).to_bytes())
+            self.last_flags = flags
+
+    def metrics(self) -> dict:
+        return {**self.arranger.metrics(), "batch_requests_waiting": len(self.waiting)}
+
+
+def run(runtime: ServiceRuntime) -> int:
+    config, acfg, spec = runtime.config, runtime.config.arranger, runtime.spec
+    store = ArrangerStore(runtime.run_dir / "arranger") if runtime.run_dir else None
+    arranger = Arranger(spec, config, store, log=runtime.log, rng=np.random.default_rng(config.run.seed + 20_000))
     try:
-        arranger = Arranger(spec, config, store, log=runtime.log, rng=np.random.default_rng(config.run.seed + 20_000))
         try:
             restored = arranger.restore(spec)
         except (StoreError, ValueError, KeyError) as exc:
@@ -38,86 +141,28 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
         if store is not None:
             runtime.log.info("restored %d positions (%d segments re-read from the log) from %s",
                              arranger.replay.num_positions, restored, store.dir)
-        if config.arranger.dataset_in:
+        if acfg.dataset_in:
             try:
-                loaded = arranger.load_dataset(config.arranger.dataset_in, spec)
+                loaded = arranger.load_dataset(acfg.dataset_in, spec)
             except ValueError as exc:
                 runtime.log.error("%s", exc)
                 return 2
             runtime.log.info("loaded %d segments (%d positions in the replay) from the dataset %s", loaded,
-                             arranger.replay.num_positions, config.arranger.dataset_in)
-        acfg = config.arranger
-        segments = runtime.bus.subscriber(topics.SEGMENT, "*", capacity=1024)
-        priorities = runtime.bus.subscriber(topics.PRIORITIES, capacity=4096)
-        batches = runtime.bus.queryable(topics.BATCH)
-        jobs = runtime.bus.queryable(topics.REANALYZE_JOB)
-        results = runtime.bus.subscriber(topics.REANALYZE_RESULT, capacity=64)
-        limiter_pub = runtime.bus.publisher(topics.LIMITER, reliable=False)
-        ack_pubs: dict[str, object] = {}
-        waiting: deque = deque()  # batch queries held while sampling is closed
-        last_metrics = last_limiter = last_snapshot = time.monotonic()
-        last_flags = None
+                             arranger.replay.num_positions, acfg.dataset_in)
+        service = ArrangerService(runtime, arranger)
+        metrics, snapshots = runtime.every(acfg.metrics_interval_s), runtime.every(acfg.snapshot_interval_s)
         while runtime.running:
-            busy = False
-            # batches first: the learner waits on them; inserting can take the rest of the turn
-            while (query := batches.try_recv()) is not None:
-                busy = True
-                request = runtime.receive_payload(query.payload.to_bytes() if query.payload else b"", BatchRequest)
-                if request is None:
-                    query.reply_err(b"malformed batch request")
-                else:
-                    waiting.append((query, request, time.monotonic()))
-            while waiting and arranger.batch_available(waiting[0][1].batch_size):
-                query, request, _ = waiting.popleft()
-                query.reply(query.key_expr, arranger.next_batch(request.batch_size, runtime.ident).to_bytes())
-            while (query := jobs.try_recv()) is not None:
-                busy = True
-                job = arranger.make_job(runtime.ident, time.monotonic())
-                if job is None:
-                    query.reply_err(b"no reanalyze work now")
-                else:
-                    query.reply(query.key_expr, job.to_bytes())
-            while (sample := results.try_recv()) is not None:
-                busy = True
-                result = runtime.receive(sample, ReanalyzeResult, spec)
-                if result is not None and not arranger.complete_job(result):
-                    runtime.drops.drop(ReanalyzeResult.KIND, f"job {result.job_id} is unknown or does not match")
-            while waiting and time.monotonic() - waiting[0][2] > QUERY_MAX_AGE_S:
-                waiting.popleft()[0].reply_err(b"sampling stayed closed")
-            while (sample := priorities.try_recv()) is not None:
-                busy = True
-                message = runtime.receive(sample, Priorities)
-                if message is not None:
-                    arranger.update_priorities(message)
-            turn_end = time.monotonic() + INSERT_TURN_S
-            for _ in range(MAX_SEGMENTS_PER_TURN):
-                if len(arranger.pending) >= acfg.max_pending_segments or time.monotonic() > turn_end:
-                    break  # hold: the zenoh channel fills and the collectors' BLOCK publishers wait
-                sample = segments.try_recv()
-                if sample is None:
-                    break
-                busy = True
-                payload = sample.payload.to_bytes()
-                segment = runtime.receive_payload(payload, Segment, spec)
-                if segment is not None:
-                    arranger.offer(segment, payload)
-            arranger.store_pending()
-            for cid, inc, seq in arranger.acks():
-                if cid not in ack_pubs:
-                    ack_pubs[cid] = runtime.bus.publisher(topics.SEGMENT_ACK, cid, reliable=True)
-                ack_pubs[cid].put(SegmentAck(sender=runtime.ident, collector_id=cid, incarnation=inc, seq=seq).to_bytes())
-            now = time.monotonic()
-            fields = arranger.limiter_fields()
-            flags = (fields["insert_open"], fields["sample_open"])
-            if flags != last_flags or now - last_limiter >= acfg.limiter_interval_s:
-                limiter_pub.put(LimiterState(sender=runtime.ident, **fields).to_bytes())
-                last_flags, last_limiter = flags, now
-            if now - last_metrics >= acfg.metrics_interval_s:
-                runtime.publish_metrics({**arranger.metrics(), "batch_requests_waiting": len(waiting)})
-                last_metrics = now
-            if store is not None and now - last_snapshot >= acfg.snapshot_interval_s:
+            busy = service.serve_batches()
+            busy |= service.serve_jobs()
+            busy |= service.take_results()
+            busy |= service.take_priorities()
+            busy |= service.take_segments()
+            service.send_acks()
+            service.publish_limiter()
+            if metrics.due():
+                runtime.publish_metrics(service.metrics())
+            if store is not None and snapshots.due():
                 arranger.snapshot()
-                last_snapshot = time.monotonic()
             if not busy:
                 time.sleep(0.002)
         arranger.snapshot()
@@ -126,6 +171,4 @@ def run(config: Config, ident: str | None, connect: list[str] | None, run_dir: s
     finally:
         if store is not None:
             store.close()
-        if arranger is not None:
-            arranger.close()
-        runtime.close()
+        arranger.close()

@@ -9,43 +9,36 @@ import time
 import numpy as np
 import torch
 
-from zenzero import bus as topics
-from zenzero.config import Config
-from zenzero.envs import env_spec
-from zenzero.messages import ReanalyzeJob
-from zenzero.model import InferenceModel, MuZeroNet
-from zenzero.search import SearchParams
-from zenzero.selfplay import SearchAgent, reanalyze
-from zenzero.service import ServiceRuntime
-from zenzero.weights import WeightsFollower
+from zenzero.acting.agent import make_agent
+from zenzero.acting.reanalyze import reanalyze
+from zenzero.bus import topics
+from zenzero.bus.messages import ReanalyzeJob
+from zenzero.bus.runtime import ServiceRuntime
+from zenzero.bus.weights import WeightsFollower
+from zenzero.models.registry import make_inference_model
 
 
-def run(config: Config, ident: str | None, connect: list[str] | None) -> int:
+def run(runtime: ServiceRuntime) -> int:
     torch.set_num_threads(1)
-    runtime = ServiceRuntime("reanalyzer", ident, config, connect)
-    try:
-        spec = env_spec(config.env)
-        model = InferenceModel(MuZeroNet(spec, config.algorithm))
-        follower = WeightsFollower(runtime, model)
-        agent = SearchAgent(model, SearchParams.from_config(config.algorithm), np.random.default_rng(config.run.seed))
-        results = runtime.bus.publisher(topics.REANALYZE_RESULT, reliable=True)
-        if not follower.wait_initial():
-            return 0
-        done, last_metrics = 0, time.monotonic()
-        while runtime.running:
-            follower.poll()
-            job = None
-            for reply in runtime.bus.get(topics.REANALYZE_JOB, timeout=5.0):
-                if reply.ok is not None:
-                    job = runtime.receive(reply.ok, ReanalyzeJob, spec)
-            if job is not None:
-                results.put(reanalyze(agent, job, spec.num_actions, runtime.ident).to_bytes())
-                done += 1
-            else:
-                time.sleep(0.05)
-            if time.monotonic() - last_metrics >= 2.0:
-                runtime.publish_metrics({"jobs_done": done, "model_version": model.version})
-                last_metrics = time.monotonic()
+    config, spec = runtime.config, runtime.spec
+    model = make_inference_model(spec.env, config)
+    follower = WeightsFollower(runtime, model)
+    agent = make_agent(model, config, spec.action, np.random.default_rng(config.run.seed))
+    results = runtime.bus.publisher(topics.REANALYZE_RESULT, reliable=True)
+    if not follower.wait_initial():
         return 0
-    finally:
-        runtime.close()
+    done, metrics = 0, runtime.every(config.arranger.reanalyzer_metrics_interval_s)
+    while runtime.running:
+        follower.poll()
+        job = None
+        for reply in runtime.bus.get(topics.REANALYZE_JOB, timeout=5.0):
+            if reply.ok is not None:
+                job = runtime.receive(reply.ok, ReanalyzeJob, spec)
+        if job is not None:
+            results.put(reanalyze(agent, job, spec, runtime.ident).to_bytes())
+            done += 1
+        else:
+            time.sleep(0.05)
+        if metrics.due():
+            runtime.publish_metrics({"jobs_done": done, "model_version": model.version})
+    return 0

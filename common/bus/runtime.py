@@ -1,0 +1,183 @@
+"""What every service shares with its run: the bus session, its membership token, the stop flag, its
+metrics, the counting of messages it had to drop, and timers for "every N seconds".
+
+A runtime is a context manager. `ServiceRuntime.open` connects a service process to the run's router
+(what `zenzero <service>` does); `ServiceRuntime(service, config, bus=...)` puts a service on a session
+that already exists, so that several services can run as threads of one process over one loopback
+session (`zenzero.tools.local`). Signals are the CLI's business: it calls `stop`.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import socket
+import sys
+import time
+from functools import cached_property
+from pathlib import Path
+from typing import TypeVar
+
+import zenoh
+
+from zenzero.bus import topics
+from zenzero.bus.messages import Control, DataSpec, Message, MessageError, Metrics, decode_message
+from zenzero.bus.session import Bus, endpoint_is_open
+from zenzero.config import Config
+
+HOST = socket.gethostname()[:256] or "unknown"
+M = TypeVar("M", bound=Message)
+
+
+def setup_logging(name: str) -> logging.Logger:
+    """Returns the service's logger, writing timestamped lines to stderr."""
+    logging.basicConfig(level=os.environ.get("ZENZERO_LOG", "INFO"), stream=sys.stderr,
+                        format="%(asctime)s %(name)s %(levelname)s %(message)s", datefmt="%H:%M:%S")
+    return logging.getLogger(name)
+
+
+def default_id(service: str) -> str:
+    return f"{service}-{HOST}-{os.getpid()}"
+
+
+class DropCounter:
+    """Counts dropped messages by kind and logs the first of each kind."""
+
+    def __init__(self, log: logging.Logger):
+        self.log = log
+        self.counts: dict[str, int] = {}
+
+    def drop(self, kind: str, reason: str) -> None:
+        if kind not in self.counts:
+            self.log.warning("dropped a %s message: %s (further drops of this kind are only counted)", kind, reason)
+        self.counts[kind] = self.counts.get(kind, 0) + 1
+
+    def metrics(self) -> dict[str, int]:
+        return {f"dropped/{kind}": n for kind, n in self.counts.items()}
+
+
+class Timer:
+    """`due()` is True once every `seconds` (the first time `seconds` after it was made)."""
+
+    def __init__(self, seconds: float):
+        self.seconds = seconds
+        self.last = time.monotonic()
+
+    def due(self) -> bool:
+        now = time.monotonic()
+        if now - self.last >= self.seconds:
+            self.last = now
+            return True
+        return False
+
+
+class ServiceRuntime:
+    """One service's place in a run: `with ServiceRuntime(...) as runtime:` declares its membership, its
+    control subscriber and its metrics publisher, and undeclares them (and closes a session it owns) on exit."""
+
+    def __init__(self, service: str, config: Config, *, bus: Bus, ident: str | None = None,
+                 run_dir: str | Path | None = None, owns_bus: bool = False, endpoints: list[str] = ()):
+        self.service = service
+        self.ident = ident or default_id(service)
+        if not self.ident or any(c in self.ident for c in "/*$#?@ "):
+            raise SystemExit(f"{service}: --id {self.ident!r} may not be empty or contain / * $ # ? @ or spaces "
+                             "(it becomes part of key expressions)")
+        self.config = config
+        self.bus = bus
+        self.run_dir = Path(run_dir) if run_dir else None
+        self.owns_bus = owns_bus
+        self.endpoints = list(endpoints)
+        self.log = setup_logging(f"{service}[{self.ident}]")
+        self.drops = DropCounter(self.log)
+        self.started = time.monotonic()
+        self._stop_reason: str | None = None
+
+    @classmethod
+    def open(cls, service: str, config: Config, *, ident: str | None = None, connect: list[str] | None = None,
+             run_dir: str | Path | None = None) -> "ServiceRuntime":
+        """Returns the runtime of a service process with a session of its own to the run's router (waiting up
+        to bus.connect_timeout_s for the router to answer)."""
+        endpoints = list(connect) if connect else [config.bus.router]
+        deadline = time.monotonic() + config.bus.connect_timeout_s
+        while not any(endpoint_is_open(e) for e in endpoints):
+            if time.monotonic() > deadline:
+                raise SystemExit(f"{service}: no router answers at {', '.join(endpoints)} after "
+                                 f"{config.bus.connect_timeout_s:.0f} s (is the run launched?)")
+            time.sleep(0.2)
+        bus = Bus.open(config.run.name, config.bus.mode, connect=endpoints,
+                       multicast_scouting=config.bus.multicast_scouting)
+        return cls(service, config, bus=bus, ident=ident, run_dir=run_dir, owns_bus=True, endpoints=endpoints)
+
+    def __enter__(self) -> "ServiceRuntime":
+        self.token = self.bus.alive_token(self.service, self.ident)
+        self.control = self.bus.subscriber(topics.CONTROL, capacity=64)
+        self.metrics_publisher = self.bus.publisher(topics.METRICS, self.service, self.ident, reliable=False)
+        where = ", ".join(self.endpoints) or "a session shared in this process"
+        self.log.info("up: run %s, connected to %s", self.config.run.name, where)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for declared in (self.token, self.control, self.metrics_publisher):
+            try:
+                declared.undeclare()
+            except zenoh.ZError:
+                pass
+        if self.owns_bus:
+            self.bus.close()
+        self.log.info("closed")
+
+    @cached_property
+    def spec(self) -> DataSpec:
+        """Returns the run's data spec (the configured environment is made once to read its spec)."""
+        from zenzero.envs.adapters import env_spec
+
+        return DataSpec.of(env_spec(self.config.env), self.config)
+
+    def every(self, seconds: float) -> Timer:
+        """Returns a timer that is due once every `seconds`."""
+        return Timer(seconds)
+
+    def stop(self, reason: str) -> None:
+        """Asks the service to stop (a signal, a control message, a limit reached)."""
+        if self._stop_reason is None:
+            self._stop_reason = reason
+            self.log.info("stopping: %s", reason)
+
+    @property
+    def running(self) -> bool:
+        """Returns False once a stop was asked for (signal, control message or `stop`)."""
+        while (sample := self.control.try_recv()) is not None:
+            control = self.receive(sample, Control)
+            if control is not None and control.command == "stop" and control.service in ("", self.service):
+                self.stop(f"control stop from {control.sender}")
+        return self._stop_reason is None
+
+    def receive(self, sample: zenoh.Sample, expected: type[M], spec: DataSpec | None = None) -> M | None:
+        """Returns the validated message in a sample, or None after counting it as dropped."""
+        return self.receive_payload(sample.payload.to_bytes(), expected, spec)
+
+    def receive_payload(self, payload: bytes, expected: type[M], spec: DataSpec | None = None) -> M | None:
+        """Returns the validated message in a payload, or None after counting it as dropped."""
+        try:
+            return decode_message(payload, expected, spec)
+        except MessageError as exc:
+            self.drops.drop(expected.KIND, str(exc))
+            return None
+
+    def publish_metrics(self, values: dict) -> None:
+        """Publishes the service's scalars (best effort), with its drop counts, queries sent and uptime."""
+        queries = {topics.QUERIES_SENT + topic: n for topic, n in self.bus.queries_sent.items()}
+        values = {**values, **self.drops.metrics(), **queries, "uptime_s": time.monotonic() - self.started}
+        self.metrics_publisher.put(Metrics(sender=self.ident, service=self.service, host=HOST, values=values).to_bytes())
+
+    def wait_for_member(self, service: str, what: str) -> bool:
+        """Waits until a member of `service` is alive; returns False if stopped first."""
+        logged = False
+        while self.running:
+            if self.bus.members(service, timeout=1.0):
+                return True
+            if not logged:
+                self.log.info("waiting for %s", what)
+                logged = True
+            time.sleep(0.2)
+        return False

@@ -1,0 +1,113 @@
+"""Zenoh sessions and the run's key expressions.
+
+Every key expression of a run starts with `zenzero/<run>/`. Topics that must not lose data declare
+congestion control BLOCK; best-effort topics (metrics) keep zenoh's default DROP, so that a slow
+listener such as a monitor never slows the run.
+"""
+
+from __future__ import annotations
+
+import json
+import socket
+
+import zenoh
+
+from zenzero.bus.topics import ALIVE
+
+
+def zenoh_config(mode: str, *, connect: list[str] = (), listen: list[str] = (),
+                 multicast_scouting: bool = False) -> zenoh.Config:
+    """Returns a zenoh.Config for a router, client or peer with the given endpoints."""
+    conf = zenoh.Config()
+    conf.insert_json5("mode", json.dumps(mode))
+    conf.insert_json5("scouting/multicast/enabled", json.dumps(multicast_scouting))
+    if connect:
+        conf.insert_json5("connect/endpoints", json.dumps(list(connect)))
+    if listen:
+        conf.insert_json5("listen/endpoints", json.dumps(list(listen)))
+    return conf
+
+
+def free_tcp_endpoint(host: str = "127.0.0.1") -> str:
+    """Returns a tcp/HOST:PORT endpoint on a port that is free now (for tests and parallel runs)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        sock.bind((host, 0))
+        return f"tcp/{host}:{sock.getsockname()[1]}"
+
+
+def endpoint_is_open(endpoint: str, timeout: float = 0.5) -> bool:
+    """Returns whether something accepts TCP connections at a tcp/HOST:PORT endpoint."""
+    try:
+        proto, _, address = endpoint.partition("/")
+        host, _, port = address.rpartition(":")
+        if proto != "tcp":
+            return True  # cannot probe other transports; let zenoh try
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
+            return True
+    except (OSError, ValueError):
+        return False
+
+
+class Bus:
+    """One zenoh session of a run, with the run's key expressions and typed topic declarations."""
+
+    def __init__(self, run: str, session: zenoh.Session):
+        self.run = run
+        self.session = session
+        self.queries_sent: dict[str, int] = {}  # topic -> queries sent by this session
+
+    @classmethod
+    def open(cls, run: str, mode: str, *, connect: list[str] = (), listen: list[str] = (),
+             multicast_scouting: bool = False) -> "Bus":
+        """Opens a session; raises zenoh.ZError if it cannot."""
+        conf = zenoh_config(mode, connect=connect, listen=listen, multicast_scouting=multicast_scouting)
+        return cls(run, zenoh.open(conf))
+
+    def key(self, *parts: str) -> str:
+        """Returns the key expression zenzero/<run>/<parts...>."""
+        return "/".join(("zenzero", self.run, *parts))
+
+    def publisher(self, *parts: str, reliable: bool) -> zenoh.Publisher:
+        """Declares a publisher; `reliable` topics block instead of dropping under congestion."""
+        if reliable:
+            return self.session.declare_publisher(self.key(*parts), congestion_control=zenoh.CongestionControl.BLOCK,
+                                                  reliability=zenoh.Reliability.RELIABLE)
+        return self.session.declare_publisher(self.key(*parts), congestion_control=zenoh.CongestionControl.DROP)
+
+    def subscriber(self, *parts: str, latest: bool = False, capacity: int = 4096) -> zenoh.Subscriber:
+        """Declares a channel subscriber: a ring of one (latest wins) or a FIFO of `capacity`."""
+        handler = zenoh.handlers.RingChannel(1) if latest else zenoh.handlers.FifoChannel(capacity)
+        return self.session.declare_subscriber(self.key(*parts), handler)
+
+    def queryable(self, *parts: str, capacity: int = 256) -> zenoh.Queryable:
+        """Declares a queryable whose queries are read from a FIFO channel in the service loop."""
+        return self.session.declare_queryable(self.key(*parts), zenoh.handlers.FifoChannel(capacity))
+
+    def get(self, *parts: str, payload: bytes | None = None, timeout: float = 10.0):
+        """Sends a query; returns the reply handler (iterate it, or call recv/try_recv)."""
+        topic = "/".join(parts)
+        self.queries_sent[topic] = self.queries_sent.get(topic, 0) + 1
+        return self.session.get(self.key(*parts), zenoh.handlers.FifoChannel(16), payload=payload,
+                                timeout=timeout, congestion_control=zenoh.CongestionControl.BLOCK)
+
+    def alive_token(self, service: str, ident: str) -> zenoh.LivelinessToken:
+        """Declares this process's membership token alive/<service>/<id>."""
+        return self.session.liveliness().declare_token(self.key(ALIVE, service, ident))
+
+    def members(self, service: str = "*", timeout: float = 2.0) -> list[str]:
+        """Returns the ids of the live members of a service (`*`: all, as service/id)."""
+        replies = self.session.liveliness().get(self.key(ALIVE, service, "*"), timeout=timeout)
+        prefix = self.key(ALIVE) + "/"
+        names = []
+        for reply in replies:
+            if reply.ok is not None:
+                name = str(reply.ok.key_expr)[len(prefix):]
+                names.append(name if service == "*" else name.split("/", 1)[1])
+        return sorted(names)
+
+    def close(self) -> None:
+        """Closes the session (always before the interpreter exits: a blocked recv would abort it)."""
+        try:
+            self.session.close()
+        except zenoh.ZError:
+            pass

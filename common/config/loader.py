@@ -1,0 +1,171 @@
+"""Loading a config from YAML: `load_config` rejects unknown keys, wrong types and out-of-range values
+with a `ConfigError` naming the key's full path, and checks the settings that depend on each other."""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from zenzero.config.schema import Config
+
+
+class ConfigError(ValueError):
+    """A config file or override is invalid; the message names the key's full path."""
+
+
+def load_config(path: str | Path | None, overrides: list[str] | tuple[str, ...] = ()) -> Config:
+    """Returns the Config of a YAML file (None: the defaults) with `key.path=value` overrides applied."""
+    data: Any = {}
+    if path is not None:
+        try:
+            text = Path(path).read_text()
+        except OSError as exc:
+            raise ConfigError(f"cannot read config file {path}: {exc.strerror}") from None
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ConfigError(f"{path} is not valid YAML: {exc}") from None
+        if data is None:
+            data = {}
+        if not isinstance(data, dict):
+            raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    for item in overrides:
+        apply_override(data, item)
+    config = _build(Config, data, "")
+    _check_consistency(config)
+    return config
+
+
+def apply_override(data: dict, item: str) -> None:
+    """Sets `a.b.c=value` (value parsed as YAML) in the nested dict `data`."""
+    key, sep, raw = item.partition("=")
+    if not sep or not key:
+        raise ConfigError(f"override {item!r}: expected KEY.PATH=VALUE")
+    try:
+        value = yaml.safe_load(raw)
+    except yaml.YAMLError:
+        value = raw
+    node = data
+    parts = key.split(".")
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+        if not isinstance(node, dict):
+            raise ConfigError(f"override {item!r}: {part} is not a section")
+    node[parts[-1]] = value
+
+
+def _build(cls: type, data: Any, path: str):
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path or 'config'}: expected a mapping, got {_describe(data)}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    for key in data:
+        if key not in fields:
+            known = ", ".join(fields)
+            raise ConfigError(f"{_join(path, str(key))}: unknown key (known keys here: {known})")
+    values = {}
+    for name, f in fields.items():
+        if name not in data:
+            continue
+        key_path = _join(path, name)
+        hint = hints[name]
+        if dataclasses.is_dataclass(hint):
+            values[name] = _build(hint, data[name], key_path)
+        else:
+            values[name] = _convert(data[name], hint, key_path)
+            _check_range(values[name], f.metadata, key_path)
+    return cls(**values)
+
+
+def _convert(value: Any, hint: Any, path: str):
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in typing.get_args(hint):
+            return None
+        hint = next(a for a in typing.get_args(hint) if a is not type(None))
+        origin = typing.get_origin(hint)
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{path}: expected true or false, got {_describe(value)}")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{path}: expected an integer, got {_describe(value)}")
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{path}: expected a number, got {_describe(value)}")
+        return float(value)
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{path}: expected a string, got {_describe(value)}")
+        return value
+    if hint is dict or origin is dict:
+        if not isinstance(value, dict):
+            raise ConfigError(f"{path}: expected a mapping, got {_describe(value)}")
+        return dict(value)
+    if hint is list or origin is list:
+        if not isinstance(value, list):
+            raise ConfigError(f"{path}: expected a list, got {_describe(value)}")
+        return value
+    raise ConfigError(f"{path}: unsupported type {hint}")  # a bug in the dataclass, not in the file
+
+
+def _check_range(value: Any, meta: Any, path: str) -> None:
+    choices = meta.get("choices")
+    if choices is not None and value not in choices:
+        raise ConfigError(f"{path}: expected one of {', '.join(map(repr, choices))}, got {value!r}")
+    lo, hi = meta.get("min"), meta.get("max")
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if value != value:
+            raise ConfigError(f"{path}: expected a number, got NaN")
+        if lo is not None and (value < lo or (meta.get("min_exclusive") and value == lo)):
+            rel = ">" if meta.get("min_exclusive") else ">="
+            raise ConfigError(f"{path}: expected a value {rel} {lo}, got {value}")
+        if hi is not None and value > hi:
+            raise ConfigError(f"{path}: expected a value <= {hi}, got {value}")
+
+
+def _check_consistency(config: Config) -> None:
+    schedule = config.algorithm.temperature_schedule
+    path = "algorithm.temperature_schedule"
+    if not schedule:
+        raise ConfigError(f"{path}: expected at least one [step, temperature] pair")
+    last_step = -1
+    for i, pair in enumerate(schedule):
+        if (not isinstance(pair, list) or len(pair) != 2 or isinstance(pair[0], bool)
+                or not isinstance(pair[0], int) or not isinstance(pair[1], (int, float))
+                or isinstance(pair[1], bool)):
+            raise ConfigError(f"{path}[{i}]: expected [step, temperature], got {pair!r}")
+        if pair[0] <= last_step:
+            raise ConfigError(f"{path}[{i}]: steps must increase, got {pair[0]} after {last_step}")
+        if not pair[1] > 0:
+            raise ConfigError(f"{path}[{i}]: temperature must be > 0, got {pair[1]}")
+        last_step = pair[0]
+    if schedule[0][0] != 0:
+        raise ConfigError(f"{path}[0]: the first pair must start at step 0, got {schedule[0][0]}")
+    if config.arranger.min_size > config.arranger.capacity:
+        raise ConfigError(f"arranger.min_size: {config.arranger.min_size} is above arranger.capacity "
+                          f"{config.arranger.capacity}; sampling would never start")
+
+
+def temperature_at(schedule: list, step: int) -> float:
+    """Returns the visit-count temperature that the schedule gives at a learner step."""
+    temperature = schedule[0][1]
+    for start, value in schedule:
+        if step >= start:
+            temperature = value
+    return float(temperature)
+
+
+def _join(path: str, key: str) -> str:
+    return f"{path}.{key}" if path else key
+
+
+def _describe(value: Any) -> str:
+    return f"{type(value).__name__} {value!r}"

@@ -1,0 +1,185 @@
+"""The config dataclasses: one per service, one for the algorithm and one for the environment, gathered in
+`Config`. Every field carries a one-line doc and, where it applies, a range (`option`), which
+`zenzero.config.loader` checks and `zenzero.config.docs` prints.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+
+def option(default: Any, doc: str, *, min: float | None = None, max: float | None = None,
+           choices: tuple | None = None, min_exclusive: bool = False):
+    """A dataclass field with its documentation and allowed range."""
+    meta = {"doc": doc, "min": min, "max": max, "choices": choices, "min_exclusive": min_exclusive}
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda: type(default)(default), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """The run as a whole: its name, goal and limits, and what the launcher starts on one machine."""
+
+    # identity and goal
+    name: str = option("cartpole-muzero", "run name; every key expression starts with zenzero/<name>/")
+    goal_return: float = option(195.0, "the launcher stops the run when the evaluator's mean return reaches this")
+    max_wall_s: float = option(3600.0, "the launcher stops the run (exit 3) after this many seconds", min=1.0)
+    seed: int = option(0, "base seed; each service and environment derives its own from it", min=0)
+    # what the launcher starts on one machine
+    collectors: int = option(2, "number of collector processes the launcher starts", min=0)
+    runs_dir: str = option("runs", "folder under which the launcher creates the run directory")
+    progress_interval_s: float = option(5.0, "seconds between the launcher's progress lines", min=0.1)
+    final_eval_timeout_s: float = option(60.0, "on a stop before the goal, the launcher stops the learner first and "
+                                         "waits up to this long for the evaluator to evaluate its final weights "
+                                         "(0: no final evaluation)", min=0.0)
+
+
+@dataclass(frozen=True)
+class BusConfig:
+    """How the services reach each other over zenoh."""
+
+    mode: str = option("client", "zenoh mode of the services", choices=("client", "peer"))
+    router: str = option("tcp/127.0.0.1:7447", "endpoint the launcher's router listens on and services connect to")
+    multicast_scouting: bool = option(False, "zenoh multicast scouting (off: peers are found through the router)")
+    connect_timeout_s: float = option(30.0, "seconds a service waits for the peers it needs before giving up", min=0.1)
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """The environment: a gymnasium id or a `module:Class` of your own (Discrete actions, Box observations)."""
+
+    id: str = option("CartPole-v0", "gymnasium environment id, or module:Class of an env of your own")
+    kwargs: dict = option({}, "keyword arguments passed to the environment's constructor")
+
+
+@dataclass(frozen=True)
+class AlgorithmConfig:
+    """MuZero and its relatives as switches; defaults are the paper's (LightZero, Table: MuZero on Atari)."""
+
+    # model (see zenzero.models.registry)
+    network: str = option("mlp", "network: mlp (vector observations), resnet (images [C, H, W], board planes) or "
+                                 "module:Class of your own")
+    hidden_size: int = option(128, "width of the hidden layers of the MLP networks and heads", min=1)
+    latent_size: int = option(64, "mlp: size of the latent state", min=1)
+    channels: int = option(64, "resnet: channels of the residual blocks", min=1)
+    res_blocks: int = option(1, "resnet: residual blocks in each of representation, dynamics and prediction", min=0)
+    downsample: bool = option(True, "resnet: cut frames 16-fold in the representation (Atari); false for boards")
+    head_channels: int = option(16, "resnet: channels of the 1x1 conv before each head's MLP", min=1)
+    value_support_size: int = option(300, "categorical value support covers [-n, n] after the value transform", min=1)
+    reward_support_size: int = option(300, "categorical reward support covers [-n, n] after the value transform",
+                                      min=1)
+    # targets
+    discount: float = option(0.997, "discount factor", min=0.0, max=1.0)
+    unroll_steps: int = option(5, "number of steps the dynamics network is unrolled in training", min=1)
+    td_steps: int = option(5, "n of the n-step value targets", min=1)
+    value_bootstrap: str = option("stored", "what n-step value targets bootstrap from: stored (the search value "
+                                            "stored with the position n steps on) or target (the learner's target "
+                                            "network, updated every learner.target_update_interval steps)",
+                                  choices=("stored", "target"))
+    # search (see zenzero.acting.agent)
+    search: str = option("muzero", "search loop: muzero (pUCT), gumbel (Gumbel MuZero), sampled (Sampled MuZero), "
+                                   "stochastic (Stochastic MuZero) or alphazero (the game's rules as the model)",
+                         choices=("muzero", "gumbel", "sampled", "stochastic", "alphazero"))
+    num_simulations: int = option(50, "simulations per search", min=1)
+    pb_c_init: float = option(1.25, "pUCT c1", min=0.0)
+    pb_c_base: float = option(19652.0, "pUCT c2", min=1.0)
+    dirichlet_alpha: float = option(0.3, "Dirichlet noise alpha at the root", min=0.0, min_exclusive=True)
+    dirichlet_weight: float = option(0.25, "weight of the Dirichlet noise in the root priors", min=0.0, max=1.0)
+    max_considered_actions: int = option(16, "gumbel: actions considered at the root", min=1)
+    gumbel_scale: float = option(1.0, "gumbel: scale of the Gumbel noise when collecting (0 in evaluation)", min=0.0)
+    num_sampled_actions: int = option(20, "sampled: actions sampled at each node (K)", min=1)
+    num_chance_outcomes: int = option(32, "stochastic: size of the chance outcomes' codebook", min=1)
+    # exploration: [learner step, temperature] pairs; the last pair whose step is reached applies
+    temperature_schedule: list = option([[0, 1.0], [500000, 0.5], [750000, 0.25]],
+                                        "visit-count softmax temperature by learner step: [[step, temperature], ...]")
+    # loss (see zenzero.learning.losses): the terms with a weight above 0 are summed
+    value_loss_weight: float = option(0.25, "weight of the value loss", min=0.0)
+    reward_loss_weight: float = option(1.0, "weight of the reward loss", min=0.0)
+    policy_loss_weight: float = option(1.0, "weight of the policy loss", min=0.0)
+    entropy_loss_weight: float = option(0.0, "weight of the policy entropy bonus", min=0.0)
+
+
+@dataclass(frozen=True)
+class CollectorConfig:
+    """Self-play processes: batched search over several environments, game segments to the arranger."""
+
+    num_envs: int = option(8, "environments stepped together by one collector (one batched search)", min=1)
+    segment_length: int = option(200, "positions per game segment (200 for control, 400 for Atari)", min=1)
+    max_unacked_segments: int = option(64, "segments kept until the arranger acknowledges them; then collecting pauses", min=1)
+    resend_after_s: float = option(5.0, "resend unacknowledged segments after this long without an acknowledgement", min=0.1)
+    metrics_interval_s: float = option(2.0, "seconds between metrics messages", min=0.1)
+
+
+@dataclass(frozen=True)
+class ArrangerConfig:
+    """The replay buffer: throughput limiter, priorities, reanalyze, datasets and snapshots."""
+
+    capacity: int = option(1_000_000, "replay capacity in transitions; the oldest segments are evicted first", min=1)
+    min_size: int = option(1000, "transitions stored before the first batch is served", min=1)
+    # throughput limiter (Reverb's SampleToInsertRatio, counted in transitions)
+    samples_per_insert: float = option(0.0, "sampled transitions per inserted one (0: no limit beyond min_size)", min=0.0)
+    error_buffer: float = option(0.0, "half-width of the allowed band around min_size * samples_per_insert "
+                                      "(0: twice the smallest band that cannot deadlock)", min=0.0)
+    # prioritized replay
+    prioritized: bool = option(True, "sample positions in proportion to priority^alpha (false: uniformly)")
+    priority_alpha: float = option(0.6, "priority exponent", min=0.0)
+    priority_beta: float = option(0.4, "importance-weight exponent at the start, annealed to 1", min=0.0, max=1.0)
+    beta_anneal_batches: int = option(100_000, "batches over which beta is annealed to 1", min=1)
+    # reanalyze: fresh policy targets by re-running the search with the newest weights, in worker processes
+    reanalyze_ratio: float = option(0.0, "fraction of each batch's positions whose policy targets are recomputed",
+                                    min=0.0, max=1.0)
+    reanalyze_workers: int = option(1, "reanalyze worker processes the launcher starts when reanalyze_ratio > 0", min=0)
+    reanalyze_ahead: int = option(4, "reanalyzed batches prepared ahead of the learner's requests", min=1)
+    reanalyzer_metrics_interval_s: float = option(2.0, "seconds between a reanalyze worker's metrics messages",
+                                                  min=0.1)
+    # datasets (offline training, as MuZero Unplugged): files of length-prefixed segment messages
+    dataset_out: str = option("", "append every stored segment to this dataset file (empty: none)")
+    dataset_in: str = option("", "load the segments of this dataset file at start (empty: none); with "
+                                 "run.collectors 0 the run trains from it alone")
+    # durability
+    snapshot_interval_s: float = option(30.0, "seconds between snapshots of the replay (segments are logged at once)", min=0.1)
+    max_pending_segments: int = option(256, "received segments held while inserts are closed", min=1)
+    limiter_interval_s: float = option(1.0, "seconds between limiter messages (also sent on every change)", min=0.05)
+    metrics_interval_s: float = option(2.0, "seconds between metrics messages", min=0.1)
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    """Training of the networks: batches, optimiser, weight publications and checkpoints."""
+
+    batch_size: int = option(256, "positions per training batch", min=1)
+    learning_rate: float = option(3e-3, "Adam learning rate", min=0.0, min_exclusive=True)
+    weight_decay: float = option(1e-4, "Adam weight decay (L2)", min=0.0)
+    grad_clip: float = option(10.0, "max gradient norm", min=0.0, min_exclusive=True)
+    publish_interval: int = option(50, "learner steps between weight publications", min=1)
+    target_update_interval: int = option(100, "learner steps between copies of the network into its target network "
+                                              "(algorithm.value_bootstrap: target)", min=1)
+    max_steps: int = option(0, "stop after this many learner steps (0: no limit)", min=0)
+    checkpoint_interval: int = option(1000, "learner steps between checkpoints in the run directory", min=1)
+    batch_timeout_s: float = option(10.0, "seconds to wait for the arranger's answer to a batch request", min=0.1)
+    metrics_interval_s: float = option(2.0, "seconds between metrics messages", min=0.1)
+
+
+@dataclass(frozen=True)
+class EvaluatorConfig:
+    """Evaluation episodes played with the newest weights and no exploration noise."""
+
+    episodes: int = option(20, "episodes per evaluation, played together", min=1)
+    num_simulations: int = option(0, "simulations per search in evaluation (0: the algorithm's)", min=0)
+    min_interval_s: float = option(0.0, "seconds to wait between two evaluations", min=0.0)
+    metrics_interval_s: float = option(2.0, "seconds between metrics messages (besides one after each evaluation)",
+                                       min=0.1)
+
+
+@dataclass(frozen=True)
+class Config:
+    run: RunConfig = field(default_factory=RunConfig)
+    bus: BusConfig = field(default_factory=BusConfig)
+    env: EnvConfig = field(default_factory=EnvConfig)
+    algorithm: AlgorithmConfig = field(default_factory=AlgorithmConfig)
+    collector: CollectorConfig = field(default_factory=CollectorConfig)
+    arranger: ArrangerConfig = field(default_factory=ArrangerConfig)
+    learner: LearnerConfig = field(default_factory=LearnerConfig)
+    evaluator: EvaluatorConfig = field(default_factory=EvaluatorConfig)

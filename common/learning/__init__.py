@@ -1,0 +1,2 @@
+"""Training: the loss as a sum of terms (`losses`), the trainer that applies them (`trainer`) and the
+learner's checkpoints."""

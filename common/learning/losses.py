@@ -1,0 +1,192 @@
+"""The loss as a sum of terms (acme's habit: a loss is a small object holding its own hyperparameters).
+
+A term is called with the network's unroll over a batch and the batch's tensors, and returns a loss per
+sample [B]; the trainer sums `term.weight * term(...)` over the enabled terms (weight > 0), weighs each
+sample by its importance weight and takes the mean. A term that needs more of the batch than the targets
+names it in `needs` (of `zenzero.bus.messages.BATCH_EXTRAS`), and the learner asks the arranger for it.
+
+MuZero's scaling of the unroll (MuZero paper, appendix G "Training", and its pseudocode's
+`update_weights`): the loss of every recurrent step k >= 1 is scaled by 1/K, "so that the total gradient
+has similar magnitude irrespective of how many steps we unroll for" (`over_unroll`); the gradient of the
+hidden state passed into each further dynamics step is halved, "so that the total gradient applied to the
+dynamics function stays constant" (`unroll`; the representation's output enters the first step
+unscaled, as in the pseudocode).
+
+Terms here: policy, value, reward, policy entropy. Where the coming ones plug in: EfficientZero's value
+prefix replaces `RewardLoss`'s targets with prefix sums; its consistency loss needs `UNROLL_OBS` and
+compares `unroll.steps[k].latent` with the representation of `batch.unroll_obs[:, k - 1]`; Stochastic
+MuZero's chance and commitment losses read the network's afterstate outputs and `batch.chance_outcomes`;
+RND's predictor loss reads `batch.obs`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import torch
+
+from zenzero.bus.messages import Batch, DataSpec
+from zenzero.config import Config
+from zenzero.models.protocol import Network, NetworkOutput
+from zenzero.models.support import scalar_to_support
+
+
+def tensor(array: np.ndarray) -> torch.Tensor:
+    """Returns a tensor owning a copy of a (possibly read-only, decoded) array."""
+    return torch.from_numpy(np.array(array, copy=True))
+
+
+@dataclass(frozen=True)
+class BatchTensors:
+    """A batch's arrays as tensors (shapes as in `Batch`); `target_values` may be the learner's own
+    (target-network bootstraps)."""
+
+    obs: torch.Tensor
+    actions: torch.Tensor
+    target_rewards: torch.Tensor
+    reward_weights: torch.Tensor
+    target_policies: torch.Tensor
+    policy_weights: torch.Tensor
+    target_values: torch.Tensor
+    value_weights: torch.Tensor
+    importance_weights: torch.Tensor
+    sampled_actions: torch.Tensor | None = None
+    unroll_obs: torch.Tensor | None = None
+
+    @classmethod
+    def of(cls, batch: Batch, target_values: np.ndarray | None = None) -> "BatchTensors":
+        return cls(
+            obs=tensor(batch.obs), actions=tensor(batch.actions), target_rewards=tensor(batch.target_rewards),
+            reward_weights=tensor(batch.reward_weights), target_policies=tensor(batch.target_policies),
+            policy_weights=tensor(batch.policy_weights),
+            target_values=tensor(batch.target_values if target_values is None else target_values),
+            value_weights=tensor(batch.value_weights), importance_weights=tensor(batch.importance_weights),
+            sampled_actions=None if batch.sampled_actions is None else tensor(batch.sampled_actions),
+            unroll_obs=None if batch.unroll_obs is None else tensor(batch.unroll_obs))
+
+
+def scale_gradient(x: torch.Tensor, scale: float) -> torch.Tensor:
+    """Returns x unchanged in the forward pass, with its gradient multiplied by `scale`."""
+    return x * scale + x.detach() * (1.0 - scale)
+
+
+def unroll(net: Network, obs: torch.Tensor, actions: torch.Tensor) -> list[NetworkOutput]:
+    """Returns the K + 1 steps of the network's unroll: from the observations [B, ...], then after each of
+    the actions [B, K, ...]; the gradient of each hidden state passed on to a further dynamics step is halved."""
+    out = net.initial(obs)
+    steps = [out]
+    latent = out.latent
+    for k in range(actions.shape[1]):
+        out = net.recurrent(latent, actions[:, k])
+        steps.append(out)
+        latent = scale_gradient(out.latent, 0.5)
+    return steps
+
+
+def over_unroll(per_step: list[torch.Tensor], first_is_initial: bool = True) -> torch.Tensor:
+    """Returns the per-sample sum of step losses, each recurrent step's scaled by 1/K."""
+    recurrent = per_step[1:] if first_is_initial else per_step
+    k = max(len(recurrent), 1)
+    total = per_step[0] if first_is_initial else torch.zeros_like(per_step[0])
+    for loss in recurrent:
+        total = total + loss / k
+    return total
+
+
+def cross_entropy(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    return -(target * torch.log_softmax(logits, dim=-1)).sum(-1)
+
+
+class LossTerm(Protocol):
+    """One term of the loss: `weight` from config, the batch extras it `needs`, a loss per sample [B]."""
+
+    name: str
+    weight: float
+    needs: tuple[str, ...]
+
+    def __call__(self, steps: list[NetworkOutput], batch: BatchTensors) -> torch.Tensor: ...
+
+
+@dataclass(frozen=True)
+class PolicyLoss:
+    """Cross-entropy between the search policy and the network's. For sampled search over discrete actions
+    the targets are over the K sampled actions, and the network's log-probabilities are read at them."""
+
+    weight: float
+    sampled: bool = False
+    name: str = "policy_loss"
+    needs: tuple[str, ...] = ()
+
+    def __call__(self, steps, batch):
+        losses = []
+        for k, out in enumerate(steps):
+            target = batch.target_policies[:, k]
+            if self.sampled:
+                log_probs = torch.log_softmax(out.policy_logits, dim=-1).gather(-1, batch.sampled_actions[:, k])
+                loss = -(target * log_probs).sum(-1)
+            else:
+                loss = cross_entropy(out.policy_logits, target)
+            losses.append(loss * batch.policy_weights[:, k])
+        return over_unroll(losses)
+
+
+@dataclass(frozen=True)
+class ValueLoss:
+    """Cross-entropy between the categorical value and the two-hot n-step value target."""
+
+    weight: float
+    support: int
+    name: str = "value_loss"
+    needs: tuple[str, ...] = ()
+
+    def __call__(self, steps, batch):
+        targets = scalar_to_support(batch.target_values, self.support)
+        return over_unroll([cross_entropy(out.value_logits, targets[:, k]) * batch.value_weights[:, k]
+                            for k, out in enumerate(steps)])
+
+
+@dataclass(frozen=True)
+class RewardLoss:
+    """Cross-entropy between the categorical reward of each recurrent step and the two-hot reward."""
+
+    weight: float
+    support: int
+    name: str = "reward_loss"
+    needs: tuple[str, ...] = ()
+
+    def __call__(self, steps, batch):
+        targets = scalar_to_support(batch.target_rewards, self.support)
+        return over_unroll([cross_entropy(out.reward_logits, targets[:, k - 1]) * batch.reward_weights[:, k - 1]
+                            for k, out in enumerate(steps) if k > 0], first_is_initial=False)
+
+
+@dataclass(frozen=True)
+class EntropyBonus:
+    """Minus the entropy of the network's policy, so that minimising the loss keeps the policy wide
+    (exploration; the LightZero paper's study uses weights 0.05 and 0.005)."""
+
+    weight: float
+    name: str = "policy_entropy_loss"
+    needs: tuple[str, ...] = ()
+
+    def __call__(self, steps, batch):
+        losses = []
+        for k, out in enumerate(steps):
+            log_probs = torch.log_softmax(out.policy_logits, dim=-1)
+            losses.append((log_probs.exp() * log_probs).sum(-1) * batch.policy_weights[:, k])
+        return over_unroll(losses)
+
+
+def make_loss_terms(config: Config, spec: DataSpec) -> list[LossTerm]:
+    """Returns the terms the config enables (weight > 0), with their weights."""
+    algo = config.algorithm
+    if algo.search == "sampled" and not spec.action.is_discrete:
+        raise ValueError(f"algorithm.search 'sampled': the policy loss over sampled {spec.action.kind} actions "
+                         "needs a Gaussian or factored policy head, which no network has yet")
+    terms = [PolicyLoss(algo.policy_loss_weight, sampled=spec.num_sampled > 0),
+             ValueLoss(algo.value_loss_weight, algo.value_support_size),
+             RewardLoss(algo.reward_loss_weight, algo.reward_support_size),
+             EntropyBonus(algo.entropy_loss_weight)]
+    return [term for term in terms if term.weight > 0]

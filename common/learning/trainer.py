@@ -1,0 +1,107 @@
+"""The optimisation step: unroll the network over a batch, sum the enabled loss terms, step the optimiser.
+
+Value targets come ready in the batch (bootstrapped from stored search values or a reanalyzer's fresh
+ones), or, with `algorithm.value_bootstrap: target`, are recomputed here from the batch's bootstrap
+observations by a target network, a copy of the network refreshed every `learner.target_update_interval`
+steps (LightZero's choice).
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import torch
+
+from zenzero.bus.messages import BOOTSTRAPS, Batch, DataSpec
+from zenzero.config import Config, ConfigError
+from zenzero.learning.losses import BatchTensors, make_loss_terms, tensor, unroll
+from zenzero.models.params import ParamsError, check_params
+from zenzero.models.registry import make_model
+from zenzero.models.support import support_to_scalar
+
+
+class Trainer:
+    """Owns the network, its optimiser and (with target bootstraps) its target network; `train_step`
+    applies one batch."""
+
+    def __init__(self, spec: DataSpec, config: Config, seed: int = 0):
+        self.config = config.learner
+        self.net = make_model(spec.env, config, seed=seed)
+        try:
+            self.terms = make_loss_terms(config, spec)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+        self.optimizer = torch.optim.Adam(self.net.parameters(), lr=self.config.learning_rate,
+                                          weight_decay=self.config.weight_decay)
+        self.target_net = None
+        if config.algorithm.value_bootstrap == "target":
+            self.target_net = copy.deepcopy(self.net).eval()
+        needs = {need for term in self.terms for need in term.needs}
+        if self.target_net is not None:
+            needs.add(BOOTSTRAPS)
+        self.extras = tuple(sorted(needs))  # what the learner asks batches to carry
+        self.step = 0
+
+    @torch.no_grad()
+    def bootstrapped_values(self, batch: Batch) -> np.ndarray:
+        """Returns the batch's value targets [B, K+1] bootstrapped from the target network's values of its
+        bootstrap observations."""
+        b, k1 = batch.value_partials.shape
+        obs = tensor(batch.bootstrap_obs).reshape(b * k1, *batch.bootstrap_obs.shape[2:])
+        values = support_to_scalar(self.target_net.initial(obs).value_logits, self.target_net.value_support)
+        return batch.value_partials + batch.bootstrap_discounts * values.numpy().reshape(b, k1)
+
+    def train_step(self, batch: Batch) -> tuple[dict[str, float], np.ndarray]:
+        """Applies one optimisation step; returns the step's losses and new priorities [B]
+        (|predicted - target| value at the sampled positions)."""
+        self.net.train()
+        target_values = self.bootstrapped_values(batch) if self.target_net is not None else None
+        data = BatchTensors.of(batch, target_values)
+        steps = unroll(self.net, data.obs, data.actions)
+        with torch.no_grad():
+            predicted = support_to_scalar(steps[0].value_logits, self.net.value_support)
+            priorities = (predicted - data.target_values[:, 0]).abs().numpy().astype(np.float32)
+        per_term = {term.name: term(steps, data) for term in self.terms}
+        per_sample = sum(term.weight * per_term[term.name] for term in self.terms)
+        loss = (per_sample * data.importance_weights).mean()  # importance weights of prioritized sampling
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        grad_norm = torch.nn.utils.clip_grad_norm_(self.net.parameters(), self.config.grad_clip)
+        self.optimizer.step()
+        self.step += 1
+        if self.target_net is not None and self.step % self.config.target_update_interval == 0:
+            self.target_net.load_state_dict(self.net.state_dict())
+        return {
+            "loss": loss.item(),
+            "priority_mean": float(priorities.mean()),
+            **{name: value.mean().item() for name, value in per_term.items()},
+            "grad_norm": float(grad_norm),
+            "value_target_mean": float(data.target_values[:, 0].mean()),
+        }, priorities
+
+    def state(self) -> dict:
+        """Returns what a checkpoint holds: weights, optimiser state, step (and the target network's weights)."""
+        state = {"net": self.net.state_dict(), "optimizer": self.optimizer.state_dict(), "step": self.step}
+        if self.target_net is not None:
+            state["target_net"] = self.target_net.state_dict()
+        return state
+
+    def load_state(self, state) -> None:
+        """Restores a `state()`; raises ValueError saying what does not fit this trainer's config."""
+        if not isinstance(state, dict) or not {"net", "optimizer", "step"} <= state.keys():
+            raise ValueError("not a learner checkpoint (expected a mapping with net, optimizer and step)")
+        try:
+            check_params(self.net, {name: np.asarray(t) for name, t in state["net"].items()})
+        except (ParamsError, AttributeError, TypeError) as exc:
+            raise ValueError(f"its network does not fit this config: {exc}") from None
+        if not isinstance(state["step"], int) or state["step"] < 0:
+            raise ValueError(f"step: expected an integer >= 0, got {state['step']!r}")
+        self.net.load_state_dict(state["net"])
+        try:
+            self.optimizer.load_state_dict(state["optimizer"])
+        except (ValueError, KeyError, TypeError) as exc:
+            raise ValueError(f"its optimizer state does not fit this config: {exc}") from None
+        if self.target_net is not None:
+            self.target_net.load_state_dict(state.get("target_net", state["net"]))
+        self.step = state["step"]

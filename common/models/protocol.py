@@ -1,0 +1,155 @@
+"""The model protocol: what search, acting and training ask of a network, with typed outputs.
+
+Two sides of one network:
+- `Network` (torch, with gradients) is what the trainer unrolls: `initial(obs)` and `recurrent(latent,
+  action)` return a `NetworkOutput` of logits. Every network file implements it; `registry.make_model`
+  is the only place one is built.
+- `Model` (numpy in, numpy out, no gradients) is what the search calls, on scalar values and rewards:
+  `initial` -> `RootOutput`, `recurrent` -> `RecurrentOutput`, and for Stochastic MuZero `afterstate` ->
+  `AfterstateOutput` and `chance` -> `RecurrentOutput`. `zenzero.models.inference.InferenceModel` wraps
+  any Network as a Model; `SimulatorModel` (below) is AlphaZero's: the real rules instead of dynamics.
+
+Latent states are one array per node ([B, ...]); a network that carries more recurrent state (the LSTM of
+EfficientZero's value prefix) packs it into that array. Actions are [B, *action_shape] of the action
+spec's dtype (int64 indices, float32 vectors). P, the width of the policy parameters, is the number of
+actions for a categorical head (2 x D for a Gaussian, D x bins for a factored head).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Protocol, Sequence
+
+import numpy as np
+
+if TYPE_CHECKING:
+    import torch
+
+    from zenzero.games import Game
+
+
+# numpy side: what the search reads
+
+
+@dataclass(frozen=True)
+class RootOutput:
+    """The model's view of B root observations.
+
+    latent         [B, ...] float32: hidden states
+    policy_logits  [B, P] float32: prior policy parameters
+    value          [B] float32: predicted values, from the view of the player to move
+    """
+
+    latent: np.ndarray
+    policy_logits: np.ndarray
+    value: np.ndarray
+
+
+@dataclass(frozen=True)
+class RecurrentOutput:
+    """One step of the learned dynamics from B hidden states.
+
+    latent         [B, ...] float32: the next hidden states
+    reward         [B] float32: the reward of the step (the value prefix for a value-prefix model)
+    policy_logits  [B, P] float32
+    value          [B] float32
+    """
+
+    latent: np.ndarray
+    reward: np.ndarray
+    policy_logits: np.ndarray
+    value: np.ndarray
+
+
+@dataclass(frozen=True)
+class AfterstateOutput:
+    """Stochastic MuZero's afterstate after an action, before chance acts.
+
+    afterstate     [B, ...] float32
+    chance_logits  [B, C] float32: the distribution of the C chance outcomes
+    value          [B] float32: the afterstate's value (Q of the action)
+    """
+
+    afterstate: np.ndarray
+    chance_logits: np.ndarray
+    value: np.ndarray
+
+
+@dataclass(frozen=True)
+class PredictionOutput:
+    """A network's evaluation of N positions without a latent state (AlphaZero plans with the real rules).
+
+    policy_logits  [N, A] float32
+    value          [N] float32: from the view of each position's player to move
+    """
+
+    policy_logits: np.ndarray
+    value: np.ndarray
+
+
+class Model(Protocol):
+    """A model the search can plan with; `version` and `learner_step` name the weights it holds."""
+
+    version: int
+    learner_step: int
+
+    def initial(self, obs: np.ndarray) -> RootOutput: ...
+    def recurrent(self, latent: np.ndarray, action: np.ndarray) -> RecurrentOutput: ...
+    def afterstate(self, latent: np.ndarray, action: np.ndarray) -> AfterstateOutput: ...
+    def chance(self, afterstate: np.ndarray, outcome: np.ndarray) -> RecurrentOutput: ...
+
+
+class SimulatorModel:
+    """AlphaZero's model: the game's own rules step the search, the network only evaluates positions.
+
+    `evaluate(games)` returns the policy logits and values of each game's position, from the view of its
+    player to move, as `zenzero.search.alphazero_search` asks.
+    """
+
+    def __init__(self, model: Model):
+        self.model = model
+
+    @property
+    def version(self) -> int:
+        return self.model.version
+
+    @property
+    def learner_step(self) -> int:
+        return self.model.learner_step
+
+    def evaluate(self, games: Sequence["Game"]) -> PredictionOutput:
+        out = self.model.initial(np.stack([np.asarray(g.observation(), np.float32) for g in games]))
+        return PredictionOutput(policy_logits=out.policy_logits, value=out.value)
+
+
+# torch side: what the trainer unrolls
+
+
+@dataclass(frozen=True)
+class NetworkOutput:
+    """One step of a network's unroll, as torch tensors that carry gradients.
+
+    latent          [B, ...]: the hidden state
+    policy_logits   [B, P]
+    value_logits    [B, 2n+1]: categorical value over the value support (`zenzero.models.support`)
+    reward_logits   [B, 2m+1]: categorical reward (or value prefix) of the step that led here; None at the
+                    initial step
+    """
+
+    latent: "torch.Tensor"
+    policy_logits: "torch.Tensor"
+    value_logits: "torch.Tensor"
+    reward_logits: "torch.Tensor | None" = None
+
+
+class Network(Protocol):
+    """A trainable network (a torch.nn.Module). `value_support` and `reward_support` are the n and m of its
+    categorical heads. Networks with chance nodes (Stochastic MuZero) add `afterstate(latent, action)` (a
+    NetworkOutput whose latent is the afterstate, policy_logits the chance logits and value_logits its
+    value) and `chance(afterstate, outcome)` (a NetworkOutput like `recurrent`'s)."""
+
+    value_support: int
+    reward_support: int
+
+    def initial(self, obs: "torch.Tensor") -> NetworkOutput: ...
+    def recurrent(self, latent: "torch.Tensor", action: "torch.Tensor") -> NetworkOutput: ...

@@ -1,0 +1,54 @@
+"""The one place a network is built: `make_model(spec, config)`.
+
+`algorithm.network` names a network of `NETWORKS` or a `module:Class` of your own; either is a class
+taking (EnvSpec, AlgorithmConfig) that implements `zenzero.models.protocol.Network`. A new network is one
+file and one line here.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import torch
+
+from zenzero.config import Config, ConfigError
+from zenzero.envs.spec import EnvSpec
+from zenzero.models.inference import InferenceModel
+from zenzero.models.mlp import MLPNetwork
+from zenzero.models.resnet import ResNetNetwork
+
+NETWORKS: dict[str, type] = {
+    "mlp": MLPNetwork,        # vector observations
+    "resnet": ResNetNetwork,  # images and board planes [C, H, W]
+}
+
+
+def network_class(name: str) -> type:
+    """Returns the network class `algorithm.network` names; raises ConfigError if there is none."""
+    if name in NETWORKS:
+        return NETWORKS[name]
+    module_name, sep, class_name = name.partition(":")
+    if sep:
+        try:
+            return getattr(importlib.import_module(module_name), class_name)
+        except (ImportError, AttributeError) as exc:
+            raise ConfigError(f"algorithm.network: cannot import {name!r}: {exc}") from None
+    raise ConfigError(f"algorithm.network: unknown network {name!r} (known: {', '.join(NETWORKS)}, or "
+                      "module:Class of your own)")
+
+
+def make_model(spec: EnvSpec, config: Config, *, seed: int | None = None) -> torch.nn.Module:
+    """Returns a new network for the environment, with its weights initialised from `seed` when given.
+    Raises ConfigError when the network cannot take this environment."""
+    cls = network_class(config.algorithm.network)
+    if seed is not None:
+        torch.manual_seed(seed)
+    try:
+        return cls(spec, config.algorithm)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def make_inference_model(spec: EnvSpec, config: Config) -> InferenceModel:
+    """Returns a new network wrapped for search (what collectors, the evaluator and reanalyzers act with)."""
+    return InferenceModel(make_model(spec, config))

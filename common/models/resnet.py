@@ -1,0 +1,114 @@
+"""MuZero's three functions as residual conv networks, for image observations [C, H, W] (the MuZero /
+EfficientZero Atari design, at EfficientZero's size by default).
+
+- representation: with `algorithm.downsample`, strided convs and average pooling cut the frame 16-fold
+  (96x96 -> 6x6, 64x64 -> 4x4), with residual blocks between: conv s2 -> C/2, block, conv s2 -> C, block,
+  pool s2, block, pool s2; without it (board games), one 3x3 conv to C; then `res_blocks` blocks;
+- dynamics: the latent and one plane per action (one-hot) through a 3x3 conv added to the latent, then
+  `res_blocks` blocks; the reward head is a 1x1 conv to `head_channels` and an MLP;
+- prediction: `res_blocks` blocks, then policy and value heads like the reward head.
+Latents are min-max scaled to [0, 1] per sample, as in `zenzero.models.mlp`.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from zenzero.config import AlgorithmConfig
+from zenzero.envs.spec import EnvSpec
+from zenzero.models.mlp import as_float, mlp, require_discrete, scale_latent
+from zenzero.models.protocol import NetworkOutput
+
+
+def _conv_bn(c_in: int, c_out: int, *, kernel: int = 3, stride: int = 1) -> nn.Sequential:
+    return nn.Sequential(nn.Conv2d(c_in, c_out, kernel, stride=stride, padding=kernel // 2, bias=False),
+                         nn.BatchNorm2d(c_out))
+
+
+class ResidualBlock(nn.Module):
+    """Two 3x3 convs with batch norm, added to the input: relu(x + bn(conv(relu(bn(conv(x))))))."""
+
+    def __init__(self, channels: int):
+        super().__init__()
+        self.first = _conv_bn(channels, channels)
+        self.second = _conv_bn(channels, channels)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return torch.relu(x + self.second(torch.relu(self.first(x))))
+
+
+def _blocks(channels: int, count: int) -> nn.Sequential:
+    return nn.Sequential(*[ResidualBlock(channels) for _ in range(count)])
+
+
+class DownSample(nn.Module):
+    """Cuts height and width 16-fold: conv s2 -> C/2, block, conv s2 -> C, block, pool s2, block, pool s2."""
+
+    def __init__(self, c_in: int, channels: int):
+        super().__init__()
+        half = max(1, channels // 2)
+        self.layers = nn.Sequential(
+            _conv_bn(c_in, half, stride=2), nn.ReLU(), ResidualBlock(half),
+            _conv_bn(half, channels, stride=2), nn.ReLU(), ResidualBlock(channels),
+            nn.AvgPool2d(3, stride=2, padding=1), ResidualBlock(channels),
+            nn.AvgPool2d(3, stride=2, padding=1))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.layers(x)
+
+
+class _Head(nn.Module):
+    """A 1x1 conv to a few channels, then an MLP to `out` features."""
+
+    def __init__(self, channels: int, head_channels: int, area: int, hidden: int, out: int):
+        super().__init__()
+        self.conv = nn.Sequential(_conv_bn(channels, head_channels, kernel=1), nn.ReLU())
+        self.fc = mlp([head_channels * area, hidden, out])
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.fc(self.conv(x).flatten(1))
+
+
+class ResNetNetwork(nn.Module):
+    """Implements `zenzero.models.protocol.Network` for observations [C, H, W] (uint8 frames or float planes)."""
+
+    def __init__(self, spec: EnvSpec, algo: AlgorithmConfig):
+        super().__init__()
+        self.num_actions = require_discrete(spec, "resnet")
+        if len(spec.obs_shape) != 3:
+            raise ValueError(f"algorithm.network 'resnet': needs observations [C, H, W], got {spec.obs_shape}")
+        self.value_support = algo.value_support_size
+        self.reward_support = algo.reward_support_size
+        c_in, channels = spec.obs_shape[0], algo.channels
+        stem = DownSample(c_in, channels) if algo.downsample else nn.Sequential(_conv_bn(c_in, channels), nn.ReLU())
+        self.representation = nn.Sequential(stem, _blocks(channels, algo.res_blocks))
+        with torch.no_grad():
+            self.latent_shape = tuple(self.representation.eval()(torch.zeros(1, *spec.obs_shape)).shape[1:])
+        self.representation.train()
+        area = self.latent_shape[1] * self.latent_shape[2]
+        if area < 1:
+            raise ValueError(f"algorithm.downsample: observations {spec.obs_shape} are too small to downsample")
+        self.action_conv = _conv_bn(channels + self.num_actions, channels)
+        self.dynamics = _blocks(channels, algo.res_blocks)
+        self.reward_head = _Head(channels, algo.head_channels, area, algo.hidden_size, 2 * algo.reward_support_size + 1)
+        self.prediction = _blocks(channels, algo.res_blocks)
+        self.policy_head = _Head(channels, algo.head_channels, area, algo.hidden_size, self.num_actions)
+        self.value_head = _Head(channels, algo.head_channels, area, algo.hidden_size, 2 * algo.value_support_size + 1)
+
+    def _predict(self, latent: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        trunk = self.prediction(latent)
+        return self.policy_head(trunk), self.value_head(trunk)
+
+    def initial(self, obs: torch.Tensor) -> NetworkOutput:
+        """obs [B, C, H, W] -> latent [B, channels, h, w], policy [B, A], value [B, 2n+1]."""
+        latent = scale_latent(self.representation(as_float(obs)))
+        return NetworkOutput(latent, *self._predict(latent))
+
+    def recurrent(self, latent: torch.Tensor, action: torch.Tensor) -> NetworkOutput:
+        """latent [B, channels, h, w], action [B] int64 -> next latent, policy, value and reward [B, 2m+1]."""
+        planes = nn.functional.one_hot(action, self.num_actions).to(latent.dtype)[:, :, None, None]
+        planes = planes.expand(-1, -1, *latent.shape[2:])
+        hidden = torch.relu(latent + self.action_conv(torch.cat([latent, planes], dim=1)))
+        next_latent = scale_latent(self.dynamics(hidden))
+        return NetworkOutput(next_latent, *self._predict(next_latent), reward_logits=self.reward_head(next_latent))

@@ -1,0 +1,2 @@
+"""Fakes of the role interfaces (a network, an environment), for tests and for wiring a whole run in one
+process."""

@@ -1,0 +1,194 @@
+"""`zenzero eval CHECKPOINT`: plays a saved network with the evaluator's agent, prints statistics of its
+returns (mean, std, median, IQM, CVaR) and can record the first episode as a GIF."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from zenzero.acting.agent import make_agent
+from zenzero.acting.evaluation import Recorder, evaluate
+from zenzero.config import EnvConfig
+from zenzero.envs.adapters import EnvError, make_env
+from zenzero.models.inference import InferenceModel
+
+CVAR_LEVEL = 0.10  # CVaR 10%: the mean of the worst 10% of the returns
+
+
+class EvalError(ValueError):
+    """Bad input to `zenzero eval`; the message names the file and what is wrong with it."""
+
+
+def return_statistics(returns: list[float], cvar_level: float = CVAR_LEVEL) -> dict[str, float]:
+    """Returns mean, std (ddof 0, as the evaluator), median, IQM, CVaR, min and max of the returns.
+
+    IQM is the mean of the middle half (floor(n/4) returns cut at each end, as scipy's trim_mean(0.25));
+    CVaR at `cvar_level` is the mean of the worst ceil(level * n) returns (at least one).
+    """
+    x = np.sort(np.asarray(returns, dtype=float))
+    n = len(x)
+    cut = n // 4
+    worst = max(1, int(np.ceil(cvar_level * n - 1e-9)))
+    return {"mean": float(x.mean()), "std": float(x.std()), "median": float(np.median(x)),
+            "iqm": float(x[cut:n - cut].mean()), "cvar": float(x[:worst].mean()),
+            "min": float(x[0]), "max": float(x[-1])}
+
+
+def load_checkpoint(path: str | Path) -> dict:
+    """Returns a checkpoint's contents (weights_final.pt or learner/checkpoint.pt); raises EvalError."""
+    import torch
+
+    from zenzero.learning.checkpoint import read_checkpoint
+
+    path = Path(path)
+    if not path.is_file():
+        raise EvalError(f"{path}: no such checkpoint file")
+    try:
+        state = read_checkpoint(path)
+    except ValueError as exc:
+        raise EvalError(f"{path}: {exc}") from None
+    if not isinstance(state, dict) or not isinstance(state.get("net"), dict):
+        raise EvalError(f"{path}: not a zenzero checkpoint (expected a dict with the network's state dict "
+                        f"under 'net', as weights_final.pt and learner/checkpoint.pt hold)")
+    if not all(isinstance(v, torch.Tensor) for v in state["net"].values()):
+        raise EvalError(f"{path}: 'net' is not a state dict of tensors")
+    return state
+
+
+def find_config(checkpoint: str | Path, config: str | None) -> Path:
+    """Returns the config to use: `config`, else config.yaml beside the checkpoint or one folder up."""
+    if config is not None:
+        return Path(config)
+    here = Path(checkpoint).resolve().parent
+    for folder in (here, here.parent):
+        if (folder / "config.yaml").is_file():
+            return folder / "config.yaml"
+    raise EvalError(f"{checkpoint}: no config.yaml beside it or in its parent folder; pass --config CONFIG")
+
+
+def model_of(state: dict, path: Path, config, spec) -> InferenceModel:
+    """Returns the checkpoint's network as an InferenceModel; raises EvalError if it does not fit."""
+    from zenzero.models.params import ParamsError, load_params
+    from zenzero.models.registry import make_model
+
+    net = make_model(spec, config)
+    try:
+        load_params(net, {name: t.detach().numpy() for name, t in state["net"].items()})
+    except ParamsError as exc:
+        raise EvalError(f"{path}: does not fit the config's model ({exc}); is --config the run's config?") from None
+    model = InferenceModel(net)
+    model.version = int(state.get("version", 0))
+    model.learner_step = int(state.get("step", 0))
+    return model
+
+
+def make_render_env(env_config: EnvConfig):
+    """Returns the environment made with render_mode="rgb_array"; raises EvalError if it cannot be."""
+    import os
+
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # pygame without a display
+    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    try:
+        return make_env(env_config, render_mode="rgb_array")
+    except EnvError as exc:
+        raise EvalError(f"--record: {exc} (does the environment take render_mode='rgb_array'?)") from None
+
+
+def frame_of(env, step: int, total: float) -> np.ndarray:
+    """Returns the env's rendering [H, W, 3] uint8 with "step N  return R" written on it."""
+    from PIL import Image, ImageDraw
+
+    frame = env.render()
+    array = np.asarray(frame) if frame is not None else None
+    if array is None or array.ndim != 3 or array.shape[2] not in (3, 4):
+        raise EvalError(f"env.id {getattr(env, 'env_id', '?')!r}: render() with render_mode='rgb_array' gave no "
+                        "[H, W, 3] image")
+    image = Image.fromarray(np.ascontiguousarray(array[:, :, :3], dtype=np.uint8))
+    ImageDraw.Draw(image).text((6, 4), f"step {step}  return {total:g}", fill=(0, 0, 0))
+    return np.asarray(image)
+
+
+def write_gif(frames: list[np.ndarray], path: Path, fps: int = 30) -> None:
+    """Writes the frames as an animated GIF that loops, at `fps` frames per second.
+
+    Every frame is mapped onto one palette taken from the first (rendered scenes keep their colours), which
+    is several times faster than a palette per frame.
+    """
+    from PIL import Image
+
+    palette = Image.fromarray(frames[0]).quantize(colors=128, dither=Image.Dither.NONE)
+    images = [Image.fromarray(f).quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
+    images[0].save(path, save_all=True, append_images=images[1:], duration=max(1, round(1000 / fps)), loop=0)
+
+
+def main(args) -> int:
+    """`zenzero eval`: prints the return statistics (and writes --record); returns 0, or 2 for bad input."""
+    import sys
+
+    try:
+        return _eval(args)
+    except EvalError as exc:
+        print(f"zenzero eval: {exc}", file=sys.stderr)
+        return 2
+
+
+def _eval(args) -> int:
+    import torch
+
+    if args.episodes < 1:
+        raise EvalError(f"--episodes {args.episodes}: expected at least 1")
+    record = _record_path(args.record)
+    checkpoint = Path(args.checkpoint)
+    config_path, config, spec, model = load_for_eval(checkpoint, args.config, args.overrides)
+    simulations = config.evaluator.num_simulations or config.algorithm.num_simulations
+    agent = make_agent(model, config, spec.action, np.random.default_rng(args.seed), num_simulations=simulations)
+    episodes = f"{args.episodes} episode{'s' if args.episodes > 1 else ''}"
+    print(f"checkpoint {checkpoint} (learner step {model.learner_step}, weights v{model.version}), config "
+          f"{config_path}: {config.env.id}, {config.algorithm.search} search, {episodes}, {simulations} "
+          f"simulations, seed {args.seed}", flush=True)
+    torch.set_num_threads(1)  # as the services: small batches, and far faster on a busy machine
+    recorder = Recorder(make_render_env(config.env), frame_of) if record is not None else None
+    returns = evaluate(config.env, agent, args.episodes, args.seed, first_env=recorder)
+    stats = return_statistics(returns)
+    print("returns: " + " ".join(f"{r:g}" for r in returns))
+    print(f"mean {stats['mean']:.2f}  std {stats['std']:.2f}  median {stats['median']:.2f}  "
+          f"IQM {stats['iqm']:.2f}  CVaR {CVAR_LEVEL:.0%} {stats['cvar']:.2f}  "
+          f"min {stats['min']:.2f}  max {stats['max']:.2f}")
+    if recorder is not None:
+        frames = recorder.frames
+        try:
+            write_gif(frames, record)
+        except OSError as exc:
+            raise EvalError(f"--record {record}: cannot write: {exc}") from None
+        print(f"recorded episode (seed {args.seed}): return {returns[0]:g}, {len(frames) - 1} steps, "
+              f"{len(frames)} frames -> {record}")
+    return 0
+
+
+def _record_path(record: str | None) -> Path | None:
+    """Returns the GIF path of --record (None without it); raises EvalError for another suffix or folder."""
+    if record is None:
+        return None
+    path = Path(record)
+    if path.suffix.lower() != ".gif":
+        raise EvalError(f"--record {path}: only .gif files can be written (got {path.suffix or 'no suffix'!r})")
+    if not path.resolve().parent.is_dir():
+        raise EvalError(f"--record {path}: folder {path.resolve().parent} does not exist")
+    return path
+
+
+def load_for_eval(checkpoint: Path, config: str | None, overrides: list[str]):
+    """Returns (config path, Config, EnvSpec, InferenceModel) of a checkpoint; raises EvalError naming what is
+    wrong."""
+    from zenzero.config import ConfigError, load_config
+    from zenzero.envs.adapters import env_spec
+
+    state = load_checkpoint(checkpoint)
+    config_path = find_config(checkpoint, config)
+    try:
+        loaded = load_config(config_path, overrides)
+        spec = env_spec(loaded.env)
+        return config_path, loaded, spec, model_of(state, checkpoint, loaded, spec)
+    except (ConfigError, EnvError) as exc:
+        raise EvalError(f"{config_path}: {exc}") from None

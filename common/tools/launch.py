@@ -1,0 +1,274 @@
+"""`zenzero launch`: one run on one machine.
+
+Starts a zenoh router in this process on loopback, then the arranger, learner, collectors and
+evaluator as separate OS processes; writes the run directory (config, per-service logs, metrics as
+JSON lines, summary, final weights from the learner); shows progress; and stops every process it
+started on Ctrl-C, on a crash of any of them, or when the evaluator reaches the goal.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import signal
+import subprocess
+import sys
+import time
+from collections import deque
+from pathlib import Path
+
+import yaml
+import zenoh
+
+from zenzero.bus import topics
+from zenzero.bus.messages import Control, MessageError, Metrics, decode_message
+from zenzero.bus.session import Bus, endpoint_is_open
+from zenzero.config import Config
+from zenzero.tools.run_log import EnvSteps, RunLog
+
+STOP_GRACE_S = 15.0
+
+
+@dataclasses.dataclass
+class Child:
+    name: str
+    service: str
+    process: subprocess.Popen
+    log_path: Path
+
+
+@dataclasses.dataclass
+class Progress:
+    """What the launcher knows of the run from the metrics topic."""
+
+    started: float
+    steps: EnvSteps
+    learner_step: int = 0
+    learner_version: int | None = None
+    learner_rate: float = 0.0
+    replay_positions: int = 0
+    eval_return: float | None = None
+    eval_version: int | None = None
+    collector_versions: dict = dataclasses.field(default_factory=dict)
+    goal_reached_at: dict | None = None
+    history: deque = dataclasses.field(default_factory=lambda: deque(maxlen=2))
+
+    @property
+    def env_steps(self) -> int:
+        return self.steps.total
+
+    def update(self, m: Metrics) -> None:
+        v = m.values
+        if m.service == "collector" and "env_steps" in v:
+            self.collector_versions[m.sender] = v.get("model_version", 0)
+        elif m.service == "learner" and "learner_step" in v:
+            self.learner_step = int(v["learner_step"])
+            self.learner_version = int(v.get("weights_version", -1))
+            self.learner_rate = float(v.get("steps_per_s", self.learner_rate))
+        elif m.service == "arranger":
+            self.replay_positions = int(v.get("replay_positions", 0))
+        elif m.service == "evaluator" and "eval_return_mean" in v:
+            self.eval_return, self.eval_version = float(v["eval_return_mean"]), int(v.get("model_version", 0))
+
+    def line(self) -> str:
+        now = time.monotonic()
+        self.history.append((now, self.env_steps))
+        rate = 0.0
+        if len(self.history) == 2 and self.history[1][0] > self.history[0][0]:
+            rate = (self.history[1][1] - self.history[0][1]) / (self.history[1][0] - self.history[0][0])
+        evaluation = "-" if self.eval_return is None else f"{self.eval_return:.1f} (weights v{self.eval_version})"
+        return (f"[{now - self.started:6.0f} s] env steps {self.env_steps:,} ({rate:,.0f}/s) | "
+                f"learner step {self.learner_step:,} ({self.learner_rate:.1f}/s) | "
+                f"replay {self.replay_positions:,} | eval return {evaluation}")
+
+
+def _run_dir(config: Config) -> Path:
+    base = Path(config.run.runs_dir) / f"{config.run.name}-{time.strftime('%Y%m%d-%H%M%S')}"
+    path, n = base, 1
+    while path.exists():
+        n += 1
+        path = base.with_name(f"{base.name}-{n}")
+    (path / "logs").mkdir(parents=True)
+    return path
+
+
+def _read_summary(run_dir: Path) -> dict:
+    """Returns the summary.json of an earlier session of a run, or {} when it has none (it was killed)."""
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text())
+    except (OSError, ValueError):
+        return {}
+    return summary if isinstance(summary, dict) else {}
+
+
+def _tail(path: Path, lines: int = 25) -> str:
+    try:
+        return "\n".join(path.read_text(errors="replace").splitlines()[-lines:])
+    except OSError:
+        return "(no log)"
+
+
+def launch(config: Config, config_path: str | None = None, overrides: list[str] = (), resume: str | None = None) -> int:
+    """Runs the whole system until the goal, a crash, Ctrl-C or the time limit; returns the exit status.
+    With `resume` (a stopped run's directory) the services continue from its checkpoints: the learner
+    from learner/checkpoint.pt, the arranger from arranger/, and the run's logs and metrics go on."""
+    router = config.bus.router
+    if endpoint_is_open(router):
+        print(f"zenzero launch: something already listens on {router} (another run?); "
+              f"choose another endpoint with --set bus.router=tcp/127.0.0.1:PORT", file=sys.stderr)
+        return 1
+    run_dir = Path(resume) if resume else _run_dir(config)
+    previous_summary = _read_summary(run_dir) if resume else {}
+    resolved = run_dir / "config.yaml"
+    resolved.write_text(yaml.safe_dump(dataclasses.asdict(config), sort_keys=False))
+    if resume:
+        print(f"zenzero: resuming run {config.run.name} in {run_dir} (stopped at learner step "
+              f"{previous_summary.get('learner_step', '?')}, eval return {previous_summary.get('eval_return', '?')})",
+              flush=True)
+    else:
+        print(f"zenzero: run {config.run.name} in {run_dir} (config {config_path or 'defaults'})", flush=True)
+    try:
+        bus = Bus.open(config.run.name, "router", listen=[router], multicast_scouting=config.bus.multicast_scouting)
+    except zenoh.ZError as exc:
+        print(f"zenzero launch: cannot start the router on {router}: {exc}", file=sys.stderr)
+        return 1
+    stop_requested: list[str] = []
+
+    def on_signal(signum, _frame):
+        stop_requested.append(signal.Signals(signum).name)
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    children: list[Child] = []
+    run_log = RunLog(run_dir)
+    progress = Progress(started=time.monotonic(), steps=run_log.steps)
+    code, reason = 0, ""
+    try:
+        metrics = bus.session.declare_subscriber(bus.key(topics.METRICS, "**"), zenoh.handlers.FifoChannel(10_000))
+        control = bus.publisher(topics.CONTROL, reliable=True)
+        plan = [("arranger", "arranger"), ("learner", "learner")]
+        plan += [(f"collector-{i}", "collector") for i in range(config.run.collectors)]
+        if config.arranger.reanalyze_ratio > 0:
+            plan += [(f"reanalyzer-{i}", "reanalyzer") for i in range(config.arranger.reanalyze_workers)]
+        plan += [("evaluator", "evaluator")]
+        for name, service in plan:
+            children.append(_start(name, service, resolved, router, run_dir))
+        print("started " + ", ".join(f"{c.name} (pid {c.process.pid})" for c in children), flush=True)
+        def drain_metrics() -> None:
+            while (sample := metrics.try_recv()) is not None:
+                try:
+                    m = decode_message(sample.payload.to_bytes(), Metrics)
+                except MessageError:
+                    continue
+                progress.update(m)
+                run_log.write(m.service, m.sender, m.values)
+
+        last_line = time.monotonic()
+        while True:
+            drain_metrics()
+            if progress.eval_return is not None and progress.eval_return >= config.run.goal_return:
+                progress.goal_reached_at = {"wall_s": time.monotonic() - progress.started,
+                                            "env_steps": progress.env_steps, "learner_step": progress.learner_step,
+                                            "eval_return": progress.eval_return,
+                                            "weights_version": progress.eval_version,
+                                            "weights_env_steps": progress.steps.at_version(progress.eval_version)}
+                reason = f"goal reached: eval return {progress.eval_return:.1f} >= {config.run.goal_return}"
+                break
+            exited = next((c for c in children if c.process.poll() is not None), None)
+            if exited is not None:
+                rc = exited.process.returncode
+                if rc != 0:
+                    code, reason = 1, f"{exited.name} exited with status {rc}"
+                    print(f"\n{exited.name} failed (status {rc}); its last log lines ({exited.log_path}):\n"
+                          f"{_tail(exited.log_path)}\n", file=sys.stderr, flush=True)
+                else:
+                    reason = f"{exited.name} finished"
+                break
+            if stop_requested:
+                code, reason = 130, f"stopped by {stop_requested[0]}"
+                break
+            if time.monotonic() - progress.started > config.run.max_wall_s:
+                code, reason = 3, f"run.max_wall_s = {config.run.max_wall_s:.0f} s passed before the goal"
+                break
+            if time.monotonic() - last_line >= config.run.progress_interval_s:
+                last_line = time.monotonic()
+                print(progress.line(), flush=True)
+            time.sleep(0.05)
+        print(f"stopping: {reason}", flush=True)
+        if config.run.final_eval_timeout_s > 0 and progress.goal_reached_at is None and code != 1:
+            _final_evaluation(children, control, progress, drain_metrics, config.run.final_eval_timeout_s,
+                              stop_requested)
+        control.put(Control(sender="launcher", command="stop").to_bytes())
+        _stop_all(children, on_wait=drain_metrics)
+        time.sleep(0.2)
+        drain_metrics()
+        print(progress.line(), flush=True)
+    finally:
+        _stop_all(children, grace=0.0)
+        run_log.close()
+        bus.close()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    summary = {"reason": reason, "exit_status": code, "wall_s": time.monotonic() - progress.started,
+               "env_steps": progress.env_steps, "learner_step": progress.learner_step,
+               "eval_return": progress.eval_return, "goal_return": config.run.goal_return,
+               "goal_reached": progress.goal_reached_at, "collector_weight_versions": progress.collector_versions}
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    print(f"run directory: {run_dir}", flush=True)
+    return code
+
+
+def _final_evaluation(children: list[Child], control, progress: Progress, drain_metrics, timeout_s: float,
+                      stop_requested: list) -> None:
+    """Stops the learner (it saves and publishes its final weights), then waits until the evaluator has
+    evaluated them, so that the run's last eval return is that of its checkpoint (what a resumed run
+    starts from). Gives up after `timeout_s`, on another Ctrl-C, or when a service needed has exited."""
+    learner = next((c for c in children if c.service == "learner"), None)
+    evaluator = next((c for c in children if c.service == "evaluator"), None)
+    if (learner is None or evaluator is None or evaluator.process.poll() is not None
+            or progress.eval_version is None or progress.learner_step == 0):
+        return  # nothing trained or evaluated yet: the evaluator may still wait for its first weights
+    signals = len(stop_requested)
+    print(f"stopping the learner, then evaluating its final weights (up to {timeout_s:.0f} s; "
+          "Ctrl-C again to skip)", flush=True)
+    control.put(Control(sender="launcher", command="stop", service="learner").to_bytes())
+    deadline = time.monotonic() + timeout_s
+    while learner.process.poll() is None and time.monotonic() < deadline and len(stop_requested) == signals:
+        drain_metrics()
+        time.sleep(0.05)
+    drain_metrics()
+    final = progress.learner_version
+    while (time.monotonic() < deadline and len(stop_requested) == signals and evaluator.process.poll() is None
+           and final is not None and (progress.eval_version is None or progress.eval_version < final)):
+        drain_metrics()
+        time.sleep(0.05)
+    if final is not None and progress.eval_version is not None and progress.eval_version >= final:
+        print(f"final weights v{final}: eval return {progress.eval_return:.1f}", flush=True)
+    else:
+        print("no evaluation of the final weights before stopping", flush=True)
+
+
+def _start(name: str, service: str, config_path: Path, router: str, run_dir: Path) -> Child:
+    log_path = run_dir / "logs" / f"{name}.log"
+    log = log_path.open("a")  # a resumed run's services go on writing their logs
+    cmd = [sys.executable, "-m", "zenzero.cli", service, "--config", str(config_path), "--connect", router,
+           "--id", name, "--run-dir", str(run_dir)]
+    # a session of its own: Ctrl-C reaches only the launcher, which stops the services in order
+    process = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                               start_new_session=True)
+    log.close()
+    return Child(name, service, process, log_path)
+
+
+def _stop_all(children: list[Child], grace: float = STOP_GRACE_S, on_wait=lambda: None) -> None:
+    """Waits up to `grace` seconds for the services to stop, then terminates and kills what is left."""
+    deadline = time.monotonic() + grace
+    while time.monotonic() < deadline and any(c.process.poll() is None for c in children):
+        on_wait()
+        time.sleep(0.1)
+    for signum in (signal.SIGTERM, signal.SIGKILL):
+        alive = [c for c in children if c.process.poll() is None]
+        for c in alive:
+            c.process.send_signal(signum)
+        end = time.monotonic() + 5.0
+        while time.monotonic() < end and any(c.process.poll() is None for c in alive):
+            time.sleep(0.1)

@@ -1,0 +1,133 @@
+"""The model protocol: every network's outputs have the shapes its docstring says, through the registry."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from conftest import CARTPOLE
+
+from zenzero.config import ConfigError, load_config
+from zenzero.envs.spec import ActionSpec, EnvSpec
+from zenzero.games.tictactoe import TicTacToe
+from zenzero.learning.losses import scale_gradient, unroll
+from zenzero.models.inference import InferenceModel
+from zenzero.models.params import ParamsError, export_params
+from zenzero.models.protocol import NetworkOutput, RecurrentOutput, RootOutput, SimulatorModel
+from zenzero.models.registry import NETWORKS, make_model
+
+B = 5
+CASES = {
+    # network: (overrides, env spec, latent shape)
+    "mlp": (["algorithm.latent_size=12", "algorithm.hidden_size=16"], EnvSpec.discrete((4,), 3), (12,)),
+    "resnet": (["algorithm.channels=8", "algorithm.hidden_size=16", "algorithm.head_channels=2"],
+               EnvSpec.discrete((4, 96, 96), 6, "uint8"), (8, 6, 6)),  # Atari-sized frames, cut 16-fold
+}
+
+
+def _config(network: str, overrides: list[str]):
+    return load_config(CARTPOLE, [f"algorithm.network={network}", "algorithm.value_support_size=10",
+                                  "algorithm.reward_support_size=4", *overrides])
+
+
+def _obs(spec: EnvSpec) -> torch.Tensor:
+    if spec.obs_dtype == "uint8":
+        return torch.randint(0, 256, (B, *spec.obs_shape), dtype=torch.uint8)
+    return torch.randn(B, *spec.obs_shape)
+
+
+def test_every_registered_network_has_a_shape_case():
+    assert set(NETWORKS) == set(CASES)
+
+
+@pytest.mark.parametrize("network", sorted(CASES))
+def test_network_outputs_have_the_documented_shapes(network):
+    overrides, spec, latent = CASES[network]
+    net = make_model(spec, _config(network, overrides), seed=0)
+    first = net.initial(_obs(spec))
+    assert isinstance(first, NetworkOutput) and first.reward_logits is None
+    assert tuple(first.latent.shape) == (B, *latent)
+    assert tuple(first.policy_logits.shape) == (B, spec.num_actions)
+    assert tuple(first.value_logits.shape) == (B, 21)
+    assert float(first.latent.detach().min()) >= 0.0 and float(first.latent.detach().max()) <= 1.0  # scaled per sample
+    step = net.recurrent(first.latent, torch.randint(0, spec.num_actions, (B,)))
+    assert tuple(step.latent.shape) == (B, *latent)
+    assert tuple(step.policy_logits.shape) == (B, spec.num_actions)
+    assert tuple(step.value_logits.shape) == (B, 21) and tuple(step.reward_logits.shape) == (B, 9)
+
+
+@pytest.mark.parametrize("network", sorted(CASES))
+def test_inference_model_gives_numpy_outputs_of_the_documented_shapes(network):
+    overrides, spec, latent = CASES[network]
+    model = InferenceModel(make_model(spec, _config(network, overrides), seed=0))
+    root = model.initial(_obs(spec).numpy())
+    assert isinstance(root, RootOutput)
+    assert root.latent.shape == (B, *latent) and root.policy_logits.shape == (B, spec.num_actions)
+    assert root.value.shape == (B,) and root.value.dtype == np.float32
+    step = model.recurrent(root.latent, np.zeros(B, np.int64))
+    assert isinstance(step, RecurrentOutput)
+    assert step.latent.shape == (B, *latent) and step.reward.shape == (B,) and step.value.shape == (B,)
+    with pytest.raises(TypeError, match="afterstate"):
+        model.afterstate(root.latent, np.zeros(B, np.int64))
+
+
+@pytest.mark.parametrize("network", sorted(CASES))
+def test_published_parameters_load_into_a_fresh_network_and_foreign_ones_are_refused(network):
+    overrides, spec, _ = CASES[network]
+    config = _config(network, overrides)
+    trained, fresh = InferenceModel(make_model(spec, config, seed=1)), InferenceModel(make_model(spec, config, seed=2))
+    obs = _obs(spec).numpy()
+    fresh.load(export_params(trained.net), version=3, learner_step=30)
+    assert np.allclose(fresh.initial(obs).value, trained.initial(obs).value, atol=1e-5)
+    assert (fresh.version, fresh.learner_step) == (3, 30)
+    other = "resnet" if network == "mlp" else "mlp"
+    other_spec = CASES[other][1]
+    foreign = export_params(make_model(other_spec, _config(other, CASES[other][0])))
+    with pytest.raises(ParamsError):
+        fresh.check(foreign)
+
+
+def test_the_resnet_takes_board_planes_without_downsampling():
+    config = _config("resnet", ["algorithm.channels=4", "algorithm.downsample=false", "algorithm.head_channels=2"])
+    game = TicTacToe()
+    model = SimulatorModel(InferenceModel(make_model(EnvSpec.discrete(game.observation().shape, 9), config)))
+    out = model.evaluate([game, game.clone()])
+    assert out.policy_logits.shape == (2, 9) and out.value.shape == (2,)
+
+
+def test_a_network_is_named_by_the_registry_or_as_module_class():
+    spec = EnvSpec.discrete((4,), 3)
+    assert type(make_model(spec, load_config(CARTPOLE, ["algorithm.network=zenzero.testing.fakes:FakeNetwork"]))
+                ).__name__ == "FakeNetwork"
+    with pytest.raises(ConfigError, match="algorithm.network: unknown network 'transformer'"):
+        make_model(spec, load_config(CARTPOLE, ["algorithm.network=transformer"]))
+    with pytest.raises(ConfigError, match="resnet.*needs observations \\[C, H, W\\]"):
+        make_model(spec, load_config(CARTPOLE, ["algorithm.network=resnet"]))
+    with pytest.raises(ConfigError, match="discrete actions only"):
+        make_model(EnvSpec((4,), ActionSpec("continuous", (2,), 0, (-1.0, -1.0), (1.0, 1.0))), load_config(CARTPOLE))
+
+
+def test_the_unroll_halves_the_gradient_only_of_hidden_states_passed_on_by_the_dynamics():
+    """MuZero's pseudocode: scale_gradient(hidden_state, 0.5) after each recurrent step; the
+    representation's output enters the first dynamics step unscaled."""
+    x = torch.ones(1, requires_grad=True)
+    (scale_gradient(x, 0.5) * 3).sum().backward()
+    assert float(x.grad) == 1.5
+
+    class Line(torch.nn.Module):  # latent' = latent (identity dynamics): gradients show the scaling alone
+        value_support = reward_support = 1
+
+        def initial(self, obs):
+            return NetworkOutput(obs, obs, obs)
+
+        def recurrent(self, latent, action):
+            return NetworkOutput(latent * 1.0, latent, latent, latent)
+
+    obs = torch.ones(1, 1, requires_grad=True)
+    steps = unroll(Line(), obs, torch.zeros(1, 3, dtype=torch.long))
+    steps[1].latent.sum().backward()  # the first dynamics step's output: no halving before it
+    assert float(obs.grad) == 1.0
+    obs.grad = None
+    steps = unroll(Line(), obs, torch.zeros(1, 3, dtype=torch.long))
+    steps[3].latent.sum().backward()  # two further dynamics steps: halved twice
+    assert float(obs.grad) == 0.25
