@@ -4,7 +4,7 @@ metrics, the counting of messages it had to drop, and timers for "every N second
 A runtime is a context manager. `ServiceRuntime.open` connects a service process to the run's router
 (what `zenzero <service>` does); `ServiceRuntime(service, config, bus=...)` puts a service on a session
 that already exists, so that several services can run as threads of one process over one loopback
-session (`zenzero.tools.local`). Signals are the CLI's business: it calls `stop`.
+session (`zenzero.local`). Signals are the CLI's business: it calls `stop`.
 """
 
 from __future__ import annotations

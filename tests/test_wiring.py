@@ -1,0 +1,44 @@
+"""The same service code wired two ways: as threads of one process over one loopback session, on a fake
+model and a fake env, and as processes on the real model and CartPole."""
+
+from __future__ import annotations
+
+import os
+import time
+
+from conftest import CARTPOLE, QUICK, MetricsWatcher, quick_config_file, start_service, stop
+
+from zenzero.config import load_config
+from zenzero.local import LocalRun
+
+FAKES = ["env.id=zenzero.testing.fakes:FakeEnv", "algorithm.network=zenzero.testing.fakes:FakeNetwork",
+         "algorithm.value_support_size=5", "algorithm.reward_support_size=2", "collector.segment_length=8",
+         "arranger.min_size=32", "evaluator.episodes=2", "evaluator.metrics_interval_s=0.5"]
+
+
+def _trained(m: dict) -> bool:
+    """A run that went round: collected, stored, served, trained, published, evaluated."""
+    return (m.get("collector", {}).get("env_steps", 0) > 0 and m.get("collector", {}).get("model_version", 0) > 0
+            and m.get("arranger", {}).get("batches_served", 0) > 0 and m.get("learner", {}).get("learner_step", 0) >= 20
+            and m.get("evaluator", {}).get("eval_rounds", 0) >= 1)
+
+
+def test_the_services_run_as_threads_of_one_process_on_a_fake_model_and_env():
+    config = load_config(CARTPOLE, [*QUICK, *FAKES, f"run.name=local-{os.getpid()}-{time.monotonic_ns() % 10**6}"])
+    with LocalRun(config) as run:
+        assert run.wait(_trained, timeout=90), (run.metrics, run.errors)
+        assert set(run.metrics) == {"arranger", "learner", "collector", "evaluator"}
+        assert "dropped/segment" not in run.metrics["arranger"]  # the fake env's segments validate
+    assert run.errors == {} and run.exit_codes == {name: 0 for name in run.threads}, (run.exit_codes, run.errors)
+
+
+def test_the_same_services_run_as_processes_on_the_real_model(router, tmp_path):
+    endpoint, run, bus = router
+    config = quick_config_file(tmp_path, run, endpoint, ["evaluator.metrics_interval_s=0.5"])
+    watcher = MetricsWatcher(bus)
+    procs = {name: start_service(name, config, name, tmp_path) for name in ("arranger", "learner", "collector", "evaluator")}
+    try:
+        assert watcher.wait(_trained, 120), watcher.latest
+    finally:
+        codes = {name: stop(p) for name, p in procs.items()}
+    assert all(code == 0 for code in codes.values()), codes
