@@ -4,7 +4,7 @@ simulated learner at the same time, against this machine's learner speed measure
     python bench/arranger.py [--seconds 15]
 
 For each observation size it prints inserted transitions per second, batches (256 x 5 unroll steps)
-served per second, the learner's steps per second on such batches (MuZeroTrainer.train_step, CPU), and
+served per second, the learner's steps per second on such batches (Trainer.train_step, CPU), and
 the ratio of the two. Goal: batches served at least 3x faster than the learner consumes them.
 """
 
@@ -19,13 +19,13 @@ from pathlib import Path
 import numpy as np
 import torch
 import zenoh
-from simulated import Collector, Learner, obs_dtype, segment, start_arranger
+from simulated import Collector, Learner, data_spec, segment, start_arranger
 
 from zenzero.bus import topics
-from zenzero.bus.messages import EnvSpec, Metrics, decode_message
+from zenzero.bus.messages import Metrics, decode_message
 from zenzero.bus.session import Bus, free_tcp_endpoint
 from zenzero.config import load_config
-from zenzero.learning.trainer import MuZeroTrainer
+from zenzero.learning.trainer import Trainer
 from zenzero.replay.replay import Replay
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -37,11 +37,11 @@ def learner_rate(obs_shape: tuple, seconds: float) -> float:
     """Learner steps per second of the shipped config's model on batches of this observation shape."""
     torch.set_num_threads(1)
     config = load_config(CONFIG)
-    spec = EnvSpec(obs_shape, 2, obs_dtype(obs_shape))
+    spec = data_spec(obs_shape, 2)
     replay = Replay(spec, capacity=5000, discount=0.997, unroll_steps=5, td_steps=5, rng=np.random.default_rng(0))
     for seq in range(8):
         replay.insert(segment("c", 0, seq, 50, obs_shape, 2))
-    trainer = MuZeroTrainer(spec, config.algorithm, config.learner)
+    trainer = Trainer(spec, config)
     batch = replay.sample(BATCH, 0, "bench")
     trainer.train_step(batch)
     done, start = 0, time.perf_counter()
@@ -89,7 +89,8 @@ def serve_rate(obs_shape: tuple, collectors: int, steps: int, seconds: float,
             arranger.wait(timeout=20)
             router.close()
     window = [m for t, m in metrics if t >= start - 1]
-    inserted = (window[-1]["inserted_positions"] - window[0]["inserted_positions"]) / max(elapsed, 1e-9) if len(window) > 1 else 0.0
+    inserted = ((window[-1]["inserted_positions"] - window[0]["inserted_positions"]) / max(elapsed, 1e-9)
+                if len(window) > 1 else 0.0)
     return inserted, batches / elapsed, mbytes / elapsed
 
 

@@ -54,7 +54,8 @@ def main() -> int:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         results = [one_run(Path(tmp), args.overrides) for _ in range(args.runs)]
-    print(f"\n{'run':>4} {'env steps/s':>12} {'env steps to goal':>18} {'trained on':>11} {'wall s to goal':>15}  result")
+    print(f"\n{'run':>4} {'env steps/s':>12} {'env steps to goal':>18} {'trained on':>11} "
+          f"{'wall s to goal':>15}  result")
     reached = []
     for i, r in enumerate(results):
         goal = r["goal_reached"]

@@ -37,7 +37,8 @@ def regime(name: str, spi: float, collector_rate: float, learner_rate: float, se
     router = Bus.open("bench-limiter", "router", listen=[endpoint])
     stop = threading.Event()
     with tempfile.TemporaryDirectory() as tmp:
-        arranger = start_arranger(ROOT / "configs" / "cartpole_muzero.yaml", endpoint, overrides, Path(tmp) / "arranger.log")
+        arranger = start_arranger(ROOT / "configs" / "cartpole_muzero.yaml", endpoint, overrides,
+                                  Path(tmp) / "arranger.log")
         states = []
         sub = router.session.declare_subscriber(router.key(topics.LIMITER), zenoh.handlers.FifoChannel(100_000))
         peers = Bus.open("bench-limiter", "client", connect=[endpoint])

@@ -3,10 +3,11 @@ Python glue of the search loop, for B in {1, 8, 64, 256} and A in {2, 9, 18}, 50
 
     python bench/mcts.py [--lightzero PATH_TO_mz_tree.so] [--seconds S]
 
-The model's outputs are random arrays drawn before timing and cycled. If LightZero's compiled MuZero tree (`lzero.mcts.ctree.ctree_muzero.mz_tree`) can be imported, or its .so
-is given with --lightzero, its search loop (as LightZero's MuZeroMCTSCtree.search drives it, less torch)
-runs on the same workload in the same run and the ratio is printed. Also prints the speed-up of two
-threads searching two batches at once over one thread (the core releases the GIL).
+The model's outputs are random arrays drawn before timing and cycled. If LightZero's compiled MuZero tree
+(`lzero.mcts.ctree.ctree_muzero.mz_tree`) can be imported, or its .so is given with --lightzero, its
+search loop (as LightZero's MuZeroMCTSCtree.search drives it, less torch) runs on the same workload in
+the same run and the ratio is printed. Also prints the speed-up of two threads searching two batches at
+once over one thread (the core releases the GIL).
 """
 
 from __future__ import annotations
@@ -38,7 +39,8 @@ def fake_model(rng: np.random.Generator, num_actions: int):
         n = len(actions)
         key = (n, num_actions)
         if key not in _POOLS:
-            _POOLS[key] = [RecurrentOutput(rng.standard_normal((n, LATENT), np.float32), rng.standard_normal(n, np.float32),
+            _POOLS[key] = [RecurrentOutput(rng.standard_normal((n, LATENT), np.float32),
+                                           rng.standard_normal(n, np.float32),
                                            rng.standard_normal((n, num_actions), np.float32),
                                            rng.standard_normal(n, np.float32))
                            for _ in range(64)]
@@ -133,7 +135,8 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=1.5)
     args = parser.parse_args()
     lz = load_lightzero(args.lightzero)
-    print(f"{SIMULATIONS} simulations, fake model, latent {LATENT}; LightZero ctree: {'yes' if lz else 'not importable'}")
+    print(f"{SIMULATIONS} simulations, fake model, latent {LATENT}; "
+          f"LightZero ctree: {'yes' if lz else 'not importable'}")
     print(f"{'B':>4} {'A':>3} {'zenzero sims/s':>15} {'LightZero sims/s':>17} {'ratio':>6}")
     for batch in (1, 8, 64, 256):
         for num_actions in (2, 9, 18):

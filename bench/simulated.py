@@ -12,8 +12,18 @@ from pathlib import Path
 import numpy as np
 
 from zenzero.bus import topics
-from zenzero.bus.messages import Batch, BatchRequest, LimiterState, Priorities, Segment, SegmentAck, decode_message
+from zenzero.bus.messages import (
+    Batch,
+    BatchRequest,
+    DataSpec,
+    LimiterState,
+    Priorities,
+    Segment,
+    SegmentAck,
+    decode_message,
+)
 from zenzero.bus.session import Bus
+from zenzero.testing import fakes
 
 
 def obs_dtype(obs_shape: tuple) -> str:
@@ -21,18 +31,13 @@ def obs_dtype(obs_shape: tuple) -> str:
     return "uint8" if len(obs_shape) == 3 else "float32"
 
 
+def data_spec(obs_shape: tuple, num_actions: int) -> DataSpec:
+    return DataSpec.discrete(obs_shape, num_actions, obs_dtype(obs_shape))
+
+
 def segment(collector: str, incarnation: int, seq: int, steps: int, obs_shape: tuple, num_actions: int) -> Segment:
-    rng = np.random.default_rng(seq)
-    shape = (steps + 1, *obs_shape)
-    obs = (rng.integers(0, 256, shape, dtype=np.uint8) if obs_dtype(obs_shape) == "uint8"
-           else rng.standard_normal(shape, dtype=np.float32))
-    return Segment(sender=collector, collector_id=collector, incarnation=incarnation, seq=seq, model_version=0,
-                   obs=obs,
-                   actions=rng.integers(0, num_actions, steps), rewards=np.ones(steps, np.float32),
-                   root_values=np.zeros(steps + 1, np.float32),
-                   policies=np.full((steps, num_actions), 1.0 / num_actions, np.float32),
-                   legal_masks=np.ones((steps, num_actions), bool), to_play=np.zeros(steps + 1, np.int8),
-                   num_positions=steps, terminated=False)
+    return fakes.segment(data_spec(obs_shape, num_actions), steps, seq=seq, collector=collector,
+                         incarnation=incarnation, terminated=False, rng=np.random.default_rng(seq))
 
 
 class Collector(threading.Thread):
@@ -42,7 +47,8 @@ class Collector(threading.Thread):
     def __init__(self, bus: Bus, name: str, steps: int, obs_shape: tuple, num_actions: int, rate: float,
                  stop: threading.Event, max_unacked: int = 64):
         super().__init__(daemon=True)
-        self.bus, self.name_, self.steps, self.rate, self.stop, self.max_unacked = bus, name, steps, rate, stop, max_unacked
+        self.bus, self.name_, self.steps = bus, name, steps
+        self.rate, self.stop, self.max_unacked = rate, stop, max_unacked
         self.incarnation = random.getrandbits(62)
         # one template, re-encoded with each seq: building random observations is not what is measured
         self.template = segment(name, self.incarnation, 0, steps, obs_shape, num_actions)

@@ -46,7 +46,8 @@ def _parser() -> argparse.ArgumentParser:
                          help="router endpoint of the run (default: tcp/127.0.0.1:7447)")
     monitor.add_argument("--run", default=None, help="run name (default: the only run seen on the bus)")
     monitor.add_argument("--once", action="store_true", help="print one snapshot and exit")
-    monitor.add_argument("--json", action="store_true", help="print JSON: one snapshot with --once, else one line a second")
+    monitor.add_argument("--json", action="store_true",
+                         help="print JSON: one snapshot with --once, else one line a second")
     monitor.add_argument("--window", type=float, default=3.0, help="seconds over which rates are measured")
 
     plot = sub.add_parser("plot", help="write PNG learning and loss curves of run directories")

@@ -50,8 +50,8 @@ class LocalRun:
 
     def __enter__(self) -> "LocalRun":
         self.session = Bus.open(self.config.run.name, "peer", listen=[free_tcp_endpoint()]).session
-        self._metrics = self.session.declare_subscriber(Bus(self.config.run.name, self.session).key(topics.METRICS, "**"),
-                                                        zenoh.handlers.FifoChannel(10_000))
+        metrics_key = Bus(self.config.run.name, self.session).key(topics.METRICS, "**")
+        self._metrics = self.session.declare_subscriber(metrics_key, zenoh.handlers.FifoChannel(10_000))
         for name, ident, run in self.plan:
             runtime = ServiceRuntime(name, self.config, bus=Bus(self.config.run.name, self.session), ident=ident,
                                      run_dir=self.run_dir)

@@ -69,8 +69,8 @@ def test_a_truncated_episode_needs_the_value_of_its_last_observation():
         observed = Observations(np.zeros((1, 1), np.float32), np.ones((1, 2), bool), np.full(1, -1, np.int8))
         step = StepResult(np.arange(1), observed, np.zeros(1, np.float32), np.zeros(1, bool), np.ones(1, bool),
                           np.full(1, -1), [])
-        builder.add(observed, Decision(np.zeros(1, np.int64), np.full((1, 2), 0.5, np.float32), np.zeros(1, np.float32)),
-                    step, 0, None)
+        decision = Decision(np.zeros(1, np.int64), np.full((1, 2), 0.5, np.float32), np.zeros(1, np.float32))
+        builder.add(observed, decision, step, 0, None)
 
 
 def _cartpole_model(*overrides):
@@ -78,7 +78,8 @@ def _cartpole_model(*overrides):
     return config, make_inference_model(EnvSpec.discrete((4,), 3), config)
 
 
-@pytest.mark.parametrize("search, policy", [("muzero", PuctPolicy), ("gumbel", GumbelPolicy), ("sampled", SampledPolicy)])
+@pytest.mark.parametrize("search, policy",
+                         [("muzero", PuctPolicy), ("gumbel", GumbelPolicy), ("sampled", SampledPolicy)])
 def test_the_agent_picks_its_search_from_config_and_plays_legal_actions(search, policy):
     config, model = _cartpole_model(f"algorithm.search={search}", "algorithm.num_simulations=12",
                                     "algorithm.max_considered_actions=3", "algorithm.num_sampled_actions=2")
@@ -110,7 +111,8 @@ class _Dice:
 
     def afterstate(self, latent, action):
         n = len(latent)
-        return AfterstateOutput(action[:, None].astype(np.float32), np.zeros((n, 2), np.float32), np.zeros(n, np.float32))
+        return AfterstateOutput(action[:, None].astype(np.float32), np.zeros((n, 2), np.float32),
+                                np.zeros(n, np.float32))
 
     def chance(self, afterstate, outcome):
         n = len(afterstate)

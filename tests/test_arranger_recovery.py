@@ -60,8 +60,10 @@ def test_kill_9_of_the_arranger_loses_and_duplicates_nothing(router, tmp_path):
             produced_positions += c["positions_sent"]
         assert final["inserted_positions"] == produced_positions, (final, produced_positions)
         assert any(watcher.latest[name]["segments_resent"] > 0 for name in collectors)
-        print("recovery:", {k: final[k] for k in ("inserted_positions", "duplicates", "limiter/inserts", "limiter/samples")},
-              {n: watcher.latest[n]["segments_resent"] for n in collectors}, "first after restart:", first["inserted_positions"])
+        print("recovery:",
+              {k: final[k] for k in ("inserted_positions", "duplicates", "limiter/inserts", "limiter/samples")},
+              {n: watcher.latest[n]["segments_resent"] for n in collectors},
+              "first after restart:", first["inserted_positions"])
     finally:
         for process in [*procs, arranger]:
             stop(process)

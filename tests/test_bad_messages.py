@@ -22,8 +22,8 @@ def _bad_segments() -> list[bytes]:
     good = dict(sender="evil", collector_id="evil", seq=0, model_version=0,
                 obs=np.zeros((t + 1, 4), np.float32), actions=np.zeros(t, np.int64), rewards=np.ones(t, np.float32),
                 root_values=np.zeros(t + 1, np.float32), policies=np.full((t, 2), 0.5, np.float32),
-                legal_masks=np.ones((t, 2), bool), to_play=np.full(t + 1, -1, np.int8), num_positions=t, terminated=True,
-                incarnation=1)
+                legal_masks=np.ones((t, 2), bool), to_play=np.full(t + 1, -1, np.int8), num_positions=t,
+                terminated=True, incarnation=1)
     nan_obs = np.zeros((t + 1, 4), np.float32)
     nan_obs[2, 1] = np.nan
     illegal = np.ones((t, 2), bool)
@@ -61,7 +61,8 @@ def test_every_service_drops_bad_messages_and_keeps_running(router, tmp_path):
     endpoint, run, bus = router
     config = quick_config_file(tmp_path, run, endpoint, ["evaluator.min_interval_s=0.5"])
     watcher = MetricsWatcher(bus)
-    procs = {name: start_service(name, config, name, tmp_path) for name in ("arranger", "learner", "collector", "evaluator")}
+    procs = {name: start_service(name, config, name, tmp_path)
+             for name in ("arranger", "learner", "collector", "evaluator")}
     try:
         assert watcher.wait(lambda m: m.get("collector", {}).get("model_version", 0) > 0
                             and m.get("arranger", {}).get("batches_served", 0) > 0
@@ -77,7 +78,8 @@ def test_every_service_drops_bad_messages_and_keeps_running(router, tmp_path):
         results = bus.publisher(topics.REANALYZE_RESULT, reliable=True)
         for payload in _bad_reanalyze_results():
             results.put(payload)
-        for payload in _garbage("control") + [Control(sender="evil", command="stop").to_bytes().replace(b"stop", b"nope")]:
+        unknown_command = Control(sender="evil", command="stop").to_bytes().replace(b"stop", b"nope")
+        for payload in _garbage("control") + [unknown_command]:
             control.put(payload)
         unknown_extra = BatchRequest(sender="evil", batch_size=8, extras=["everything"]).to_bytes()
         for payload in _garbage("batch-request") + [b"", unknown_extra]:
@@ -88,12 +90,14 @@ def test_every_service_drops_bad_messages_and_keeps_running(router, tmp_path):
                     and m["arranger"].get("dropped/reanalyze-result", 0) >= len(_bad_reanalyze_results())
                     and m["arranger"].get("dropped/batch-request", 0) >= 6
                     and all(m[s].get("dropped/control", 0) >= 5 for s in procs)
-                    and all(m[s].get("dropped/weights", 0) >= len(_bad_weights()) - 1 for s in ("collector", "evaluator")))
+                    and all(m[s].get("dropped/weights", 0) >= len(_bad_weights()) - 1
+                            for s in ("collector", "evaluator")))
 
         assert watcher.wait(dropped, 30), watcher.latest
         served = watcher.latest["arranger"]["batches_served"]
         steps = watcher.latest["collector"]["env_steps"]
-        assert watcher.wait(lambda m: m["arranger"]["batches_served"] > served and m["collector"]["env_steps"] > steps, 30)
+        assert watcher.wait(lambda m: m["arranger"]["batches_served"] > served
+                            and m["collector"]["env_steps"] > steps, 30)
         assert all(p.poll() is None for p in procs.values()), {n: p.poll() for n, p in procs.items()}
     finally:
         codes = {name: stop(p) for name, p in procs.items()}
@@ -122,7 +126,8 @@ def test_learner_drops_bad_batches_and_keeps_running(router, tmp_path):
                 dict(bootstrap_obs=np.zeros((b, k + 1, 4), np.float32)),  # without its partials and discounts
                 dict(bootstrap_obs=np.zeros((b, k + 1, 4), np.float32), value_partials=np.zeros((b, k + 1), np.float32),
                      bootstrap_discounts=np.full((b, k + 1), 3.0, np.float32)),
-                dict(sampled_actions=np.zeros((b, k + 1, 2), np.int64)), dict(chance_outcomes=np.zeros((b, k), np.int64))]
+                dict(sampled_actions=np.zeros((b, k + 1, 2), np.int64)),
+                dict(chance_outcomes=np.zeros((b, k), np.int64))]
     bad = _garbage("batch") + [Batch(**{**good, **v}).to_bytes() for v in variants]
     learner = start_service("learner", config, "learner", tmp_path)
     try:

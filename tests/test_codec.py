@@ -9,7 +9,8 @@ from zenzero.bus.codec import DecodeError, decode, encode
 DTYPES = st.sampled_from(["bool", "int8", "uint8", "int32", "int64", "float16", "float32", "float64"])
 arrays = DTYPES.flatmap(lambda d: hnp.arrays(dtype=d, shape=hnp.array_shapes(min_dims=0, max_dims=4, min_side=0,
                                                                              max_side=5)))
-scalars = st.none() | st.booleans() | st.integers(-2**63, 2**63 - 1) | st.floats(allow_nan=False) | st.text() | st.binary()
+scalars = (st.none() | st.booleans() | st.integers(-2**63, 2**63 - 1) | st.floats(allow_nan=False) | st.text()
+           | st.binary())
 values = st.recursive(scalars | arrays, lambda inner: st.lists(inner, max_size=4)
                       | st.dictionaries(st.text(max_size=8), inner, max_size=4), max_leaves=12)
 

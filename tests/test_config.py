@@ -32,7 +32,8 @@ def _write(tmp_path, text):
     ("bus:\n  mode: router\n", "bus.mode: expected one of 'client', 'peer', got 'router'"),
     ("collector: 3\n", "collector: expected a mapping, got int 3"),
     ("- a\n- b\n", "expected a mapping at the top level"),
-    ("algorithm:\n  temperature_schedule: [[0, 1.0], [0, 0.5]]\n", "algorithm.temperature_schedule[1]: steps must increase"),
+    ("algorithm:\n  temperature_schedule: [[0, 1.0], [0, 0.5]]\n",
+     "algorithm.temperature_schedule[1]: steps must increase"),
     ("arranger:\n  capacity: 10\n  min_size: 20\n", "arranger.min_size: 20 is above arranger.capacity"),
     ("learner: [\n", "is not valid YAML"),
 ])

@@ -63,7 +63,8 @@ def training(tmp_path_factory):
 
 def test_snapshot_shows_every_topic_and_member(training):
     endpoint, _ = training
-    as_json = subprocess.Popen(monitor_command("--connect", endpoint, "--run", RUN, "--once", "--json", "--window", "3"),
+    as_json = subprocess.Popen(monitor_command("--connect", endpoint, "--run", RUN, "--once", "--json",
+                                               "--window", "3"),
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     # without --run it finds the only run on the router; without --json it prints the tables
     as_tables = subprocess.Popen(monitor_command("--connect", endpoint, "--once", "--window", "1"),

@@ -94,7 +94,8 @@ def test_the_wheel_installs_and_imports_every_module(tmp_path):
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     python = venv / "bin" / "python"
-    subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", str(wheel)], check=True, capture_output=True)
+    subprocess.run([str(python), "-m", "pip", "install", "-q", "--no-deps", str(wheel)], check=True,
+                   capture_output=True)
     # the dependencies come from this environment's site-packages; zenzero only from the wheel (this
     # environment's editable install is a .pth hook, which a PYTHONPATH entry does not run)
     deps = [p for p in (*site.getsitepackages(), sysconfig.get_paths()["purelib"]) if Path(p).is_dir()]

@@ -16,7 +16,8 @@ SPEC = DataSpec.discrete((4,), 2)
 
 
 def _segment(seq: int, t: int = 6) -> Segment:
-    return segment(SPEC, t, seq=seq, incarnation=1, obs=np.arange((t + 1) * 4, dtype=np.float32).reshape(t + 1, 4) + 1000 * seq,
+    return segment(SPEC, t, seq=seq, incarnation=1,
+                   obs=np.arange((t + 1) * 4, dtype=np.float32).reshape(t + 1, 4) + 1000 * seq,
                    actions=np.zeros(t, np.int64), root_values=np.full(t + 1, 7.0, np.float32))
 
 

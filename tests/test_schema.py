@@ -72,7 +72,8 @@ def test_segments_and_batches_of_every_variant_round_trip(name):
     job = ReanalyzeJob(sender="a", job_id=1, obs=seg.obs[:n], legal_masks=seg.legal_masks[:n], to_play=seg.to_play[:n],
                        value_obs=seg.obs[:2])
     _round_trip(job, spec)
-    result = ReanalyzeResult(sender="w", job_id=1, model_version=2, policies=seg.policies[:n], values=np.zeros(2, np.float32),
+    result = ReanalyzeResult(sender="w", job_id=1, model_version=2, policies=seg.policies[:n],
+                             values=np.zeros(2, np.float32),
                              sampled_actions=None if seg.sampled_actions is None else seg.sampled_actions[:n])
     _round_trip(result, spec)
     _round_trip(BatchRequest(sender="l", batch_size=8, extras=[UNROLL_OBS, BOOTSTRAPS]), spec)
@@ -89,11 +90,13 @@ BAD_SEGMENT_FIELDS = {
                  ("to_play", np.zeros(13, np.int8)), ("legal_masks", np.ones((12, 2), bool)),
                  ("sampled_actions", np.zeros((12, 3), np.int64)), ("chance_outcomes", np.zeros(12, np.int64))],
     "sampled-discrete": [("sampled_actions", None), ("sampled_actions", np.full((12, 3), 6, np.int64)),
-                         ("sampled_actions", np.zeros((12, 2), np.int64)), ("policies", np.full((12, 6), 1 / 6, np.float32))],
+                         ("sampled_actions", np.zeros((12, 2), np.int64)),
+                         ("policies", np.full((12, 6), 1 / 6, np.float32))],
     "sampled-continuous": [("actions", np.full((12, 2), 1.5, np.float32)),  # dimension 0 is inside [-1, 1]
                            ("actions", np.zeros(12, np.float32)),
                            ("sampled_actions", np.full((12, 4, 2), np.nan, np.float32))],
-    "sampled-factored": [("actions", np.full((12, 2), 5, np.int64)), ("sampled_actions", np.zeros((12, 4, 3), np.int64))],
+    "sampled-factored": [("actions", np.full((12, 2), 5, np.int64)),
+                         ("sampled_actions", np.zeros((12, 4, 3), np.int64))],
     "two-player": [("to_play", np.full(13, -1, np.int8)), ("to_play", np.full(13, 2, np.int8))],
     "chance": [("chance_outcomes", None), ("chance_outcomes", np.full(12, 32, np.int64)),
                ("chance_outcomes", np.zeros(11, np.int64))],
@@ -126,7 +129,8 @@ def test_bad_values_in_each_batch_field_are_refused():
              ("chance_outcomes", np.zeros((8, 3), np.int64)),
              ("target_policies", np.full((8, 4, 4), 0.5, np.float32))]
     for field, value in cases:
-        _refused(dataclasses.replace(batch, **{field: value}), spec, field if value is not None or field != "value_partials"
+        _refused(dataclasses.replace(batch, **{field: value}), spec,
+                 field if value is not None or field != "value_partials"
                  else "bootstrap_obs, value_partials and bootstrap_discounts")
 
 

@@ -305,8 +305,8 @@ def test_sampled_search_finds_the_best_sampled_continuous_action(implementation)
         return RecurrentOutput(next_latent, reward, np.zeros((len(latent), 2 * dims)), np.zeros(len(latent)))
 
     root = RootOutput(_roots(batch), np.zeros((batch, 2 * dims)), np.zeros(batch, np.float32))
-    result, root_actions = sampled_search(root, recurrent, GaussianSampler(k=8, dims=dims), SearchParams(num_simulations=40,
-                                                                                                  discount=1.0),
+    result, root_actions = sampled_search(root, recurrent, GaussianSampler(k=8, dims=dims),
+                                          SearchParams(num_simulations=40, discount=1.0),
                                           rng, implementation=implementation)
     rewards = -((root_actions - target[:, None, :]) ** 2).sum(-1)
     chosen = result.visit_counts.argmax(1)

@@ -51,7 +51,8 @@ def run_case(variant: str, seed: int) -> None:
         leaf_logits = (rng.normal(size=(batch, width)) * scale).astype(np.float32)
         leaf_values = rng.normal(size=batch).astype(np.float32)
         rewards = rng.normal(size=batch).astype(np.float32)
-        legal = _legal(rng, (batch, width), rng.uniform(0.2, 1.0)) if variant in ("sampled", "stochastic", "alphazero") else None
+        legal = (_legal(rng, (batch, width), rng.uniform(0.2, 1.0)) if variant in ("sampled", "stochastic", "alphazero")
+                 else None)
         terminal = rng.random(batch) < 0.25 if variant == "alphazero" else None
         reset = rng.random(batch) < 0.3 if variant == "value_prefix" else None
         for trees in (core, ref):

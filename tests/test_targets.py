@@ -28,7 +28,8 @@ def test_two_hot_support_hand_computed():
     # clipped at the edge: h(100) > 2
     assert torch.allclose(scalar_to_support(torch.tensor([100.0]), 2), torch.tensor([[0, 0, 0, 0, 1.0]]))
     # negative: h(-3) = -1.003 -> 0.003 on bin -2, 0.997 on bin -1
-    assert torch.allclose(scalar_to_support(torch.tensor([-3.0]), 2), torch.tensor([[0.003, 0.997, 0, 0, 0]]), atol=1e-6)
+    assert torch.allclose(scalar_to_support(torch.tensor([-3.0]), 2), torch.tensor([[0.003, 0.997, 0, 0, 0]]),
+                          atol=1e-6)
 
 
 def test_support_round_trip_through_logits():

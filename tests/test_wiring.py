@@ -36,7 +36,8 @@ def test_the_same_services_run_as_processes_on_the_real_model(router, tmp_path):
     endpoint, run, bus = router
     config = quick_config_file(tmp_path, run, endpoint, ["evaluator.metrics_interval_s=0.5"])
     watcher = MetricsWatcher(bus)
-    procs = {name: start_service(name, config, name, tmp_path) for name in ("arranger", "learner", "collector", "evaluator")}
+    procs = {name: start_service(name, config, name, tmp_path)
+             for name in ("arranger", "learner", "collector", "evaluator")}
     try:
         assert watcher.wait(_trained, 120), watcher.latest
     finally:

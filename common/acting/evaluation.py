@@ -71,3 +71,9 @@ def evaluate(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
         return [float(r) for r in batch.returns]
     finally:
         batch.close()
+
+
+def return_metrics(returns: list[float]) -> dict[str, float]:
+    """Returns the metrics of one evaluation round's returns (what the evaluator publishes)."""
+    return {"eval_return_mean": float(np.mean(returns)), "eval_return_std": float(np.std(returns)),
+            "eval_episodes": len(returns)}

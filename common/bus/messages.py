@@ -237,7 +237,8 @@ class Segment(Message):
                                            "environments that expose chance outcomes write them"):
             if self.chance_outcomes is not None:
                 _check_array("chance_outcomes", self.chance_outcomes, "int64", (steps,))
-                _require(bool(((self.chance_outcomes >= 0) & ((chances == 0) | (self.chance_outcomes < chances))).all()),
+                _require(bool(((self.chance_outcomes >= 0)
+                               & ((chances == 0) | (self.chance_outcomes < chances))).all()),
                          "chance_outcomes: out of the range of chance outcomes")
         _check_int("num_positions", self.num_positions, min_value=1)
         _require(self.num_positions <= steps, f"num_positions: {self.num_positions} is above the {steps} steps")
@@ -367,7 +368,8 @@ class Batch(Message):
                                            "environments that expose chance outcomes write them"):
             if self.chance_outcomes is not None:
                 _check_array("chance_outcomes", self.chance_outcomes, "int64", (b, k))
-                _require(bool((self.chance_outcomes >= 0).all() and (chances == 0 or (self.chance_outcomes < chances).all())),
+                _require(bool((self.chance_outcomes >= 0).all()
+                              and (chances == 0 or (self.chance_outcomes < chances).all())),
                          "chance_outcomes: out of the range of chance outcomes")
         if self.unroll_obs is not None:
             _check_obs("unroll_obs", self.unroll_obs, spec, (b, k))

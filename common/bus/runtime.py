@@ -168,7 +168,8 @@ class ServiceRuntime:
         """Publishes the service's scalars (best effort), with its drop counts, queries sent and uptime."""
         queries = {topics.QUERIES_SENT + topic: n for topic, n in self.bus.queries_sent.items()}
         values = {**values, **self.drops.metrics(), **queries, "uptime_s": time.monotonic() - self.started}
-        self.metrics_publisher.put(Metrics(sender=self.ident, service=self.service, host=HOST, values=values).to_bytes())
+        self.metrics_publisher.put(Metrics(sender=self.ident, service=self.service, host=HOST,
+                                           values=values).to_bytes())
 
     def wait_for_member(self, service: str, what: str) -> bool:
         """Waits until a member of `service` is alive; returns False if stopped first."""

@@ -80,7 +80,8 @@ class WeightsFollower:
         return weights
 
     def _is_newer(self, weights: Weights) -> bool:
-        return not self.has_weights or weights.version > self.model.version or weights.learner_step > self.model.learner_step
+        return (not self.has_weights or weights.version > self.model.version
+                or weights.learner_step > self.model.learner_step)
 
     def _load(self, weights: Weights | None) -> bool:
         if weights is None or not self._is_newer(weights):

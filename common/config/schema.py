@@ -107,8 +107,10 @@ class CollectorConfig:
 
     num_envs: int = option(8, "environments stepped together by one collector (one batched search)", min=1)
     segment_length: int = option(200, "positions per game segment (200 for control, 400 for Atari)", min=1)
-    max_unacked_segments: int = option(64, "segments kept until the arranger acknowledges them; then collecting pauses", min=1)
-    resend_after_s: float = option(5.0, "resend unacknowledged segments after this long without an acknowledgement", min=0.1)
+    max_unacked_segments: int = option(64, "segments kept until the arranger acknowledges them; then collecting pauses",
+                                       min=1)
+    resend_after_s: float = option(5.0, "resend unacknowledged segments after this long without an acknowledgement",
+                                   min=0.1)
     metrics_interval_s: float = option(2.0, "seconds between metrics messages", min=0.1)
 
 
@@ -119,7 +121,8 @@ class ArrangerConfig:
     capacity: int = option(1_000_000, "replay capacity in transitions; the oldest segments are evicted first", min=1)
     min_size: int = option(1000, "transitions stored before the first batch is served", min=1)
     # throughput limiter (Reverb's SampleToInsertRatio, counted in transitions)
-    samples_per_insert: float = option(0.0, "sampled transitions per inserted one (0: no limit beyond min_size)", min=0.0)
+    samples_per_insert: float = option(0.0, "sampled transitions per inserted one (0: no limit beyond min_size)",
+                                       min=0.0)
     error_buffer: float = option(0.0, "half-width of the allowed band around min_size * samples_per_insert "
                                       "(0: twice the smallest band that cannot deadlock)", min=0.0)
     # prioritized replay
@@ -139,7 +142,8 @@ class ArrangerConfig:
     dataset_in: str = option("", "load the segments of this dataset file at start (empty: none); with "
                                  "run.collectors 0 the run trains from it alone")
     # durability
-    snapshot_interval_s: float = option(30.0, "seconds between snapshots of the replay (segments are logged at once)", min=0.1)
+    snapshot_interval_s: float = option(30.0, "seconds between snapshots of the replay (segments are logged at once)",
+                                        min=0.1)
     max_pending_segments: int = option(256, "received segments held while inserts are closed", min=1)
     limiter_interval_s: float = option(1.0, "seconds between limiter messages (also sent on every change)", min=0.05)
     metrics_interval_s: float = option(2.0, "seconds between metrics messages", min=0.1)

@@ -107,7 +107,8 @@ class Arranger:
         stored = 0
         while self.pending:
             key, seq, segment, payload = self.pending[0]
-            if self.limiter is not None and not self.limiter.can_insert(segment.num_positions, self.replay.num_positions):
+            if (self.limiter is not None
+                    and not self.limiter.can_insert(segment.num_positions, self.replay.num_positions)):
                 break
             self.pending.popleft()
             if self.store is not None:
@@ -181,7 +182,8 @@ class Arranger:
             del self.jobs[job_id]  # its worker died: the batch is lost to reanalyze, not to the learner
             self.counts["reanalyze_jobs_expired"] += 1
         n = int(round(self.reanalyze_ratio * self.batch_size))
-        if n == 0 or len(self.jobs) + len(self.ready) >= self.config.reanalyze_ahead or not self.can_sample(self.batch_size):
+        if (n == 0 or len(self.jobs) + len(self.ready) >= self.config.reanalyze_ahead
+                or not self.can_sample(self.batch_size)):
             return None
         batch = self.sample(self.batch_size, sender)
         share = np.sort(np.argsort(batch.positions, kind="stable")[:n])  # ids grow with insertion order

@@ -53,8 +53,9 @@ class SampleToInsertRatio:
             raise LimiterError(
                 f"error_buffer {error_buffer:g} is too small: with segments of up to {max_insert} positions at "
                 f"{samples_per_insert:g} samples per insert and batches of {max_sample}, inserts or samples could "
-                f"block each other for ever (the first segment past min_size needs {samples_per_insert * max_insert:g}, "
-                f"and the band must hold a segment plus a batch, {samples_per_insert * max_insert + max_sample:g}); "
+                f"block each other for ever (the first segment past min_size needs "
+                f"{samples_per_insert * max_insert:g}, and the band must hold a segment plus a batch, "
+                f"{samples_per_insert * max_insert + max_sample:g}); "
                 f"use an error_buffer of at least {needed:g}")
         return cls(samples_per_insert, min_size, min_diff, max_diff)
 

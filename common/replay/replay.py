@@ -90,7 +90,8 @@ class Replay:
         rows = slice(first, first + n_rows)
         self.obs[rows] = segment.obs
         self.actions[first:first + steps] = segment.actions
-        self.actions[first + steps] = segment.actions[-1]  # o_T has no action; past the end the targets draw random ones
+        # o_T has no action; past the end the targets draw random ones
+        self.actions[first + steps] = segment.actions[-1]
         self.rewards[rows] = np.append(segment.rewards, 0.0)
         self.values[rows] = segment.root_values
         self.policies[first:first + steps] = segment.policies

@@ -6,6 +6,6 @@ from zenzero.search.sampling import DiscreteSampler, FactoredSampler, GaussianSa
 from zenzero.search.trees import SearchTrees, default_implementation
 from zenzero.search.types import SearchParams, SearchResult, dirichlet_noise, sample_actions, visit_policy
 
-__all__ = ["DiscreteSampler", "FactoredSampler", "GaussianSampler", "muzero_search", "sampled_search", "stochastic_search", "alphazero_search", "mix_noise", "SearchTrees",
-           "default_implementation", "SearchParams", "SearchResult", "dirichlet_noise", "sample_actions",
-           "visit_policy"]
+__all__ = ["DiscreteSampler", "FactoredSampler", "GaussianSampler", "muzero_search", "sampled_search",
+           "stochastic_search", "alphazero_search", "mix_noise", "SearchTrees", "default_implementation",
+           "SearchParams", "SearchResult", "dirichlet_noise", "sample_actions", "visit_policy"]

@@ -4,9 +4,12 @@ the same order, so visit counts match exactly and values to rounding.
 
 What the trees do (all variants):
 - pUCT (MuZero): score = pb_c * sqrt(N) / (n + 1) * prior + normalise(Q), with pb_c = log((N + c2 + 1) / c2)
-  + c1 and Q min-max normalised over the tree. As in LightZero and mctx, an unvisited child is scored with
-  its parent's value instead of 0, the lowest normalised value; otherwise the first child tried keeps
-  every visit until the prior term of the others outgrows it.
+  + c1 and Q min-max normalised over the tree. An unvisited child is scored with its parent's value,
+  normalised like its siblings' Q, instead of 0 (the lowest normalised value); otherwise the first child
+  tried keeps every visit until the prior term of the others outgrows it. LightZero's trees do much the
+  same (the mean of the parent's Q and its visited children's; at the root, of the visited children's
+  alone); mctx's MuZero policy does not (`qtransform_by_parent_and_siblings` scores an unvisited child
+  with the lowest of the parent's value and its children's Q, which normalises to 0).
 - Gumbel (Gumbel MuZero): at the root, sequential halving over the top actions by gumbel + logits +
   sigma(completed Q); inside the tree, argmax of softmax(logits + sigma(completed Q)) - n / (1 + sum n).
 - Chance nodes (Stochastic MuZero): the outcome maximising sigma(c) / (n(c) + 1), which makes the outcome
@@ -358,7 +361,8 @@ class ReferenceBatch:
         for a, c in enumerate(slots):
             if c != UNEXPANDED and t.visits[c] > 0:
                 weighted += t.prior[node][a] * t.q(node, c, self.discount) / sum_prior
-        mixed = ((t.predicted[node] + sum_visits * weighted) / (sum_visits + 1.0)) if sum_visits > 0.0 else t.predicted[node]
+        mixed = (((t.predicted[node] + sum_visits * weighted) / (sum_visits + 1.0)) if sum_visits > 0.0
+                 else t.predicted[node])
         lo, hi = INF, -INF
         for a, c in enumerate(slots):
             if not t.legal[node][a]:

@@ -22,6 +22,7 @@ import zenoh
 
 from zenzero.bus import topics
 from zenzero.bus.messages import Control, MessageError, Metrics, decode_message
+from zenzero.bus.runtime import Timer
 from zenzero.bus.session import Bus, endpoint_is_open
 from zenzero.config import Config
 from zenzero.tools.run_log import EnvSteps, RunLog
@@ -108,6 +109,121 @@ def _tail(path: Path, lines: int = 25) -> str:
         return "(no log)"
 
 
+def plan(config: Config) -> list[tuple[str, str]]:
+    """Returns the (name, service) of every process the launcher starts, in the order it starts them."""
+    out = [("arranger", "arranger"), ("learner", "learner")]
+    out += [(f"collector-{i}", "collector") for i in range(config.run.collectors)]
+    if config.arranger.reanalyze_ratio > 0:
+        out += [(f"reanalyzer-{i}", "reanalyzer") for i in range(config.arranger.reanalyze_workers)]
+    return out + [("evaluator", "evaluator")]
+
+
+def _prepare_run_dir(config: Config, config_path: str | None, resume: str | None) -> Path:
+    """Returns the run directory (new, or the resumed one) with the resolved config written into it."""
+    run_dir = Path(resume) if resume else _run_dir(config)
+    (run_dir / "config.yaml").write_text(yaml.safe_dump(dataclasses.asdict(config), sort_keys=False))
+    if resume:
+        previous = _read_summary(run_dir)
+        print(f"zenzero: resuming run {config.run.name} in {run_dir} (stopped at learner step "
+              f"{previous.get('learner_step', '?')}, eval return {previous.get('eval_return', '?')})", flush=True)
+    else:
+        print(f"zenzero: run {config.run.name} in {run_dir} (config {config_path or 'defaults'})", flush=True)
+    return run_dir
+
+
+class Launcher:
+    """One launch of a run: its router session, its service processes, its metrics and its stop."""
+
+    def __init__(self, config: Config, run_dir: Path, bus: Bus):
+        self.config, self.run_dir, self.bus = config, run_dir, bus
+        self.children: list[Child] = []
+        self.run_log = RunLog(run_dir)
+        self.progress = Progress(started=time.monotonic(), steps=self.run_log.steps)
+        self.metrics = bus.session.declare_subscriber(bus.key(topics.METRICS, "**"), zenoh.handlers.FifoChannel(10_000))
+        self.control = bus.publisher(topics.CONTROL, reliable=True)
+        self.stop_requested: list[str] = []  # the signals received
+
+    def start(self) -> None:
+        """Starts every service of the plan as its own process."""
+        for name, service in plan(self.config):
+            self.children.append(_start(name, service, self.run_dir / "config.yaml", self.config.bus.router,
+                                        self.run_dir))
+        print("started " + ", ".join(f"{c.name} (pid {c.process.pid})" for c in self.children), flush=True)
+
+    def drain_metrics(self) -> None:
+        """Reads the metrics published since the last call into the progress and the run log."""
+        while (sample := self.metrics.try_recv()) is not None:
+            try:
+                m = decode_message(sample.payload.to_bytes(), Metrics)
+            except MessageError:
+                continue
+            self.progress.update(m)
+            self.run_log.write(m.service, m.sender, m.values)
+
+    def _goal_reached(self) -> str | None:
+        p = self.progress
+        if p.eval_return is None or p.eval_return < self.config.run.goal_return:
+            return None
+        p.goal_reached_at = {"wall_s": time.monotonic() - p.started, "env_steps": p.env_steps,
+                             "learner_step": p.learner_step, "eval_return": p.eval_return,
+                             "weights_version": p.eval_version, "weights_env_steps": p.steps.at_version(p.eval_version)}
+        return f"goal reached: eval return {p.eval_return:.1f} >= {self.config.run.goal_return}"
+
+    def _exited(self) -> tuple[int, str] | None:
+        exited = next((c for c in self.children if c.process.poll() is not None), None)
+        if exited is None:
+            return None
+        rc = exited.process.returncode
+        if rc == 0:
+            return 0, f"{exited.name} finished"
+        print(f"\n{exited.name} failed (status {rc}); its last log lines ({exited.log_path}):\n"
+              f"{_tail(exited.log_path)}\n", file=sys.stderr, flush=True)
+        return 1, f"{exited.name} exited with status {rc}"
+
+    def watch(self) -> tuple[int, str]:
+        """Shows progress until the goal, a service's exit, a signal or the time limit; returns (exit status,
+        why the run stops)."""
+        run = self.config.run
+        progress_line = Timer(run.progress_interval_s)
+        while True:
+            self.drain_metrics()
+            if (reason := self._goal_reached()) is not None:
+                return 0, reason
+            if (exited := self._exited()) is not None:
+                return exited
+            if self.stop_requested:
+                return 130, f"stopped by {self.stop_requested[0]}"
+            if time.monotonic() - self.progress.started > run.max_wall_s:
+                return 3, f"run.max_wall_s = {run.max_wall_s:.0f} s passed before the goal"
+            if progress_line.due():
+                print(self.progress.line(), flush=True)
+            time.sleep(0.05)
+
+    def shutdown(self, code: int) -> None:
+        """Stops the run: after a stop before the goal, the final weights' evaluation first (unless a service
+        failed); then a stop to every service, and what does not stop in time is terminated."""
+        if self.config.run.final_eval_timeout_s > 0 and self.progress.goal_reached_at is None and code != 1:
+            _final_evaluation(self.children, self.control, self.progress, self.drain_metrics,
+                              self.config.run.final_eval_timeout_s, self.stop_requested)
+        self.control.put(Control(sender="launcher", command="stop").to_bytes())
+        _stop_all(self.children, on_wait=self.drain_metrics)
+        time.sleep(0.2)
+        self.drain_metrics()
+        print(self.progress.line(), flush=True)
+
+    def close(self) -> None:
+        _stop_all(self.children, grace=0.0)
+        self.run_log.close()
+
+    def write_summary(self, code: int, reason: str) -> None:
+        p = self.progress
+        summary = {"reason": reason, "exit_status": code, "wall_s": time.monotonic() - p.started,
+                   "env_steps": p.env_steps, "learner_step": p.learner_step, "eval_return": p.eval_return,
+                   "goal_return": self.config.run.goal_return, "goal_reached": p.goal_reached_at,
+                   "collector_weight_versions": p.collector_versions}
+        (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+
+
 def launch(config: Config, config_path: str | None = None, overrides: list[str] = (), resume: str | None = None) -> int:
     """Runs the whole system until the goal, a crash, Ctrl-C or the time limit; returns the exit status.
     With `resume` (a stopped run's directory) the services continue from its checkpoints: the learner
@@ -117,102 +233,27 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
         print(f"zenzero launch: something already listens on {router} (another run?); "
               f"choose another endpoint with --set bus.router=tcp/127.0.0.1:PORT", file=sys.stderr)
         return 1
-    run_dir = Path(resume) if resume else _run_dir(config)
-    previous_summary = _read_summary(run_dir) if resume else {}
-    resolved = run_dir / "config.yaml"
-    resolved.write_text(yaml.safe_dump(dataclasses.asdict(config), sort_keys=False))
-    if resume:
-        print(f"zenzero: resuming run {config.run.name} in {run_dir} (stopped at learner step "
-              f"{previous_summary.get('learner_step', '?')}, eval return {previous_summary.get('eval_return', '?')})",
-              flush=True)
-    else:
-        print(f"zenzero: run {config.run.name} in {run_dir} (config {config_path or 'defaults'})", flush=True)
+    run_dir = _prepare_run_dir(config, config_path, resume)
     try:
         bus = Bus.open(config.run.name, "router", listen=[router], multicast_scouting=config.bus.multicast_scouting)
     except zenoh.ZError as exc:
         print(f"zenzero launch: cannot start the router on {router}: {exc}", file=sys.stderr)
         return 1
-    stop_requested: list[str] = []
-
-    def on_signal(signum, _frame):
-        stop_requested.append(signal.Signals(signum).name)
-
-    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    children: list[Child] = []
-    run_log = RunLog(run_dir)
-    progress = Progress(started=time.monotonic(), steps=run_log.steps)
+    launcher = Launcher(config, run_dir, bus)
+    previous = {s: signal.signal(s, lambda signum, _frame: launcher.stop_requested.append(signal.Signals(signum).name))
+                for s in (signal.SIGINT, signal.SIGTERM)}
     code, reason = 0, ""
     try:
-        metrics = bus.session.declare_subscriber(bus.key(topics.METRICS, "**"), zenoh.handlers.FifoChannel(10_000))
-        control = bus.publisher(topics.CONTROL, reliable=True)
-        plan = [("arranger", "arranger"), ("learner", "learner")]
-        plan += [(f"collector-{i}", "collector") for i in range(config.run.collectors)]
-        if config.arranger.reanalyze_ratio > 0:
-            plan += [(f"reanalyzer-{i}", "reanalyzer") for i in range(config.arranger.reanalyze_workers)]
-        plan += [("evaluator", "evaluator")]
-        for name, service in plan:
-            children.append(_start(name, service, resolved, router, run_dir))
-        print("started " + ", ".join(f"{c.name} (pid {c.process.pid})" for c in children), flush=True)
-        def drain_metrics() -> None:
-            while (sample := metrics.try_recv()) is not None:
-                try:
-                    m = decode_message(sample.payload.to_bytes(), Metrics)
-                except MessageError:
-                    continue
-                progress.update(m)
-                run_log.write(m.service, m.sender, m.values)
-
-        last_line = time.monotonic()
-        while True:
-            drain_metrics()
-            if progress.eval_return is not None and progress.eval_return >= config.run.goal_return:
-                progress.goal_reached_at = {"wall_s": time.monotonic() - progress.started,
-                                            "env_steps": progress.env_steps, "learner_step": progress.learner_step,
-                                            "eval_return": progress.eval_return,
-                                            "weights_version": progress.eval_version,
-                                            "weights_env_steps": progress.steps.at_version(progress.eval_version)}
-                reason = f"goal reached: eval return {progress.eval_return:.1f} >= {config.run.goal_return}"
-                break
-            exited = next((c for c in children if c.process.poll() is not None), None)
-            if exited is not None:
-                rc = exited.process.returncode
-                if rc != 0:
-                    code, reason = 1, f"{exited.name} exited with status {rc}"
-                    print(f"\n{exited.name} failed (status {rc}); its last log lines ({exited.log_path}):\n"
-                          f"{_tail(exited.log_path)}\n", file=sys.stderr, flush=True)
-                else:
-                    reason = f"{exited.name} finished"
-                break
-            if stop_requested:
-                code, reason = 130, f"stopped by {stop_requested[0]}"
-                break
-            if time.monotonic() - progress.started > config.run.max_wall_s:
-                code, reason = 3, f"run.max_wall_s = {config.run.max_wall_s:.0f} s passed before the goal"
-                break
-            if time.monotonic() - last_line >= config.run.progress_interval_s:
-                last_line = time.monotonic()
-                print(progress.line(), flush=True)
-            time.sleep(0.05)
+        launcher.start()
+        code, reason = launcher.watch()
         print(f"stopping: {reason}", flush=True)
-        if config.run.final_eval_timeout_s > 0 and progress.goal_reached_at is None and code != 1:
-            _final_evaluation(children, control, progress, drain_metrics, config.run.final_eval_timeout_s,
-                              stop_requested)
-        control.put(Control(sender="launcher", command="stop").to_bytes())
-        _stop_all(children, on_wait=drain_metrics)
-        time.sleep(0.2)
-        drain_metrics()
-        print(progress.line(), flush=True)
+        launcher.shutdown(code)
     finally:
-        _stop_all(children, grace=0.0)
-        run_log.close()
+        launcher.close()
         bus.close()
         for s, handler in previous.items():
             signal.signal(s, handler)
-    summary = {"reason": reason, "exit_status": code, "wall_s": time.monotonic() - progress.started,
-               "env_steps": progress.env_steps, "learner_step": progress.learner_step,
-               "eval_return": progress.eval_return, "goal_return": config.run.goal_return,
-               "goal_reached": progress.goal_reached_at, "collector_weight_versions": progress.collector_versions}
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    launcher.write_summary(code, reason)
     print(f"run directory: {run_dir}", flush=True)
     return code
 

@@ -7,11 +7,11 @@ collectors' cumulative counts, continued across resumed launches). Right panel: 
 
 Runs are grouped by their `config.yaml` without the keys that do not change what is learned
 (`IGNORED_KEYS`: `run.name`, `run.seed`, the bus section, and how the run was driven: its directory, time
-limit, goal and progress interval); a run directory without `config.yaml` is a group of its own. Each group is one colour: a thin line per run,
-and the mean over the group's runs on a common grid (200 points over the x range that all of them cover,
-each run interpolated linearly) with a band of +-1 standard deviation (over runs, ddof 0) around it, as
-in the LightZero paper's figures. A group is labelled by the config keys in which the groups differ, or
-by its run name when there is one group.
+limit, goal and progress interval); a run directory without `config.yaml` is a group of its own. Each
+group is one colour: a thin line per run, and the mean over the group's runs on a common grid (200 points
+over the x range that all of them cover, each run interpolated linearly) with a band of +-1 standard
+deviation (over runs, ddof 0) around it, as in the LightZero paper's figures. A group is labelled by the
+config keys in which the groups differ, or by its run name when there is one group.
 """
 
 from __future__ import annotations

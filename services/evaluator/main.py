@@ -8,7 +8,7 @@ import numpy as np
 import torch
 
 from zenzero.acting.agent import make_agent
-from zenzero.acting.evaluation import evaluate
+from zenzero.acting.evaluation import evaluate, return_metrics
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
 from zenzero.models.registry import make_inference_model
@@ -49,13 +49,12 @@ def run(runtime: ServiceRuntime) -> int:
             break
         rounds += 1
         evaluated_version = version
-        mean = float(np.mean(returns))
+        metrics = return_metrics(returns)
         runtime.log.info("weights v%d (learner step %d): mean return %.1f over %d episodes in %.1f s",
-                         version, step, mean, len(returns), time.monotonic() - started)
-        runtime.publish_metrics({"eval_return_mean": mean, "eval_return_std": float(np.std(returns)),
-                                 "eval_episodes": len(returns), "model_version": version,
-                                 "learner_step": step, "eval_rounds": rounds})
-        heartbeat = {"eval_rounds": rounds, "last_eval_return_mean": mean, "last_eval_version": version}
+                         version, step, metrics["eval_return_mean"], len(returns), time.monotonic() - started)
+        runtime.publish_metrics({**metrics, "model_version": version, "learner_step": step, "eval_rounds": rounds})
+        heartbeat = {"eval_rounds": rounds, "last_eval_return_mean": metrics["eval_return_mean"],
+                     "last_eval_version": version}
         if ecfg.min_interval_s:
             time.sleep(ecfg.min_interval_s)
     return 0

@@ -41,4 +41,5 @@ def run(runtime: ServiceRuntime) -> int:
             time.sleep(0.05)
         if metrics.due():
             runtime.publish_metrics({"jobs_done": done, "model_version": model.version})
+    runtime.publish_metrics({"jobs_done": done, "model_version": model.version})
     return 0
