@@ -24,6 +24,7 @@ from zenzero.bus import topics
 from zenzero.bus.messages import Control, DataSpec, Message, MessageError, Metrics, decode_message
 from zenzero.bus.session import Bus, endpoint_is_open
 from zenzero.config import Config
+from zenzero.envs.adapters import env_spec
 
 HOST = socket.gethostname()[:256] or "unknown"
 M = TypeVar("M", bound=Message)
@@ -129,8 +130,6 @@ class ServiceRuntime:
     @cached_property
     def spec(self) -> DataSpec:
         """Returns the run's data spec (the configured environment is made once to read its spec)."""
-        from zenzero.envs.adapters import env_spec
-
         return DataSpec.of(env_spec(self.config.env), self.config)
 
     def every(self, seconds: float) -> Timer:
