@@ -63,6 +63,9 @@ def regime(name: str, spi: float, collector_rate: float, learner_rate: float, se
             router.close()
     past = [s for s in states if s.inserts >= MIN_SIZE and s.samples > 0]
     errors = [s.inserts * spi - s.samples for s in past]
+    if not errors:
+        print(f"{name:<32} sampling never started ({MIN_SIZE:,} inserts needed first): run longer than --seconds")
+        return
     low, high = limiter.min_diff - BATCH, limiter.max_diff + SEGMENT * spi
     inside = all(low <= e <= high for e in errors)
     last = states[-1]

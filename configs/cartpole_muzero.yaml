@@ -12,6 +12,9 @@ run:
 env:
   id: CartPole-v0
 algorithm:
+  network: mlp            # vector observations (resnet: images and board planes)
+  search: muzero          # pUCT; gumbel, sampled, stochastic and alphazero are the other loops
+  value_bootstrap: stored # n-step targets bootstrap from stored search values (target: a target network)
   hidden_size: 128
   latent_size: 64
   value_support_size: 25
