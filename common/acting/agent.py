@@ -1,17 +1,15 @@
 """The agent: acts for N observations with one batched search, the search loop picked from config once.
 
-`make_agent(model, config, rng)` chooses the `SearchPolicy` of `algorithm.search` (mctx's habit: the
-strategy is passed in, its knobs are keyword-only with the papers' defaults); the collector, the
-evaluator, the reanalyzers and `zenzero eval` all act through `Agent.act`, never through a loop of
-their own:
+`make_agent(model, config, action_spec, rng)` chooses the `SearchPolicy` of `algorithm.search` (mctx's
+habit: the strategy is passed in, with the search's knobs from config); the collector, the evaluator, the
+reanalyzers and `zenzero eval` all act through `Agent.act`, never through a loop of their own:
 
-| algorithm.search | policy          | loop                         |
-| ---------------- | --------------- | ---------------------------- |
-| muzero           | `PuctPolicy`     | `muzero_search` (pUCT)       |
-| gumbel           | `GumbelPolicy`   | `muzero_search`, Gumbel rule |
-| sampled          | `SampledPolicy`  | `sampled_search`             |
-| stochastic       | `StochasticPolicy` | `stochastic_search`        |
-| alphazero        | `AlphaZeroPolicy` | `alphazero_search` (the game's rules) |
+    algorithm.search  policy              loop
+    muzero            PuctPolicy          muzero_search (pUCT)
+    gumbel            GumbelPolicy        muzero_search with the Gumbel rule
+    sampled           SampledPolicy       sampled_search
+    stochastic        StochasticPolicy    stochastic_search
+    alphazero         AlphaZeroPolicy     alphazero_search (the game's rules)
 """
 
 from __future__ import annotations
