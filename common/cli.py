@@ -67,6 +67,7 @@ def _parser() -> argparse.ArgumentParser:
 def check_run_config(config: Config) -> None:
     """Raises ConfigError for settings that the services of a run could not work with together (checked
     here, above the layers that own each rule, before anything starts)."""
+    from zenzero.games import GAMES
     from zenzero.models.registry import network_class
     from zenzero.replay.rate_limiter import LimiterError, build_limiter
 
@@ -74,7 +75,18 @@ def check_run_config(config: Config) -> None:
         build_limiter(config)
     except LimiterError as exc:
         raise ConfigError(f"arranger.error_buffer: {exc}") from None
-    network_class(config.algorithm.network)
+    algo = config.algorithm
+    network = network_class(algo.network)
+    if algo.search == "stochastic" and not hasattr(network, "afterstate"):
+        raise ConfigError(f"algorithm.search 'stochastic': network {algo.network!r} has no afterstate and chance "
+                          "steps (Stochastic MuZero needs a network with chance nodes)")
+    if algo.search == "alphazero":
+        if config.env.id not in GAMES:
+            raise ConfigError(f"algorithm.search 'alphazero' plans with a game's rules: env.id must be one of "
+                              f"{', '.join(GAMES)}, got {config.env.id!r}")
+        if config.arranger.reanalyze_ratio > 0:
+            raise ConfigError("arranger.reanalyze_ratio: AlphaZero's reanalyze would need the games' states, which "
+                              "reanalyze jobs do not carry; set it to 0")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -73,3 +73,18 @@ def test_missing_file_is_a_config_error(tmp_path):
 def test_temperature_schedule():
     schedule = [[0, 1.0], [10, 0.5], [20, 0.25]]
     assert [temperature_at(schedule, s) for s in (0, 9, 10, 19, 20, 10**6)] == [1.0, 1.0, 0.5, 0.5, 0.25, 0.25]
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["algorithm.search=stochastic"], "network 'mlp' has no afterstate and chance steps"),
+    (["algorithm.search=alphazero"], "env.id must be one of tictactoe, got 'CartPole-v0'"),
+    (["algorithm.search=alphazero", "env.id=tictactoe", "arranger.reanalyze_ratio=0.5"],
+     "AlphaZero's reanalyze would need the games' states"),
+    (["algorithm.network=nowhere:Net"], "algorithm.network: cannot import 'nowhere:Net'"),
+])
+def test_settings_the_services_could_not_run_together_stop_launch_with_exit_2(overrides, message, capsys):
+    from zenzero import cli
+
+    status = cli.main(["launch", str(CARTPOLE), *[f"--set={o}" for o in overrides]])
+    assert status == 2
+    assert message in capsys.readouterr().err
