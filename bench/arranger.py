@@ -19,7 +19,6 @@ from pathlib import Path
 import numpy as np
 import torch
 import zenoh
-from simulated import Collector, Learner, data_spec, segment, start_arranger
 
 from zenzero.bus import topics
 from zenzero.bus.messages import Metrics, decode_message
@@ -27,6 +26,7 @@ from zenzero.bus.session import Bus, free_tcp_endpoint
 from zenzero.config import load_config
 from zenzero.learning.trainer import Trainer
 from zenzero.replay.replay import Replay
+from zenzero.testing.peers import Collector, Learner, data_spec, segment, start_arranger
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"

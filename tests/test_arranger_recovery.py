@@ -19,7 +19,7 @@ def _stored_seq(arranger: dict, collector: str) -> int:
 def test_kill_9_of_the_arranger_loses_and_duplicates_nothing(router, tmp_path):
     endpoint, run, bus = router
     config = quick_config_file(tmp_path, run, endpoint, [
-        "arranger.snapshot_interval_s=2", "arranger.samples_per_insert=4", "collector.resend_after_s=1",
+        "arranger.snapshot_interval_s=2", "arranger.replay_ratio=4", "collector.resend_after_s=1",
         "arranger.metrics_interval_s=0.3", "collector.max_unacked_segments=16"])
     run_dir = tmp_path / "run"
     watcher = MetricsWatcher(bus)

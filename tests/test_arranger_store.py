@@ -64,7 +64,7 @@ def test_segments_are_accepted_in_order_once(tmp_path):
 
 
 def test_snapshot_plus_log_restore_everything(tmp_path):
-    arranger = _arranger(ArrangerStore(tmp_path), ["arranger.samples_per_insert=2"])
+    arranger = _arranger(ArrangerStore(tmp_path), ["arranger.replay_ratio=2"])
     arranger.restore(SPEC)
     for seq in range(3):
         arranger.offer(_segment(seq), _segment(seq).to_bytes())
@@ -78,7 +78,7 @@ def test_snapshot_plus_log_restore_everything(tmp_path):
     arranger.acks()
     arranger.store.close()
 
-    restored = _arranger(ArrangerStore(tmp_path), ["arranger.samples_per_insert=2"])
+    restored = _arranger(ArrangerStore(tmp_path), ["arranger.replay_ratio=2"])
     assert restored.restore(SPEC) == 2
     assert restored.replay.num_positions == 25
     assert (restored.limiter.inserts, restored.limiter.samples) == (25, 4)

@@ -85,7 +85,7 @@ def test_a_config_that_could_deadlock_is_refused_at_start_with_exit_2():
     from conftest import CARTPOLE
 
     result = subprocess.run([sys.executable, "-m", "zenzero.cli", "arranger", "--config", str(CARTPOLE),
-                             "--set", "arranger.samples_per_insert=8", "--set", "arranger.error_buffer=10"],
+                             "--set", "arranger.replay_ratio=8", "--set", "arranger.error_buffer=10"],
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert "config error: arranger.error_buffer: error_buffer 10 is too small" in result.stderr

@@ -426,14 +426,16 @@ class Priorities(Message):
 
 @dataclass(frozen=True)
 class LimiterState(Message):
-    """The arranger's rate limiter: counts in transitions, and whether inserts and samples are open."""
+    """The arranger's rate limiter: counts in positions (inserted: env steps collected; sampled: positions
+    of batches), the configured replay ratio (0: no limit), the ratio measured since min_size, and whether
+    inserts and samples are open."""
 
     KIND: ClassVar[str] = "limiter"
 
     inserts: int
     samples: int
     size: int
-    samples_per_insert: float
+    replay_ratio: float
     ratio: float
     insert_open: bool
     sample_open: bool
@@ -442,7 +444,7 @@ class LimiterState(Message):
         super().validate(spec)
         for name in ("inserts", "samples", "size"):
             _check_int(name, getattr(self, name))
-        for name in ("samples_per_insert", "ratio"):
+        for name in ("replay_ratio", "ratio"):
             value = getattr(self, name)
             _require(isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value),
                      f"{name}: expected a finite number, got {value!r}")

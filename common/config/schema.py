@@ -120,10 +120,11 @@ class ArrangerConfig:
 
     capacity: int = option(1_000_000, "replay capacity in transitions; the oldest segments are evicted first", min=1)
     min_size: int = option(1000, "transitions stored before the first batch is served", min=1)
-    # throughput limiter (Reverb's SampleToInsertRatio, counted in transitions)
-    samples_per_insert: float = option(0.0, "sampled transitions per inserted one (0: no limit beyond min_size)",
-                                       min=0.0)
-    error_buffer: float = option(0.0, "half-width of the allowed band around min_size * samples_per_insert "
+    # the replay ratio, enforced by a throughput limiter (Reverb's SampleToInsertRatio, counted in positions: one
+    # position per env step collected, one per position of a batch sampled)
+    replay_ratio: float = option(0.0, "sampled positions per collected env step; the collectors pause while the "
+                                      "learner is behind it, the learner while it is ahead (0: no limit)", min=0.0)
+    error_buffer: float = option(0.0, "half-width of the allowed band around min_size * replay_ratio "
                                       "(0: twice the smallest band that cannot deadlock)", min=0.0)
     # prioritized replay
     prioritized: bool = option(True, "sample positions in proportion to priority^alpha (false: uniformly)")

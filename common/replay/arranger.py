@@ -240,7 +240,7 @@ class Arranger:
         samples = lim.samples if lim else self.counts["samples"]
         past_min = inserts - self.config.min_size
         return {"inserts": int(inserts), "samples": int(samples), "size": int(self.replay.num_positions),
-                "samples_per_insert": float(self.config.samples_per_insert),
+                "replay_ratio": float(self.config.replay_ratio),
                 "ratio": float(samples / past_min) if past_min > 0 else 0.0,
                 "insert_open": bool(insert_open and len(self.pending) < self.config.max_pending_segments),
                 "sample_open": bool(sample_open)}

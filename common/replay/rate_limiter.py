@@ -79,15 +79,16 @@ class SampleToInsertRatio:
 
 
 def build_limiter(config) -> SampleToInsertRatio | None:
-    """Returns the limiter a Config asks for (None when arranger.samples_per_insert is 0).
+    """Returns the limiter of the config's replay ratio (None when arranger.replay_ratio is 0): samples per
+    insert, counted in positions (an env step collected is one position inserted).
 
     Inserts come a segment at a time (up to collector.segment_length positions) and samples a batch at a
     time (learner.batch_size positions); an error_buffer of 0 picks twice the smallest safe band.
     """
     acfg = config.arranger
-    if acfg.samples_per_insert <= 0:
+    if acfg.replay_ratio <= 0:
         return None
     biggest, batch = config.collector.segment_length, config.learner.batch_size
-    buffer = acfg.error_buffer or 2.0 * smallest_error_buffer(acfg.samples_per_insert, biggest, batch)
-    return SampleToInsertRatio.build(acfg.samples_per_insert, acfg.min_size, buffer, max_insert=biggest,
+    buffer = acfg.error_buffer or 2.0 * smallest_error_buffer(acfg.replay_ratio, biggest, batch)
+    return SampleToInsertRatio.build(acfg.replay_ratio, acfg.min_size, buffer, max_insert=biggest,
                                      max_sample=batch)

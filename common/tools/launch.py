@@ -48,6 +48,7 @@ class Progress:
     learner_version: int | None = None
     learner_rate: float = 0.0
     replay_positions: int = 0
+    replay_ratio: float = 0.0      # sampled positions per collected env step, measured by the arranger
     eval_return: float | None = None
     eval_version: int | None = None
     collector_versions: dict = dataclasses.field(default_factory=dict)
@@ -68,6 +69,7 @@ class Progress:
             self.learner_rate = float(v.get("steps_per_s", self.learner_rate))
         elif m.service == "arranger":
             self.replay_positions = int(v.get("replay_positions", 0))
+            self.replay_ratio = float(v.get("limiter/ratio", self.replay_ratio))
         elif m.service == "evaluator" and "eval_return_mean" in v:
             self.eval_return, self.eval_version = float(v["eval_return_mean"]), int(v.get("model_version", 0))
 
@@ -80,7 +82,7 @@ class Progress:
         evaluation = "-" if self.eval_return is None else f"{self.eval_return:.1f} (weights v{self.eval_version})"
         return (f"[{now - self.started:6.0f} s] env steps {self.env_steps:,} ({rate:,.0f}/s) | "
                 f"learner step {self.learner_step:,} ({self.learner_rate:.1f}/s) | "
-                f"replay {self.replay_positions:,} | eval return {evaluation}")
+                f"replay {self.replay_positions:,} (ratio {self.replay_ratio:.1f}) | eval return {evaluation}")
 
 
 def _run_dir(config: Config) -> Path:

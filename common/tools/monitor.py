@@ -103,7 +103,7 @@ class Member:
 @dataclass(frozen=True)
 class LimiterView:
     ratio: float
-    samples_per_insert: float
+    replay_ratio: float
     inserts: int
     samples: int
     size: int
@@ -400,7 +400,7 @@ class Monitor:
         if self.limiter is None:
             return None
         s, received = self.limiter
-        return LimiterView(float(s.ratio), float(s.samples_per_insert), s.inserts, s.samples, s.size,
+        return LimiterView(float(s.ratio), float(s.replay_ratio), s.inserts, s.samples, s.size,
                            s.insert_open, s.sample_open, now - received)
 
     def _latest(self, service: str, name: str) -> SenderMetrics | None:
@@ -565,8 +565,8 @@ def _training_table(snap: Snapshot):
     else:
         state = f"inserts {'open' if lim.insert_open else '[red]closed[/]'}, samples " + \
                 ("open" if lim.sample_open else "[red]closed[/]")
-        target = f"target {lim.samples_per_insert:g}" if lim.samples_per_insert else "no ratio limit"
-        table.add_row("limiter", f"samples per insert {lim.ratio:.2f} ({target}) · {state} · "
+        target = f"target {lim.replay_ratio:g}" if lim.replay_ratio else "no limit"
+        table.add_row("limiter", f"replay ratio {lim.ratio:.2f} ({target}) · {state} · "
                                  f"replay {lim.size:,} · inserts {lim.inserts:,} · samples {lim.samples:,}")
     learner = snap.learner
     if learner is None:

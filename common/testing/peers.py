@@ -1,4 +1,5 @@
-"""Simulated collectors and learner that talk to a real arranger over the real bus (for the benches)."""
+"""Simulated collectors and a simulated learner that talk to a real arranger over the real bus (for the
+benches and the limiter's tests), and `limiter_regime`, which measures the replay ratio the arranger keeps."""
 
 from __future__ import annotations
 
@@ -7,9 +8,11 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import zenoh
 
 from zenzero.bus import topics
 from zenzero.bus.messages import (
@@ -22,7 +25,9 @@ from zenzero.bus.messages import (
     SegmentAck,
     decode_message,
 )
-from zenzero.bus.session import Bus
+from zenzero.bus.session import Bus, free_tcp_endpoint
+from zenzero.config import load_config
+from zenzero.replay.rate_limiter import SampleToInsertRatio, build_limiter
 from zenzero.testing import fakes
 
 
@@ -114,3 +119,74 @@ def start_arranger(config_path: Path, endpoint: str, overrides: list[str], log_p
     args = [sys.executable, "-m", "zenzero.cli", "arranger", "--config", str(config_path), "--connect", endpoint,
             "--id", "arranger", *[f"--set={o}" for o in overrides]]
     return subprocess.Popen(args, stdout=log_path.open("w"), stderr=subprocess.STDOUT)
+
+
+@dataclass(frozen=True)
+class Regime:
+    """What `limiter_regime` saw: every limiter state the arranger published, and the limiter it runs."""
+
+    states: list[LimiterState]
+    limiter: SampleToInsertRatio
+    min_size: int
+
+    def errors(self) -> list[float]:
+        """Returns the limiter's error (inserts * ratio - samples) of each state past min_size."""
+        ratio = self.limiter.samples_per_insert
+        return [s.inserts * ratio - s.samples for s in self.states if s.inserts >= self.min_size and s.samples > 0]
+
+    def inside(self, segment: int, batch: int) -> bool:
+        """Returns whether every error stayed inside the band, give or take one segment and one batch (a
+        state is published after the insert or sample that moved it)."""
+        low = self.limiter.min_diff - batch
+        high = self.limiter.max_diff + segment * self.limiter.samples_per_insert
+        errors = self.errors()
+        return bool(errors) and all(low <= e <= high for e in errors)
+
+    @property
+    def measured(self) -> float:
+        """Returns the replay ratio measured over the run (sampled positions per position past min_size)."""
+        last = self.states[-1]
+        return last.samples / max(last.inserts - self.min_size, 1)
+
+
+def limiter_regime(config_path: Path, ratio: float, *, collector_rate: float, learner_rate: float, seconds: float,
+                   log_dir: Path, segment: int = 50, batch: int = 256, min_size: int = 2000, collectors: int = 2,
+                   name: str = "limiter-regime") -> Regime:
+    """Runs the real arranger at `ratio` with simulated collectors (segments of `segment` positions,
+    `collector_rate` segments/s in all) and a simulated learner (`learner_rate` batches/s of `batch`) for
+    `seconds`; returns the limiter states it published."""
+    endpoint = free_tcp_endpoint()
+    overrides = [f"arranger.replay_ratio={ratio}", f"arranger.min_size={min_size}", "arranger.capacity=200000",
+                 f"collector.segment_length={segment}", f"learner.batch_size={batch}", f"bus.router={endpoint}",
+                 f"run.name={name}", "arranger.limiter_interval_s=0.1"]
+    limiter = build_limiter(load_config(config_path, overrides))
+    router = Bus.open(name, "router", listen=[endpoint])
+    stop = threading.Event()
+    states: list[LimiterState] = []
+    arranger = start_arranger(config_path, endpoint, overrides, Path(log_dir) / "arranger.log")
+    sub = router.session.declare_subscriber(router.key(topics.LIMITER), zenoh.handlers.FifoChannel(100_000))
+    peers = Bus.open(name, "client", connect=[endpoint])
+    try:
+        while not router.members("arranger", timeout=0.5):
+            if arranger.poll() is not None:
+                raise RuntimeError(f"the arranger exited with status {arranger.returncode}; see {log_dir}")
+            time.sleep(0.2)
+        threads = [Collector(peers, f"sim-{i}", segment, (4,), 2, collector_rate / collectors, stop)
+                   for i in range(collectors)]
+        threads.append(Learner(peers, batch, learner_rate, stop))
+        for t in threads:
+            t.start()
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            while (s := sub.try_recv()) is not None:
+                states.append(decode_message(s.payload.to_bytes(), LimiterState))
+            time.sleep(0.05)
+        stop.set()
+        for t in threads:
+            t.join(timeout=10)
+    finally:
+        peers.close()
+        arranger.terminate()
+        arranger.wait(timeout=20)
+        router.close()
+    return Regime(states, limiter, min_size)
