@@ -17,7 +17,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import torch
 import zenoh
 
 from zenzero.bus import topics
@@ -25,6 +24,7 @@ from zenzero.bus.messages import Metrics, decode_message
 from zenzero.bus.session import Bus, free_tcp_endpoint
 from zenzero.config import load_config
 from zenzero.learning.trainer import Trainer
+from zenzero.models.registry import configure_torch
 from zenzero.replay.replay import Replay
 from zenzero.testing.peers import Collector, Learner, data_spec, segment, start_arranger
 
@@ -35,7 +35,7 @@ BATCH = 256
 
 def learner_rate(obs_shape: tuple, seconds: float) -> float:
     """Learner steps per second of the shipped config's model on batches of this observation shape."""
-    torch.set_num_threads(1)
+    configure_torch()
     config = load_config(CONFIG)
     spec = data_spec(obs_shape, 2)
     replay = Replay(spec, capacity=5000, discount=0.997, unroll_steps=5, td_steps=5, rng=np.random.default_rng(0))

@@ -100,3 +100,23 @@ def test_a_snapshot_of_another_config_is_refused(tmp_path):
     other = _arranger(ArrangerStore(tmp_path), ["arranger.capacity=500"])
     with pytest.raises(ValueError, match="does not fit this config"):
         other.restore(SPEC)
+
+
+def test_inserts_stay_closed_while_a_segment_waits_for_the_limiter():
+    """A collector that went on while a segment waits would collect env steps that the replay ratio does
+    not let the learner train on: the limiter message keeps inserts closed until the queue is empty."""
+    arranger = _arranger(None, ["arranger.replay_ratio=2", "arranger.min_size=5", "arranger.error_buffer=20",
+                                "collector.segment_length=5", "learner.batch_size=4"])
+    # band: min_size * 2 -/+ 20 = [-10, 30]; a segment of 5 adds 10
+    for seq in range(4):
+        arranger.offer(_segment(seq), b"")
+    arranger.store_pending()
+    assert arranger.replay.num_positions == 15 and len(arranger.pending) == 1  # 30 - 0 = 30: the 4th waits
+    assert arranger.limiter.can_insert(1, arranger.replay.num_positions) is False
+    arranger.sample(4, "a")                                # error 26: one position would fit, the segment not
+    assert arranger.limiter.can_insert(1, arranger.replay.num_positions)
+    assert arranger.limiter_fields()["insert_open"] is False
+    arranger.sample(4, "a")                                # error 22 ... still not 5 positions
+    arranger.sample(4, "a")                                # error 18: the segment fits
+    arranger.store_pending()
+    assert not arranger.pending and arranger.limiter_fields()["insert_open"] is True

@@ -131,3 +131,13 @@ def test_the_unroll_halves_the_gradient_only_of_hidden_states_passed_on_by_the_d
     steps = unroll(Line(), obs, torch.zeros(1, 3, dtype=torch.long))
     steps[3].latent.sum().backward()  # two further dynamics steps: halved twice
     assert float(obs.grad) == 0.25
+
+
+def test_services_flush_denormal_floats_to_zero():
+    """Denormals slow CPU arithmetic several times (bench/denormal.py: a trained CartPole learner 6.7 -> 69
+    steps/s); every service sets torch up through configure_torch."""
+    from zenzero.models.registry import configure_torch
+
+    configure_torch()
+    tiny = torch.tensor([1e-39], dtype=torch.float32)  # below float32's smallest normal, 1.2e-38
+    assert float(tiny * 1.0) == 0.0 and torch.get_num_threads() == 1

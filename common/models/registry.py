@@ -37,6 +37,15 @@ def network_class(name: str) -> type:
                       "module:Class of your own)")
 
 
+def configure_torch() -> None:
+    """Sets up torch in a process (or thread) that runs networks: one thread (small batches, and far faster
+    on a machine whose cores the other services share), and denormal floats flushed to zero. Without the
+    flush, a trained network's tiny weights and optimiser moments make CPU arithmetic several times slower:
+    a CartPole learner went from 45 to 6.5 steps/s over 2,400 steps (38.5 with the flush)."""
+    torch.set_num_threads(1)
+    torch.set_flush_denormal(True)
+
+
 def make_model(spec: EnvSpec, config: Config, *, seed: int | None = None) -> torch.nn.Module:
     """Returns a new network for the environment, with its weights initialised from `seed` when given.
     Raises ConfigError when the network cannot take this environment."""

@@ -233,16 +233,19 @@ class Arranger:
     # state for the bus
 
     def limiter_fields(self) -> dict:
+        """Returns the fields of the `limiter` message. Inserts are open only while no segment waits for the
+        limiter: a collector that went on while the head of the queue cannot be stored would collect env
+        steps that the replay ratio does not let the learner train on yet."""
         lim = self.limiter
         sample_open = self.can_sample(self.batch_size)
-        insert_open = lim is None or lim.can_insert(1, self.replay.num_positions)
+        insert_open = not self.pending and (lim is None or lim.can_insert(1, self.replay.num_positions))
         inserts = lim.inserts if lim else self.replay.inserted_positions
         samples = lim.samples if lim else self.counts["samples"]
         past_min = inserts - self.config.min_size
         return {"inserts": int(inserts), "samples": int(samples), "size": int(self.replay.num_positions),
                 "replay_ratio": float(self.config.replay_ratio),
                 "ratio": float(samples / past_min) if past_min > 0 else 0.0,
-                "insert_open": bool(insert_open and len(self.pending) < self.config.max_pending_segments),
+                "insert_open": bool(insert_open),
                 "sample_open": bool(sample_open)}
 
     def metrics(self) -> dict:

@@ -134,7 +134,7 @@ def main(args) -> int:
 
 
 def _eval(args) -> int:
-    import torch
+    from zenzero.models.registry import configure_torch
 
     if args.episodes < 1:
         raise EvalError(f"--episodes {args.episodes}: expected at least 1")
@@ -147,7 +147,7 @@ def _eval(args) -> int:
     print(f"checkpoint {checkpoint} (learner step {model.learner_step}, weights v{model.version}), config "
           f"{config_path}: {config.env.id}, {config.algorithm.search} search, {episodes}, {simulations} "
           f"simulations, seed {args.seed}", flush=True)
-    torch.set_num_threads(1)  # as the services: small batches, and far faster on a busy machine
+    configure_torch()  # as the services
     recorder = Recorder(make_render_env(config.env), frame_of) if record is not None else None
     returns = evaluate(config.env, agent, args.episodes, args.seed, first_env=recorder)
     stats = return_statistics(returns)

@@ -7,7 +7,6 @@ import time
 import zlib
 
 import numpy as np
-import torch
 
 from zenzero.acting.agent import make_agent
 from zenzero.acting.segments import SegmentBuilder, final_values
@@ -16,12 +15,12 @@ from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
 from zenzero.config import temperature_at
 from zenzero.envs.batch import EnvBatch
-from zenzero.models.registry import make_inference_model
+from zenzero.models.registry import configure_torch, make_inference_model
 from zenzero.search import default_implementation
 
 
 def run(runtime: ServiceRuntime) -> int:
-    torch.set_num_threads(1)
+    configure_torch()
     config, spec, ccfg = runtime.config, runtime.spec, runtime.config.collector
     seed = config.run.seed + zlib.crc32(runtime.ident.encode()) % 100_000
     envs = EnvBatch.make(config.env, ccfg.num_envs, seed)

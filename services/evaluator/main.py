@@ -5,17 +5,16 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import torch
 
 from zenzero.acting.agent import make_agent
 from zenzero.acting.evaluation import evaluate, return_metrics
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
-from zenzero.models.registry import make_inference_model
+from zenzero.models.registry import configure_torch, make_inference_model
 
 
 def run(runtime: ServiceRuntime) -> int:
-    torch.set_num_threads(1)
+    configure_torch()
     config, ecfg = runtime.config, runtime.config.evaluator
     model = make_inference_model(runtime.spec.env, config)
     follower = WeightsFollower(runtime, model)

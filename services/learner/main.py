@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import time
 
-import torch
-
 from zenzero.bus import topics
 from zenzero.bus.messages import Batch, BatchRequest, Priorities
 from zenzero.bus.runtime import ServiceRuntime
@@ -14,10 +12,11 @@ from zenzero.config import ConfigError
 from zenzero.learning.checkpoint import LearnerCheckpoints
 from zenzero.learning.trainer import Trainer
 from zenzero.models.params import export_params
+from zenzero.models.registry import configure_torch
 
 
 def run(runtime: ServiceRuntime) -> int:
-    torch.set_num_threads(1)
+    configure_torch()
     config, lcfg, spec = runtime.config, runtime.config.learner, runtime.spec
     try:
         trainer = Trainer(spec, config, seed=config.run.seed)

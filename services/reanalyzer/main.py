@@ -7,7 +7,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import torch
 
 from zenzero.acting.agent import make_agent
 from zenzero.acting.reanalyze import reanalyze
@@ -15,11 +14,11 @@ from zenzero.bus import topics
 from zenzero.bus.messages import ReanalyzeJob
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
-from zenzero.models.registry import make_inference_model
+from zenzero.models.registry import configure_torch, make_inference_model
 
 
 def run(runtime: ServiceRuntime) -> int:
-    torch.set_num_threads(1)
+    configure_torch()
     config, spec = runtime.config, runtime.spec
     model = make_inference_model(spec.env, config)
     follower = WeightsFollower(runtime, model)

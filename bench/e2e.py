@@ -1,0 +1,213 @@
+"""This system's CartPole against LightZero's own, on this machine, one after the other, N seeds each.
+
+    python bench/e2e.py --seeds 5 [--lightzero LIGHTZERO_VENV] [--configs CONFIG ...] [--out DIR] [--plot PNG]
+
+For every config (default: the fast `configs/cartpole_muzero.yaml` and the sample-efficient
+`configs/cartpole_muzero_efficient.yaml`) and seed, `zenzero launch CONFIG --set run.seed=SEED` until its
+goal (20 evaluation episodes average at least 195); with `--lightzero`, LightZero 0.2.0's shipped CartPole
+MuZero config through `bench/lightzero_cartpole.py` in that venv until its own goal (its 3 evaluation
+episodes average 200). Prints per seed and as medians the env steps and wall-clock seconds to each
+system's goal, and for this system also the env steps the goal's weights were trained on (the evaluator
+runs behind the learner; LightZero evaluates in line, where the two are the same). With `--plot`, writes
+eval return against env steps for every system, the mean over seeds with a band of +-1 std (a run that
+reached its goal counts at its last evaluation's return from there on).
+
+LightZero in its own venv (it pulls a CUDA torch; the CPU one is put back): `python3 -m venv LZ &&
+LZ/bin/pip install lightzero==0.2.0 && LZ/bin/pip install torch==2.13.0 --no-deps --force-reinstall`,
+then `LZ/bin/pip uninstall -y` every `nvidia-*` package and `triton`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from zenzero.tools.plot import eval_curve, monotone
+from zenzero.tools.run_log import read_jsonl
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIGS = [ROOT / "configs" / "cartpole_muzero.yaml", ROOT / "configs" / "cartpole_muzero_efficient.yaml"]
+LIGHTZERO_GOAL = 200.0
+LIGHTZERO_TAG = "evaluator_step/reward_mean"
+
+
+@dataclass
+class Run:
+    """One seed of one system: its goal (None when not reached) and its eval curve."""
+
+    system: str
+    seed: int
+    wall_s: float | None
+    env_steps: int | None
+    trained_on: int | None
+    curve: tuple[np.ndarray, np.ndarray] = field(default_factory=lambda: (np.zeros(0), np.zeros(0)))
+    note: str = ""
+
+
+def run_zenzero(config: Path, seed: int, out: Path, extra: list[str]) -> Run:
+    runs_dir = out / config.stem / f"seed{seed}"
+    cmd = [sys.executable, "-m", "zenzero.cli", "launch", str(config), f"--set=run.seed={seed}",
+           f"--set=run.runs_dir={runs_dir}", "--set=run.progress_interval_s=30", *[f"--set={o}" for o in extra]]
+    subprocess.run(cmd, check=False)
+    run_dir = max(runs_dir.iterdir(), key=lambda p: p.stat().st_mtime)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    goal = summary.get("goal_reached")
+    curve = eval_curve(read_jsonl(run_dir / "metrics.jsonl"))
+    if not goal:
+        return Run(config.stem, seed, None, None, None, curve, summary.get("reason", ""))
+    return Run(config.stem, seed, goal["wall_s"], goal["env_steps"], goal["weights_env_steps"], curve)
+
+
+def lightzero_curve(exp: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Returns (env steps, mean eval return, wall time) of LightZero's evaluations, from its TensorBoard events."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    steps, returns, walls = [], [], []
+    for events in sorted((exp / "log" / "serial").glob("events.out.tfevents.*")):
+        acc = EventAccumulator(str(events), size_guidance={"scalars": 0})
+        acc.Reload()
+        if LIGHTZERO_TAG in acc.Tags()["scalars"]:
+            for e in acc.Scalars(LIGHTZERO_TAG):
+                steps.append(e.step)
+                returns.append(e.value)
+                walls.append(e.wall_time)
+    order = np.argsort(walls, kind="stable")
+    return (np.asarray(steps, float)[order], np.asarray(returns, float)[order], np.asarray(walls, float)[order])
+
+
+def run_lightzero(venv: Path, seed: int, out: Path) -> Run:
+    exp = out / "lightzero" / f"seed{seed}"
+    python = venv / "bin" / "python"
+    subprocess.run([str(python), str(ROOT / "bench" / "lightzero_cartpole.py"), "--seed", str(seed),
+                    "--exp", str(exp)], check=False)
+    steps, returns, walls = lightzero_curve(exp)
+    start = json.loads((exp / "start.json").read_text())["wall_time"]
+    reached = np.flatnonzero(returns >= LIGHTZERO_GOAL)
+    if reached.size == 0:
+        return Run("lightzero", seed, None, None, None, (steps, returns), "goal not reached")
+    i = reached[0]
+    return Run("lightzero", seed, float(walls[i] - start), int(steps[i]), int(steps[i]), (steps, returns))
+
+
+def _median(values) -> float | None:
+    values = [v for v in values if v is not None]
+    return statistics.median(values) if values else None
+
+
+def _fmt(value, spec: str = ",.0f") -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def report(runs: list[Run]) -> str:
+    """Returns the per-seed table and the medians of each system."""
+    lines = [f"{'system':<28} {'seed':>4} {'env steps to goal':>18} {'trained on':>11} {'wall s to goal':>15}  note"]
+    systems = list(dict.fromkeys(r.system for r in runs))
+    for system in systems:
+        for r in (r for r in runs if r.system == system):
+            lines.append(f"{system:<28} {r.seed:>4} {_fmt(r.env_steps):>18} {_fmt(r.trained_on):>11} "
+                         f"{_fmt(r.wall_s):>15}  {r.note}")
+    lines.append("")
+    lines.append(f"{'median':<28} {'runs':>4} {'env steps to goal':>18} {'trained on':>11} {'wall s to goal':>15}")
+    medians = {}
+    for system in systems:
+        mine = [r for r in runs if r.system == system]
+        reached = [r for r in mine if r.env_steps is not None]
+        medians[system] = (_median(r.env_steps for r in reached), _median(r.trained_on for r in reached),
+                           _median(r.wall_s for r in reached))
+        steps, trained, wall = medians[system]
+        count = f"{len(reached)}/{len(mine)}"
+        lines.append(f"{system:<28} {count:>4} {_fmt(steps):>18} {_fmt(trained):>11} {_fmt(wall):>15}")
+    if "lightzero" in medians and medians["lightzero"][0] is not None:
+        lz_steps, _, lz_wall = medians["lightzero"]
+        lines.append("")
+        for system in systems:
+            steps, trained, wall = medians[system]
+            if system == "lightzero" or trained is None:
+                continue
+            lines.append(f"{system}: env steps at the goal's weights {trained / lz_steps:.2f}x LightZero's median, "
+                         f"wall-clock {wall / lz_wall:.2f}x LightZero's")
+    return "\n".join(lines)
+
+
+def plot(runs: list[Run], path: Path) -> None:
+    """Writes eval return against env steps: per system the mean over seeds and a +-1 std band."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(8, 4.5), dpi=100, layout="constrained")
+    ax = fig.subplots()
+    systems = list(dict.fromkeys(r.system for r in runs))
+    for i, system in enumerate(systems):
+        curves = [monotone(*r.curve) for r in runs if r.system == system and len(r.curve[0])]
+        if not curves:
+            continue
+        top = max(x[-1] for x, _ in curves)
+        grid = np.linspace(0, top, 300)
+        # before its first evaluation a run counts at its first return; after its last, at its last
+        values = np.stack([np.interp(grid, x, y) for x, y in curves])
+        mean, std = values.mean(0), values.std(0)
+        color = f"C{i}"
+        for x, y in curves:
+            ax.plot(x, y, color=color, linewidth=0.6, alpha=0.3)
+        ax.plot(grid, mean, color=color, linewidth=2.0, label=f"{system} ({len(curves)} seeds)")
+        ax.fill_between(grid, mean - std, mean + std, color=color, alpha=0.2, linewidth=0)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("eval return (mean)")
+    ax.set_title("CartPole-v0: mean over seeds, band ±1 std")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small")
+    fig.savefig(path)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--lightzero", type=Path, default=None, metavar="VENV",
+                        help="a venv with the PyPI package lightzero (0.2.0) installed")
+    parser.add_argument("--configs", type=Path, nargs="+", default=CONFIGS)
+    parser.add_argument("--set", dest="overrides", action="append", default=[], help="applied to every config")
+    parser.add_argument("--out", type=Path, default=None, help="where the runs' directories go (default: a temp dir)")
+    parser.add_argument("--plot", type=Path, default=None, metavar="PNG")
+    parser.add_argument("--json", type=Path, default=None, help="also write every run's goal and curve as JSON")
+    parser.add_argument("--from-json", type=Path, default=None, metavar="JSON",
+                        help="print the report (and --plot) of runs saved with --json, without running anything")
+    args = parser.parse_args()
+    if args.from_json is not None:
+        runs = [Run(r["system"], r["seed"], r["wall_s"], r["env_steps"], r["trained_on"],
+                    (np.asarray(r["curve"][0]), np.asarray(r["curve"][1])), r["note"])
+                for r in json.loads(args.from_json.read_text())]
+        print(report(runs))
+        if args.plot:
+            plot(runs, args.plot)
+        return 0
+    if args.lightzero is not None and not (args.lightzero / "bin" / "python").exists():
+        parser.error(f"--lightzero {args.lightzero}: no bin/python in it (give the venv's folder)")
+    out = args.out or Path(f"/tmp/zenzero-e2e-{time.strftime('%Y%m%d-%H%M%S')}")
+    out.mkdir(parents=True, exist_ok=True)
+    runs = []
+    for config in args.configs:
+        runs += [run_zenzero(config, seed, out, args.overrides) for seed in range(args.seeds)]
+    if args.lightzero is not None:
+        runs += [run_lightzero(args.lightzero, seed, out) for seed in range(args.seeds)]
+    text = report(runs)
+    print("\n" + text)
+    if args.plot:
+        plot(runs, args.plot)
+        print(f"\nplot: {args.plot}")
+    if args.json:
+        args.json.write_text(json.dumps([{"system": r.system, "seed": r.seed, "wall_s": r.wall_s,
+                                          "env_steps": r.env_steps, "trained_on": r.trained_on, "note": r.note,
+                                          "curve": [r.curve[0].tolist(), r.curve[1].tolist()]} for r in runs]))
+    print(f"runs in {out}")
+    return 0 if all(r.env_steps is not None for r in runs) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,50 @@
+# MuZero on CartPole-v0 for few env steps: configs/cartpole_muzero.yaml with a replay ratio.
+# Use it when env steps are what costs (a real robot, a slow simulator); use cartpole_muzero.yaml when they
+# are cheap and wall-clock time is what counts. Differences from cartpole_muzero.yaml, and why:
+# - arranger.replay_ratio 64: the learner trains on 64 sampled positions per env step collected (LightZero's
+#   shipped CartPole config trains on 55 to 90); the limiter pauses the collectors while the learner is behind;
+# - arranger.min_size 256: training starts after one batch of env steps, not a thousand;
+# - one collector of 8 envs, segments of 50 steps: fewer env steps collected and not yet sent, so that the
+#   collectors run ahead of the learner by little.
+# Value targets bootstrap from the stored search values, as in the fast config: at this replay ratio they
+# did better than a target network (bench/RESULTS.md).
+run:
+  name: cartpole-muzero-efficient
+  goal_return: 195.0
+  max_wall_s: 3600
+  collectors: 1
+env:
+  id: CartPole-v0
+algorithm:
+  network: mlp
+  search: muzero
+  value_bootstrap: stored
+  hidden_size: 128
+  latent_size: 64
+  value_support_size: 25
+  reward_support_size: 5
+  discount: 0.997
+  unroll_steps: 5
+  td_steps: 5
+  num_simulations: 50
+  pb_c_init: 1.25
+  pb_c_base: 19652
+  dirichlet_alpha: 0.3
+  dirichlet_weight: 0.25
+  temperature_schedule: [[0, 1.0], [2000, 0.5], [4000, 0.25]]
+  value_loss_weight: 0.25
+collector:
+  num_envs: 8
+  segment_length: 50
+arranger:
+  capacity: 100000
+  min_size: 256
+  replay_ratio: 64
+learner:
+  batch_size: 256
+  learning_rate: 0.003
+  weight_decay: 0.0001
+  grad_clip: 10.0
+  publish_interval: 50
+evaluator:
+  episodes: 20
