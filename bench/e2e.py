@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import signal
 import statistics
 import subprocess
 import sys
@@ -52,10 +54,11 @@ class Run:
     note: str = ""
 
 
-def run_zenzero(config: Path, seed: int, out: Path, extra: list[str]) -> Run:
+def run_zenzero(config: Path, seed: int, out: Path, extra: list[str], max_wall_s: float) -> Run:
     runs_dir = out / config.stem / f"seed{seed}"
     cmd = [sys.executable, "-m", "zenzero.cli", "launch", str(config), f"--set=run.seed={seed}",
-           f"--set=run.runs_dir={runs_dir}", "--set=run.progress_interval_s=30", *[f"--set={o}" for o in extra]]
+           f"--set=run.runs_dir={runs_dir}", "--set=run.progress_interval_s=30", f"--set=run.max_wall_s={max_wall_s}",
+           *[f"--set={o}" for o in extra]]
     subprocess.run(cmd, check=False)
     run_dir = max(runs_dir.iterdir(), key=lambda p: p.stat().st_mtime)
     summary = json.loads((run_dir / "summary.json").read_text())
@@ -83,11 +86,16 @@ def lightzero_curve(exp: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return (np.asarray(steps, float)[order], np.asarray(returns, float)[order], np.asarray(walls, float)[order])
 
 
-def run_lightzero(venv: Path, seed: int, out: Path) -> Run:
+def run_lightzero(venv: Path, seed: int, out: Path, max_wall_s: float) -> Run:
     exp = out / "lightzero" / f"seed{seed}"
     python = venv / "bin" / "python"
-    subprocess.run([str(python), str(ROOT / "bench" / "lightzero_cartpole.py"), "--seed", str(seed),
-                    "--exp", str(exp)], check=False)
+    process = subprocess.Popen([str(python), str(ROOT / "bench" / "lightzero_cartpole.py"), "--seed", str(seed),
+                                "--exp", str(exp)], start_new_session=True)
+    try:
+        process.wait(timeout=max_wall_s)
+    except subprocess.TimeoutExpired:  # its evaluations so far are in its events; the goal was not reached in time
+        os.killpg(process.pid, signal.SIGKILL)  # with its env subprocesses
+        process.wait()
     steps, returns, walls = lightzero_curve(exp)
     start = json.loads((exp / "start.json").read_text())["wall_time"]
     reached = np.flatnonzero(returns >= LIGHTZERO_GOAL)
@@ -98,8 +106,9 @@ def run_lightzero(venv: Path, seed: int, out: Path) -> Run:
 
 
 def _median(values) -> float | None:
-    values = [v for v in values if v is not None]
-    return statistics.median(values) if values else None
+    """Returns the median, a run that did not reach its goal counting as infinitely long (None when it is)."""
+    median = statistics.median([float("inf") if v is None else v for v in values])
+    return None if median == float("inf") else median
 
 
 def _fmt(value, spec: str = ",.0f") -> str:
@@ -115,13 +124,14 @@ def report(runs: list[Run]) -> str:
             lines.append(f"{system:<28} {r.seed:>4} {_fmt(r.env_steps):>18} {_fmt(r.trained_on):>11} "
                          f"{_fmt(r.wall_s):>15}  {r.note}")
     lines.append("")
-    lines.append(f"{'median':<28} {'runs':>4} {'env steps to goal':>18} {'trained on':>11} {'wall s to goal':>15}")
+    lines.append(f"{'median (a run short of its goal: infinite)':<28}")
+    lines.append(f"{'':<28} {'runs':>4} {'env steps to goal':>18} {'trained on':>11} {'wall s to goal':>15}")
     medians = {}
     for system in systems:
         mine = [r for r in runs if r.system == system]
         reached = [r for r in mine if r.env_steps is not None]
-        medians[system] = (_median(r.env_steps for r in reached), _median(r.trained_on for r in reached),
-                           _median(r.wall_s for r in reached))
+        medians[system] = (_median([r.env_steps for r in mine]), _median([r.trained_on for r in mine]),
+                           _median([r.wall_s for r in mine]))
         steps, trained, wall = medians[system]
         count = f"{len(reached)}/{len(mine)}"
         lines.append(f"{system:<28} {count:>4} {_fmt(steps):>18} {_fmt(trained):>11} {_fmt(wall):>15}")
@@ -130,7 +140,7 @@ def report(runs: list[Run]) -> str:
         lines.append("")
         for system in systems:
             steps, trained, wall = medians[system]
-            if system == "lightzero" or trained is None:
+            if system == "lightzero" or trained is None or wall is None:
                 continue
             lines.append(f"{system}: env steps at the goal's weights {trained / lz_steps:.2f}x LightZero's median, "
                          f"wall-clock {wall / lz_wall:.2f}x LightZero's")
@@ -175,6 +185,8 @@ def main() -> int:
     parser.add_argument("--set", dest="overrides", action="append", default=[], help="applied to every config")
     parser.add_argument("--out", type=Path, default=None, help="where the runs' directories go (default: a temp dir)")
     parser.add_argument("--plot", type=Path, default=None, metavar="PNG")
+    parser.add_argument("--max-wall-s", type=float, default=600.0,
+                        help="a run that has not reached its goal after this long stops and counts as not reaching it")
     parser.add_argument("--json", type=Path, default=None, help="also write every run's goal and curve as JSON")
     parser.add_argument("--from-json", type=Path, default=None, metavar="JSON",
                         help="print the report (and --plot) of runs saved with --json, without running anything")
@@ -193,9 +205,9 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     runs = []
     for config in args.configs:
-        runs += [run_zenzero(config, seed, out, args.overrides) for seed in range(args.seeds)]
+        runs += [run_zenzero(config, seed, out, args.overrides, args.max_wall_s) for seed in range(args.seeds)]
     if args.lightzero is not None:
-        runs += [run_lightzero(args.lightzero, seed, out) for seed in range(args.seeds)]
+        runs += [run_lightzero(args.lightzero, seed, out, args.max_wall_s) for seed in range(args.seeds)]
     text = report(runs)
     print("\n" + text)
     if args.plot:
