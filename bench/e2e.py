@@ -97,7 +97,7 @@ def run_lightzero(venv: Path, seed: int, out: Path, max_wall_s: float) -> Run:
         os.killpg(process.pid, signal.SIGKILL)  # with its env subprocesses
         process.wait()
     steps, returns, walls = lightzero_curve(exp)
-    start = json.loads((exp / "start.json").read_text())["wall_time"]
+    start = json.loads(exp.with_name(exp.name + ".json").read_text())["start"]
     reached = np.flatnonzero(returns >= LIGHTZERO_GOAL)
     if reached.size == 0:
         return Run("lightzero", seed, None, None, None, (steps, returns), "goal not reached")

@@ -6,8 +6,9 @@
 The config is `zoo.classic_control.cartpole.config.cartpole_muzero_config` as shipped (8 collector envs,
 25 simulations, batch 256, 100 updates per collect of 8 episodes, 3 evaluation episodes, stop value 200),
 with `cuda` off (this machine has no GPU) and `exp_name` set to DIR. LightZero stops when its evaluation
-reaches the stop value. DIR/start.json holds the wall time at the start; LightZero's TensorBoard events
-under DIR/log/serial hold each evaluation (`evaluator_step/reward_mean` at env steps, with wall times).
+reaches the stop value. DIR.json holds the wall time at the start (and the end); LightZero's TensorBoard
+events under DIR/log/serial hold each evaluation (`evaluator_step/reward_mean` at env steps, with wall
+times).
 """
 
 from __future__ import annotations
@@ -29,15 +30,16 @@ def main() -> None:
     from zoo.classic_control.cartpole.config.cartpole_muzero_config import create_config, main_config
 
     exp = os.path.abspath(args.exp)
-    os.makedirs(exp, exist_ok=True)
-    os.chdir(os.path.dirname(exp))  # LightZero writes to ./<exp_name>/
+    os.makedirs(os.path.dirname(exp), exist_ok=True)
+    os.chdir(os.path.dirname(exp))  # LightZero writes to ./<exp_name>/ (a new name if that folder exists)
     main_config.policy.cuda = False
     main_config.exp_name = os.path.basename(exp)
-    with open(os.path.join(exp, "start.json"), "w") as f:
-        json.dump({"wall_time": start, "seed": args.seed}, f)
+    times = {"start": start, "seed": args.seed}
+    with open(exp + ".json", "w") as f:
+        json.dump(times, f)
     train_muzero([main_config, create_config], seed=args.seed, max_env_step=args.max_env_step)
-    with open(os.path.join(exp, "end.json"), "w") as f:
-        json.dump({"wall_time": time.time()}, f)
+    with open(exp + ".json", "w") as f:
+        json.dump({**times, "end": time.time()}, f)
 
 
 if __name__ == "__main__":
