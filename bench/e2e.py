@@ -60,13 +60,17 @@ def run_zenzero(config: Path, seed: int, out: Path, extra: list[str], max_wall_s
            f"--set=run.runs_dir={runs_dir}", "--set=run.progress_interval_s=30", f"--set=run.max_wall_s={max_wall_s}",
            *[f"--set={o}" for o in extra]]
     subprocess.run(cmd, check=False)
-    run_dir = max(runs_dir.iterdir(), key=lambda p: p.stat().st_mtime)
+    return zenzero_result(config.stem, seed, max(runs_dir.iterdir(), key=lambda p: p.stat().st_mtime))
+
+
+def zenzero_result(system: str, seed: int, run_dir: Path) -> Run:
+    """Returns the goal and the eval curve of one of this system's run directories."""
     summary = json.loads((run_dir / "summary.json").read_text())
     goal = summary.get("goal_reached")
     curve = eval_curve(read_jsonl(run_dir / "metrics.jsonl"))
     if not goal:
-        return Run(config.stem, seed, None, None, None, curve, summary.get("reason", ""))
-    return Run(config.stem, seed, goal["wall_s"], goal["env_steps"], goal["weights_env_steps"], curve)
+        return Run(system, seed, None, None, None, curve, summary.get("reason", ""))
+    return Run(system, seed, goal["wall_s"], goal["env_steps"], goal["weights_env_steps"], curve)
 
 
 def lightzero_curve(exp: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -96,6 +100,11 @@ def run_lightzero(venv: Path, seed: int, out: Path, max_wall_s: float) -> Run:
     except subprocess.TimeoutExpired:  # its evaluations so far are in its events; the goal was not reached in time
         os.killpg(process.pid, signal.SIGKILL)  # with its env subprocesses
         process.wait()
+    return lightzero_result(seed, exp)
+
+
+def lightzero_result(seed: int, exp: Path) -> Run:
+    """Returns the goal and the eval curve of one LightZero run's folder."""
     steps, returns, walls = lightzero_curve(exp)
     start = json.loads(exp.with_name(exp.name + ".json").read_text())["start"]
     reached = np.flatnonzero(returns >= LIGHTZERO_GOAL)
@@ -176,28 +185,50 @@ def plot(runs: list[Run], path: Path) -> None:
     fig.savefig(path)
 
 
+def write_json(runs: list[Run], path: Path) -> None:
+    path.write_text(json.dumps([{"system": r.system, "seed": r.seed, "wall_s": r.wall_s, "env_steps": r.env_steps,
+                                 "trained_on": r.trained_on, "note": r.note,
+                                 "curve": [r.curve[0].tolist(), r.curve[1].tolist()]} for r in runs]))
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--lightzero", type=Path, default=None, metavar="VENV",
                         help="a venv with the PyPI package lightzero (0.2.0) installed")
-    parser.add_argument("--configs", type=Path, nargs="+", default=CONFIGS)
+    parser.add_argument("--configs", type=Path, nargs="*", default=CONFIGS, help="none: LightZero alone")
     parser.add_argument("--set", dest="overrides", action="append", default=[], help="applied to every config")
     parser.add_argument("--out", type=Path, default=None, help="where the runs' directories go (default: a temp dir)")
     parser.add_argument("--plot", type=Path, default=None, metavar="PNG")
     parser.add_argument("--max-wall-s", type=float, default=600.0,
                         help="a run that has not reached its goal after this long stops and counts as not reaching it")
     parser.add_argument("--json", type=Path, default=None, help="also write every run's goal and curve as JSON")
-    parser.add_argument("--from-json", type=Path, default=None, metavar="JSON",
+    parser.add_argument("--from-json", type=Path, nargs="+", default=None, metavar="JSON",
                         help="print the report (and --plot) of runs saved with --json, without running anything")
+    parser.add_argument("--collect", type=Path, default=None, metavar="OUT",
+                        help="read the runs an earlier --out folder holds (this system's and LightZero's), "
+                             "without running anything")
     args = parser.parse_args()
-    if args.from_json is not None:
-        runs = [Run(r["system"], r["seed"], r["wall_s"], r["env_steps"], r["trained_on"],
-                    (np.asarray(r["curve"][0]), np.asarray(r["curve"][1])), r["note"])
-                for r in json.loads(args.from_json.read_text())]
+    if args.from_json is not None or args.collect is not None:
+        runs = []
+        for path in args.from_json or []:
+            runs += [Run(r["system"], r["seed"], r["wall_s"], r["env_steps"], r["trained_on"],
+                         (np.asarray(r["curve"][0]), np.asarray(r["curve"][1])), r["note"])
+                     for r in json.loads(path.read_text())]
+        if args.collect is not None:
+            for system in sorted(p for p in args.collect.iterdir() if p.is_dir() and p.name != "lightzero"):
+                for seed_dir in sorted(system.glob("seed*")):
+                    run_dirs = [d for d in seed_dir.iterdir() if (d / "summary.json").exists()]
+                    if run_dirs:
+                        latest = max(run_dirs, key=lambda d: d.stat().st_mtime)
+                        runs.append(zenzero_result(system.name, int(seed_dir.name[4:]), latest))
+            for exp in sorted((args.collect / "lightzero").glob("seed*.json")):
+                runs.append(lightzero_result(int(exp.stem[4:]), exp.with_suffix("")))
         print(report(runs))
         if args.plot:
             plot(runs, args.plot)
+        if args.json:
+            write_json(runs, args.json)
         return 0
     if args.lightzero is not None and not (args.lightzero / "bin" / "python").exists():
         parser.error(f"--lightzero {args.lightzero}: no bin/python in it (give the venv's folder)")
@@ -214,9 +245,7 @@ def main() -> int:
         plot(runs, args.plot)
         print(f"\nplot: {args.plot}")
     if args.json:
-        args.json.write_text(json.dumps([{"system": r.system, "seed": r.seed, "wall_s": r.wall_s,
-                                          "env_steps": r.env_steps, "trained_on": r.trained_on, "note": r.note,
-                                          "curve": [r.curve[0].tolist(), r.curve[1].tolist()]} for r in runs]))
+        write_json(runs, args.json)
     print(f"runs in {out}")
     return 0 if all(r.env_steps is not None for r in runs) else 1
 
