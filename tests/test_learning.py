@@ -7,9 +7,17 @@ import pytest
 import torch
 from conftest import CARTPOLE
 
-from zenzero.bus.messages import BOOTSTRAPS, DataSpec
-from zenzero.config import load_config
-from zenzero.learning.losses import EntropyBonus, PolicyLoss, RewardLoss, ValueLoss
+from zenzero.bus.messages import BOOTSTRAPS, UNROLL_OBS, DataSpec
+from zenzero.config import ConfigError, load_config
+from zenzero.learning.losses import (
+    BatchTensors,
+    ConsistencyLoss,
+    EntropyBonus,
+    PolicyLoss,
+    RewardLoss,
+    ValueLoss,
+    unroll,
+)
 from zenzero.learning.trainer import Trainer
 from zenzero.models.support import value_transform
 from zenzero.replay.replay import Replay
@@ -85,3 +93,62 @@ def test_the_target_network_follows_the_network_every_n_steps():
     again.load_state(state)
     assert all(torch.equal(a, b) for a, b in zip(again.target_net.state_dict().values(),
                                                  trainer.target_net.state_dict().values()))
+
+
+CONSISTENT = ["algorithm.unroll_steps=2", "algorithm.td_steps=2", "algorithm.hidden_size=16",
+              "algorithm.latent_size=8", "algorithm.projection_size=8", "algorithm.value_support_size=5",
+              "algorithm.reward_support_size=2", "algorithm.consistency_loss_weight=2"]
+
+
+def test_the_consistency_loss_is_minus_the_cosine_of_the_projections_inside_the_episode():
+    trainer = Trainer(SPEC, load_config(CARTPOLE, CONSISTENT))
+    assert trainer.extras == (UNROLL_OBS,)  # the learner asks batches for the unroll's observations
+    term = trainer.terms[-1]
+    assert isinstance(term, ConsistencyLoss) and term.weight == 2
+    # a short episode: positions near its end unroll past it, and those steps weigh 0
+    replay = Replay(SPEC, capacity=100, discount=0.9, unroll_steps=2, td_steps=2, rng=np.random.default_rng(0))
+    replay.insert(segment(SPEC, 3))
+    batch = replay.targets(np.array([0, 1, 2]), 0, "test", extras=(UNROLL_OBS,))
+    data = BatchTensors.of(batch)
+    net = trainer.net
+    steps = unroll(net, data.obs, data.actions)
+    loss = term(steps, data)
+    with torch.no_grad():
+        expected = np.zeros(3)
+        for i in range(3):
+            for k in (1, 2):
+                if batch.policy_weights[i, k]:
+                    predicted = net.project(steps[k].latent[i:i + 1], with_prediction=True)[0]
+                    target = net.project(net.initial(data.unroll_obs[i:i + 1, k - 1]).latent, with_prediction=False)[0]
+                    expected[i] -= float(predicted @ target / (predicted.norm() * target.norm())) / 2
+    assert batch.policy_weights.tolist() == [[1, 1, 1], [1, 1, 0], [1, 0, 0]]
+    assert np.allclose(loss.detach().numpy(), expected, atol=1e-5)
+    # no gradient reaches the target branch: the loss moves the representation only through the unroll
+    net.zero_grad()
+    (term(steps, data).sum()).backward()
+    assert net.projection.prediction[0].weight.grad.abs().sum() > 0
+    frozen = Trainer(SPEC, load_config(CARTPOLE, CONSISTENT)).net
+    frozen.load_state_dict(net.state_dict())
+    obs = data.unroll_obs.flatten(0, 1)
+    with torch.no_grad():
+        before = frozen.project(frozen.initial(obs).latent, with_prediction=False)
+    assert torch.allclose(before, net.project(net.initial(obs).latent, with_prediction=False))
+
+
+def test_training_on_consistency_makes_the_dynamics_predict_the_next_representation():
+    trainer = Trainer(SPEC, load_config(CARTPOLE, [*CONSISTENT, "algorithm.policy_loss_weight=0",
+                                                   "algorithm.value_loss_weight=0", "algorithm.reward_loss_weight=0"]))
+    assert [type(t) for t in trainer.terms] == [ConsistencyLoss]
+    replay = Replay(SPEC, capacity=100, discount=0.9, unroll_steps=2, td_steps=2, rng=np.random.default_rng(0))
+    replay.insert(segment(SPEC, 10))
+    batch = replay.targets(np.arange(8), 0, "test", extras=(UNROLL_OBS,))  # every step inside the episode
+    first = trainer.train_step(batch)[0]["consistency_loss"]
+    for _ in range(200):
+        last = trainer.train_step(batch)[0]["consistency_loss"]
+    assert first > -0.9 and last < -0.95  # cosine similarity towards 1
+
+
+def test_the_consistency_loss_needs_projection_heads():
+    with pytest.raises(ConfigError, match="consistency_loss_weight.*no projection heads"):
+        Trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.consistency_loss_weight=2"]))
+    assert Trainer(SPEC, load_config(CARTPOLE, CONSISTENT[:-1])).net.projection is None  # off: no parameters

@@ -99,6 +99,10 @@ class AlgorithmConfig:
     reward_loss_weight: float = option(1.0, "weight of the reward loss", min=0.0)
     policy_loss_weight: float = option(1.0, "weight of the policy loss", min=0.0)
     entropy_loss_weight: float = option(0.0, "weight of the policy entropy bonus", min=0.0)
+    consistency_loss_weight: float = option(0.0, "weight of EfficientZero's self-supervised consistency loss between "
+                                                 "the dynamics' latents and the next observations' (MuZero w/ SSL: 2)",
+                                            min=0.0)
+    projection_size: int = option(128, "width of the consistency loss's projection heads", min=1)
 
 
 @dataclass(frozen=True)

@@ -12,22 +12,22 @@ hidden state passed into each further dynamics step is halved, "so that the tota
 dynamics function stays constant" (`unroll`; the representation's output enters the first step
 unscaled, as in the pseudocode).
 
-Terms here: policy, value, reward, policy entropy. Where the coming ones plug in: EfficientZero's value
-prefix replaces `RewardLoss`'s targets with prefix sums; its consistency loss needs `UNROLL_OBS` and
-compares `unroll.steps[k].latent` with the representation of `batch.unroll_obs[:, k - 1]`; Stochastic
-MuZero's chance and commitment losses read the network's afterstate outputs and `batch.chance_outcomes`;
-RND's predictor loss reads `batch.obs`.
+Terms here: policy, value, reward, policy entropy, and EfficientZero's consistency (MuZero w/ SSL). A
+term that needs the network itself (not only its unroll) holds it. Where the coming ones plug in:
+EfficientZero's value prefix replaces `RewardLoss`'s targets with prefix sums; Stochastic MuZero's chance
+and commitment losses read the network's afterstate outputs and `batch.chance_outcomes`; RND's predictor
+loss reads `batch.obs`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 import torch
 
-from zenzero.bus.messages import Batch, DataSpec
+from zenzero.bus.messages import UNROLL_OBS, Batch, DataSpec
 from zenzero.config import Config
 from zenzero.models.protocol import Network, NetworkOutput
 from zenzero.models.support import scalar_to_support
@@ -179,8 +179,34 @@ class EntropyBonus:
         return over_unroll(losses)
 
 
-def make_loss_terms(config: Config, spec: DataSpec) -> list[LossTerm]:
-    """Returns the terms the config enables (weight > 0), with their weights."""
+@dataclass(frozen=True)
+class ConsistencyLoss:
+    """EfficientZero's temporal consistency (its paper, section 4.1): minus the cosine similarity between the
+    predicted projection of the dynamics' latent after k actions and the projection of the representation of
+    the observation actually reached k steps on, for k = 1..K, with no gradient through that target branch
+    (SimSiam's stop-gradient). Steps past the episode's end weigh 0. The network must have `project`."""
+
+    weight: float
+    net: Network = field(compare=False, repr=False)
+    name: str = "consistency_loss"
+    needs: tuple[str, ...] = (UNROLL_OBS,)
+
+    def __call__(self, steps, batch):
+        b, k = batch.unroll_obs.shape[:2]
+        with torch.no_grad():
+            reached = self.net.initial(batch.unroll_obs.flatten(0, 1)).latent
+            targets = self.net.project(reached, with_prediction=False).reshape(b, k, -1)
+        losses = []
+        for i in range(1, k + 1):
+            predicted = self.net.project(steps[i].latent, with_prediction=True)
+            similarity = torch.nn.functional.cosine_similarity(predicted, targets[:, i - 1], dim=-1)
+            losses.append(-similarity * batch.policy_weights[:, i])
+        return over_unroll(losses, first_is_initial=False)
+
+
+def make_loss_terms(config: Config, spec: DataSpec, net: Network) -> list[LossTerm]:
+    """Returns the terms the config enables (weight > 0), with their weights; raises ValueError when the
+    network lacks what an enabled term needs."""
     algo = config.algorithm
     if algo.search == "sampled" and not spec.action.is_discrete:
         raise ValueError(f"algorithm.search 'sampled': the policy loss over sampled {spec.action.kind} actions "
@@ -189,4 +215,9 @@ def make_loss_terms(config: Config, spec: DataSpec) -> list[LossTerm]:
              ValueLoss(algo.value_loss_weight, algo.value_support_size),
              RewardLoss(algo.reward_loss_weight, algo.reward_support_size),
              EntropyBonus(algo.entropy_loss_weight)]
+    if algo.consistency_loss_weight > 0:
+        if not callable(getattr(net, "project", None)):
+            raise ValueError(f"algorithm.consistency_loss_weight: network {algo.network!r} has no projection heads "
+                             "(a project(latent, with_prediction) method); mlp and resnet have them")
+        terms.append(ConsistencyLoss(algo.consistency_loss_weight, net))
     return [term for term in terms if term.weight > 0]

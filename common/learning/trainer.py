@@ -29,7 +29,7 @@ class Trainer:
         self.config = config.learner
         self.net = make_model(spec.env, config, seed=seed)
         try:
-            self.terms = make_loss_terms(config, spec)
+            self.terms = make_loss_terms(config, spec, self.net)
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
         self.optimizer = torch.optim.Adam(self.net.parameters(), lr=self.config.learning_rate,

@@ -2,7 +2,9 @@
 
 Latent states are min-max scaled to [0, 1] per sample, as in the MuZero paper, so that the dynamics
 network's inputs stay in the same range however deep the unroll. Values and rewards are categorical
-over the supports of `zenzero.models.support`. Discrete actions (one-hot into the dynamics).
+over the supports of `zenzero.models.support`. Discrete actions (one-hot into the dynamics). With
+`algorithm.consistency_loss_weight` above 0 a network also has EfficientZero's projection heads
+(`ProjectionHeads`), which the consistency loss reads through `project`.
 """
 
 from __future__ import annotations
@@ -48,6 +50,25 @@ def require_discrete(spec: EnvSpec, network: str) -> int:
     return spec.num_actions
 
 
+class ProjectionHeads(nn.Module):
+    """EfficientZero's SimSiam-style heads for the consistency loss: a projection of the (flattened) latent,
+    and a prediction head on top of it that only the dynamics' branch goes through."""
+
+    def __init__(self, latent_size: int, hidden: int):
+        super().__init__()
+        self.projection = mlp([latent_size, hidden, hidden])
+        self.prediction = mlp([hidden, max(1, hidden // 2), hidden])
+
+    def forward(self, latent: torch.Tensor, with_prediction: bool) -> torch.Tensor:
+        projected = self.projection(latent.flatten(1))
+        return self.prediction(projected) if with_prediction else projected
+
+
+def projection_heads(latent_size: int, algo: AlgorithmConfig) -> ProjectionHeads | None:
+    """Returns the projection heads when the consistency loss is on (else None: no parameters for it)."""
+    return ProjectionHeads(latent_size, algo.projection_size) if algo.consistency_loss_weight > 0 else None
+
+
 class MLPNetwork(nn.Module):
     """Implements `zenzero.models.protocol.Network` for vector (or flattened) observations."""
 
@@ -64,6 +85,7 @@ class MLPNetwork(nn.Module):
         self.prediction_trunk = mlp([latent, hidden])
         self.policy_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, self.num_actions))
         self.value_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, 2 * algo.value_support_size + 1))
+        self.projection = projection_heads(latent, algo)
 
     def _predict(self, latent: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         trunk = self.prediction_trunk(latent)
@@ -79,3 +101,9 @@ class MLPNetwork(nn.Module):
         onehot = nn.functional.one_hot(action, self.num_actions).to(latent.dtype)
         next_latent = scale_latent(self.dynamics(torch.cat([latent, onehot], dim=-1)))
         return NetworkOutput(next_latent, *self._predict(next_latent), reward_logits=self.reward_head(next_latent))
+
+    def project(self, latent: torch.Tensor, with_prediction: bool) -> torch.Tensor:
+        """latent [B, D] -> [B, projection_size]: the consistency loss's projection (and prediction head)."""
+        if self.projection is None:
+            raise RuntimeError("this network has no projection heads (algorithm.consistency_loss_weight is 0)")
+        return self.projection(latent, with_prediction)

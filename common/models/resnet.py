@@ -17,7 +17,7 @@ from torch import nn
 
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.spec import EnvSpec
-from zenzero.models.mlp import as_float, mlp, require_discrete, scale_latent
+from zenzero.models.mlp import as_float, mlp, projection_heads, require_discrete, scale_latent
 from zenzero.models.protocol import NetworkOutput
 
 
@@ -95,6 +95,7 @@ class ResNetNetwork(nn.Module):
         self.prediction = _blocks(channels, algo.res_blocks)
         self.policy_head = _Head(channels, algo.head_channels, area, algo.hidden_size, self.num_actions)
         self.value_head = _Head(channels, algo.head_channels, area, algo.hidden_size, 2 * algo.value_support_size + 1)
+        self.projection = projection_heads(channels * area, algo)
 
     def _predict(self, latent: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         trunk = self.prediction(latent)
@@ -112,3 +113,9 @@ class ResNetNetwork(nn.Module):
         hidden = torch.relu(latent + self.action_conv(torch.cat([latent, planes], dim=1)))
         next_latent = scale_latent(self.dynamics(hidden))
         return NetworkOutput(next_latent, *self._predict(next_latent), reward_logits=self.reward_head(next_latent))
+
+    def project(self, latent: torch.Tensor, with_prediction: bool) -> torch.Tensor:
+        """latent [B, channels, h, w] -> [B, projection_size]: the consistency loss's projection (and prediction)."""
+        if self.projection is None:
+            raise RuntimeError("this network has no projection heads (algorithm.consistency_loss_weight is 0)")
+        return self.projection(latent, with_prediction)
