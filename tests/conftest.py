@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
+import torch
 import zenoh
 
 from zenzero.bus import topics
@@ -27,6 +28,17 @@ QUICK = [
     "collector.metrics_interval_s=0.5", "arranger.metrics_interval_s=0.5", "learner.metrics_interval_s=0.5",
     "bus.connect_timeout_s=20",
 ]
+
+
+@pytest.fixture(autouse=True)
+def _torch_as_found():
+    """Services running in the test process (LocalRun's threads, configure_torch) set torch's process-wide
+    state: one thread and denormals flushed to zero. Put it back after each test, so that later tests (and
+    hypothesis, which refuses to run with denormals flushed) see the process as it started."""
+    threads = torch.get_num_threads()
+    yield
+    torch.set_flush_denormal(False)
+    torch.set_num_threads(threads)
 
 
 @pytest.fixture
