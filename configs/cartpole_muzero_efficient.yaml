@@ -1,13 +1,18 @@
-# MuZero on CartPole-v0 for few env steps: configs/cartpole_muzero.yaml with a replay ratio.
-# Use it when env steps are what costs (a real robot, a slow simulator); use cartpole_muzero.yaml when they
-# are cheap and wall-clock time is what counts. Differences from cartpole_muzero.yaml, and why:
-# - arranger.replay_ratio 64: the learner trains on 64 sampled positions per env step collected (LightZero's
-#   shipped CartPole config trains on 55 to 90); the limiter pauses the collectors while the learner is behind;
+# MuZero w/ SSL on CartPole-v0 for few env steps: configs/cartpole_muzero.yaml with a replay ratio and
+# EfficientZero's consistency loss. Use it when env steps are what costs (a real robot, a slow simulator);
+# use cartpole_muzero.yaml when they are cheap and wall-clock time is what counts. Differences from
+# cartpole_muzero.yaml, and why (measurements in bench/RESULTS.md, "Sample efficiency"):
+# - arranger.replay_ratio 256: the learner trains on 256 sampled positions (one batch) per env step
+#   collected; the limiter pauses the collectors while the learner is behind. On a seed that plateaued at 64,
+#   the goal's weights were trained on 5,312 env steps at 64, 3,080 at 128 and 1,408 at 256 (LightZero's
+#   shipped config makes 100 updates of 256 per collect of 8 episodes: 55 to 90 per env step);
+# - algorithm.consistency_loss_weight 2: the dynamics learn to predict the next observation's latent (the
+#   paper's MuZero w/ SSL; LightZero's CartPole config has it on too);
 # - arranger.min_size 256: training starts after one batch of env steps, not a thousand;
 # - one collector of 8 envs, segments of 50 steps: fewer env steps collected and not yet sent, so that the
 #   collectors run ahead of the learner by little.
-# Value targets bootstrap from the stored search values, as in the fast config: at this replay ratio they
-# did better than a target network (bench/RESULTS.md).
+# Value targets bootstrap from the stored search values, as in the fast config: at a replay ratio of 64
+# they did better than a target network (bench/RESULTS.md).
 run:
   name: cartpole-muzero-efficient
   goal_return: 195.0
@@ -16,6 +21,7 @@ run:
 env:
   id: CartPole-v0
 algorithm:
+  consistency_loss_weight: 2.0
   network: mlp
   search: muzero
   value_bootstrap: stored
@@ -39,7 +45,7 @@ collector:
 arranger:
   capacity: 100000
   min_size: 256
-  replay_ratio: 64
+  replay_ratio: 256
 learner:
   batch_size: 256
   learning_rate: 0.003

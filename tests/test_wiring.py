@@ -10,6 +10,7 @@ from conftest import CARTPOLE, QUICK, MetricsWatcher, quick_config_file, start_s
 
 from zenzero.config import load_config
 from zenzero.local import LocalRun
+from zenzero.replay.rate_limiter import build_limiter
 
 FAKES = ["env.id=zenzero.testing.fakes:FakeEnv", "algorithm.network=zenzero.testing.fakes:FakeNetwork",
          "algorithm.value_support_size=5", "algorithm.reward_support_size=2", "collector.segment_length=8",
@@ -43,3 +44,24 @@ def test_the_same_services_run_as_processes_on_the_real_model(router, tmp_path):
     finally:
         codes = {name: stop(p) for name, p in procs.items()}
     assert all(code == 0 for code in codes.values()), codes
+
+
+def test_the_sample_efficient_config_trains_with_its_consistency_loss_at_its_replay_ratio():
+    """configs/cartpole_muzero_efficient.yaml, shrunk as the quick runs are but with its own replay ratio and
+    loss: the learner trains on the consistency term, and the limiter holds the ratio it sets."""
+    efficient = CARTPOLE.with_name("cartpole_muzero_efficient.yaml")
+    config = load_config(efficient, [*QUICK, f"run.name=efficient-{os.getpid()}-{time.monotonic_ns() % 10**6}"])
+    assert config.arranger.replay_ratio == 256 and config.algorithm.consistency_loss_weight == 2
+
+    def trained(m: dict) -> bool:
+        return _trained(m) and m["learner"].get("learner_step", 0) >= 60 and "consistency_loss" in m["learner"]
+
+    with LocalRun(config) as run:
+        assert run.wait(trained, timeout=120), (run.metrics, run.errors)
+        limiter = {k[len("limiter/"):]: v for k, v in run.metrics["arranger"].items() if k.startswith("limiter/")}
+    assert run.errors == {}, run.errors
+    assert limiter["replay_ratio"] == 256
+    # the collectors stopped where the band ends: inserts * 256 - samples within Reverb's band (at the start of a
+    # run the band is wide against its few samples; test_replay_ratio measures the ratio over longer runs)
+    band = build_limiter(config)
+    assert band.min_diff <= limiter["inserts"] * 256 - limiter["samples"] <= band.max_diff, (limiter, band)
