@@ -157,7 +157,8 @@ def report(runs: list[Run]) -> str:
 
 
 def plot(runs: list[Run], path: Path) -> None:
-    """Writes eval return against env steps: per system the mean over seeds and a +-1 std band."""
+    """Writes eval return against env steps (log scale: the systems' runs span 1k to 100k env steps): per
+    system the mean over seeds and a +-1 std band, each seed's curve faint."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(8, 4.5), dpi=100, layout="constrained")
@@ -168,7 +169,7 @@ def plot(runs: list[Run], path: Path) -> None:
         if not curves:
             continue
         top = max(x[-1] for x, _ in curves)
-        grid = np.linspace(0, top, 300)
+        grid = np.geomspace(100.0, max(top, 200.0), 300)  # from 100 env steps: a run starts with an evaluation at 0
         # before its first evaluation a run counts at its first return; after its last, at its last
         values = np.stack([np.interp(grid, x, y) for x, y in curves])
         mean, std = values.mean(0), values.std(0)
@@ -177,7 +178,9 @@ def plot(runs: list[Run], path: Path) -> None:
             ax.plot(x, y, color=color, linewidth=0.6, alpha=0.3)
         ax.plot(grid, mean, color=color, linewidth=2.0, label=f"{system} ({len(curves)} seeds)")
         ax.fill_between(grid, mean - std, mean + std, color=color, alpha=0.2, linewidth=0)
-    ax.set_xlabel("env steps")
+    ax.set_xscale("log")
+    ax.set_xlim(left=100.0)
+    ax.set_xlabel("env steps (log scale)")
     ax.set_ylabel("eval return (mean)")
     ax.set_title("CartPole-v0: mean over seeds, band ±1 std")
     ax.grid(alpha=0.3)
