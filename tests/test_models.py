@@ -57,6 +57,18 @@ def test_network_outputs_have_the_documented_shapes(network):
 
 
 @pytest.mark.parametrize("network", sorted(CASES))
+def test_with_the_consistency_loss_on_a_network_projects_its_latents(network):
+    overrides, spec, _ = CASES[network]
+    net = make_model(spec, _config(network, [*overrides, "algorithm.consistency_loss_weight=2",
+                                             "algorithm.projection_size=6"]), seed=0)
+    latent = net.initial(_obs(spec)).latent
+    assert tuple(net.project(latent, with_prediction=False).shape) == (B, 6)
+    assert tuple(net.project(latent, with_prediction=True).shape) == (B, 6)
+    plain = make_model(spec, _config(network, overrides), seed=0)
+    assert not any(name.startswith("projection.") for name in plain.state_dict())  # off: no parameters to send
+
+
+@pytest.mark.parametrize("network", sorted(CASES))
 def test_inference_model_gives_numpy_outputs_of_the_documented_shapes(network):
     overrides, spec, latent = CASES[network]
     model = InferenceModel(make_model(spec, _config(network, overrides), seed=0))
