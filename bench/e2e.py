@@ -59,8 +59,17 @@ def run_zenzero(config: Path, seed: int, out: Path, extra: list[str], max_wall_s
     cmd = [sys.executable, "-m", "zenzero.cli", "launch", str(config), f"--set=run.seed={seed}",
            f"--set=run.runs_dir={runs_dir}", "--set=run.progress_interval_s=30", f"--set=run.max_wall_s={max_wall_s}",
            *[f"--set={o}" for o in extra]]
-    subprocess.run(cmd, check=False)
-    return zenzero_result(config.stem, seed, max(runs_dir.iterdir(), key=lambda p: p.stat().st_mtime))
+    code = subprocess.run(cmd, check=False).returncode
+    run_dir = latest_run(runs_dir)
+    if run_dir is None:  # the launch stopped before its run began (a bad --set, a busy port): keep the others' results
+        return Run(config.stem, seed, None, None, None, note=f"no run directory (launch exited {code})")
+    return zenzero_result(config.stem, seed, run_dir)
+
+
+def latest_run(seed_dir: Path) -> Path | None:
+    """Returns the newest run directory with a summary under a seed's folder (None when there is none)."""
+    run_dirs = [d for d in seed_dir.iterdir() if (d / "summary.json").exists()] if seed_dir.is_dir() else []
+    return max(run_dirs, key=lambda d: d.stat().st_mtime, default=None)
 
 
 def zenzero_result(system: str, seed: int, run_dir: Path) -> Run:
@@ -213,45 +222,44 @@ def main() -> int:
                              "without running anything")
     args = parser.parse_args()
     if args.from_json is not None or args.collect is not None:
+        runs = saved_runs(args.from_json or [], args.collect)
+    else:
+        if args.lightzero is not None and not (args.lightzero / "bin" / "python").exists():
+            parser.error(f"--lightzero {args.lightzero}: no bin/python in it (give the venv's folder)")
+        out = args.out or Path(f"/tmp/zenzero-e2e-{time.strftime('%Y%m%d-%H%M%S')}")
+        out.mkdir(parents=True, exist_ok=True)
         runs = []
-        for path in args.from_json or []:
-            runs += [Run(r["system"], r["seed"], r["wall_s"], r["env_steps"], r["trained_on"],
-                         (np.asarray(r["curve"][0]), np.asarray(r["curve"][1])), r["note"])
-                     for r in json.loads(path.read_text())]
-        if args.collect is not None:
-            for system in sorted(p for p in args.collect.iterdir() if p.is_dir() and p.name != "lightzero"):
-                for seed_dir in sorted(system.glob("seed*")):
-                    run_dirs = [d for d in seed_dir.iterdir() if (d / "summary.json").exists()]
-                    if run_dirs:
-                        latest = max(run_dirs, key=lambda d: d.stat().st_mtime)
-                        runs.append(zenzero_result(system.name, int(seed_dir.name[4:]), latest))
-            for exp in sorted((args.collect / "lightzero").glob("seed*.json")):
-                runs.append(lightzero_result(int(exp.stem[4:]), exp.with_suffix("")))
-        print(report(runs))
-        if args.plot:
-            plot(runs, args.plot)
-        if args.json:
-            write_json(runs, args.json)
-        return 0
-    if args.lightzero is not None and not (args.lightzero / "bin" / "python").exists():
-        parser.error(f"--lightzero {args.lightzero}: no bin/python in it (give the venv's folder)")
-    out = args.out or Path(f"/tmp/zenzero-e2e-{time.strftime('%Y%m%d-%H%M%S')}")
-    out.mkdir(parents=True, exist_ok=True)
-    runs = []
-    for config in args.configs:
-        runs += [run_zenzero(config, seed, out, args.overrides, args.max_wall_s) for seed in range(args.seeds)]
-    if args.lightzero is not None:
-        runs += [run_lightzero(args.lightzero, seed, out, args.max_wall_s) for seed in range(args.seeds)]
-    text = report(runs)
-    print("\n" + text)
+        for config in args.configs:
+            runs += [run_zenzero(config, seed, out, args.overrides, args.max_wall_s) for seed in range(args.seeds)]
+        if args.lightzero is not None:
+            runs += [run_lightzero(args.lightzero, seed, out, args.max_wall_s) for seed in range(args.seeds)]
+        print(f"\nruns in {out}\n")
+    print(report(runs))
     if args.plot:
         plot(runs, args.plot)
         print(f"\nplot: {args.plot}")
     if args.json:
         write_json(runs, args.json)
-    print(f"runs in {out}")
-    return 0 if all(r.env_steps is not None for r in runs) else 1
+    ran = args.from_json is None and args.collect is None
+    return 0 if not ran or all(r.env_steps is not None for r in runs) else 1  # a report of saved runs: 0
 
+
+def saved_runs(json_paths: list[Path], out: Path | None) -> list[Run]:
+    """Returns the runs saved with --json, and those an earlier --out folder holds."""
+    runs = []
+    for path in json_paths:
+        runs += [Run(r["system"], r["seed"], r["wall_s"], r["env_steps"], r["trained_on"],
+                     (np.asarray(r["curve"][0]), np.asarray(r["curve"][1])), r["note"])
+                 for r in json.loads(path.read_text())]
+    if out is not None:
+        for system in sorted(p for p in out.iterdir() if p.is_dir() and p.name != "lightzero"):
+            for seed_dir in sorted(system.glob("seed*")):
+                run_dir = latest_run(seed_dir)
+                if run_dir is not None:
+                    runs.append(zenzero_result(system.name, int(seed_dir.name[4:]), run_dir))
+        for exp in sorted((out / "lightzero").glob("seed*.json")):
+            runs.append(lightzero_result(int(exp.stem[4:]), exp.with_suffix("")))
+    return runs
 
 if __name__ == "__main__":
     sys.exit(main())
