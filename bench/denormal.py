@@ -46,7 +46,9 @@ def main() -> None:
     default = ROOT / "configs" / "cartpole_muzero.yaml"
     config = load_config(args.checkpoint.parent.parent / "config.yaml" if args.checkpoint else default)
     spec = DataSpec.of(EnvSpec.discrete((4,), 2), config)
-    replay = Replay(spec, capacity=20_000, discount=0.997, unroll_steps=5, td_steps=5, rng=np.random.default_rng(0))
+    algo = config.algorithm  # the batches' shapes follow the config (a checkpoint's may unroll further)
+    replay = Replay(spec, capacity=20_000, discount=algo.discount, unroll_steps=algo.unroll_steps,
+                    td_steps=algo.td_steps, rng=np.random.default_rng(0))
     for seq in range(50):
         replay.insert(segment(spec, 200, seq=seq, rng=np.random.default_rng(seq)))
     batches = [replay.sample(256, i, "bench") for i in range(16)]

@@ -69,7 +69,19 @@ def projection_heads(latent_size: int, algo: AlgorithmConfig) -> ProjectionHeads
     return ProjectionHeads(latent_size, algo.projection_size) if algo.consistency_loss_weight > 0 else None
 
 
-class MLPNetwork(nn.Module):
+class Projects:
+    """What a network with `self.projection = projection_heads(...)` gets: `project` for the consistency loss."""
+
+    projection: ProjectionHeads | None
+
+    def project(self, latent: torch.Tensor, with_prediction: bool) -> torch.Tensor:
+        """latent [B, ...] -> [B, projection_size]: the consistency loss's projection (and prediction head)."""
+        if self.projection is None:
+            raise RuntimeError("this network has no projection heads (algorithm.consistency_loss_weight is 0)")
+        return self.projection(latent, with_prediction)
+
+
+class MLPNetwork(Projects, nn.Module):
     """Implements `zenzero.models.protocol.Network` for vector (or flattened) observations."""
 
     def __init__(self, spec: EnvSpec, algo: AlgorithmConfig):
@@ -101,9 +113,3 @@ class MLPNetwork(nn.Module):
         onehot = nn.functional.one_hot(action, self.num_actions).to(latent.dtype)
         next_latent = scale_latent(self.dynamics(torch.cat([latent, onehot], dim=-1)))
         return NetworkOutput(next_latent, *self._predict(next_latent), reward_logits=self.reward_head(next_latent))
-
-    def project(self, latent: torch.Tensor, with_prediction: bool) -> torch.Tensor:
-        """latent [B, D] -> [B, projection_size]: the consistency loss's projection (and prediction head)."""
-        if self.projection is None:
-            raise RuntimeError("this network has no projection heads (algorithm.consistency_loss_weight is 0)")
-        return self.projection(latent, with_prediction)

@@ -17,7 +17,7 @@ from torch import nn
 
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.spec import EnvSpec
-from zenzero.models.mlp import as_float, mlp, projection_heads, require_discrete, scale_latent
+from zenzero.models.mlp import Projects, as_float, mlp, projection_heads, require_discrete, scale_latent
 from zenzero.models.protocol import NetworkOutput
 
 
@@ -70,7 +70,7 @@ class _Head(nn.Module):
         return self.fc(self.conv(x).flatten(1))
 
 
-class ResNetNetwork(nn.Module):
+class ResNetNetwork(Projects, nn.Module):
     """Implements `zenzero.models.protocol.Network` for observations [C, H, W] (uint8 frames or float planes)."""
 
     def __init__(self, spec: EnvSpec, algo: AlgorithmConfig):
@@ -113,9 +113,3 @@ class ResNetNetwork(nn.Module):
         hidden = torch.relu(latent + self.action_conv(torch.cat([latent, planes], dim=1)))
         next_latent = scale_latent(self.dynamics(hidden))
         return NetworkOutput(next_latent, *self._predict(next_latent), reward_logits=self.reward_head(next_latent))
-
-    def project(self, latent: torch.Tensor, with_prediction: bool) -> torch.Tensor:
-        """latent [B, channels, h, w] -> [B, projection_size]: the consistency loss's projection (and prediction)."""
-        if self.projection is None:
-            raise RuntimeError("this network has no projection heads (algorithm.consistency_loss_weight is 0)")
-        return self.projection(latent, with_prediction)
