@@ -11,8 +11,12 @@
 # - arranger.min_size 256: training starts after one batch of env steps, not a thousand;
 # - one collector of 8 envs, segments of 50 steps: fewer env steps collected and not yet sent, so that the
 #   collectors run ahead of the learner by little.
-# Value targets bootstrap from the stored search values, as in the fast config: at a replay ratio of 64
-# they did better than a target network (bench/RESULTS.md).
+# - algorithm.value_bootstrap target: value targets bootstrap from a target network refreshed every 100
+#   learner steps (LightZero's choice), not from the search values stored at collection. At this replay
+#   ratio a position is trained on many times while its stored bootstrap stays as collected; on the two
+#   seeds (1, 3) where stored bootstraps plateaued, target bootstraps reached the goal with weights trained
+#   on 1,256 and 1,480 env steps (the fast config keeps stored values: at a replay ratio of 64 they did
+#   better).
 run:
   name: cartpole-muzero-efficient
   goal_return: 195.0
@@ -24,7 +28,7 @@ algorithm:
   consistency_loss_weight: 2.0
   network: mlp
   search: muzero
-  value_bootstrap: stored
+  value_bootstrap: target
   hidden_size: 128
   latent_size: 64
   value_support_size: 25
