@@ -4,8 +4,10 @@ simulated learner at the same time, against this machine's learner speed measure
     python bench/arranger.py [--seconds 15]
 
 For each observation size it prints inserted transitions per second, batches (256 x 5 unroll steps)
-served per second, the learner's steps per second on such batches (Trainer.train_step, CPU), and
-the ratio of the two. Goal: batches served at least 3x faster than the learner consumes them.
+served per second, the learner's steps per second on such batches (Trainer.train_step, CPU: the MLP of
+configs/cartpole_muzero.yaml for CartPole, the conv ResNet of configs/atari/pong_muzero.yaml for
+Atari-sized frames), and the ratio of the two. Goal: batches served at least 3x faster than the learner
+consumes them.
 """
 
 from __future__ import annotations
@@ -30,13 +32,15 @@ from zenzero.testing.peers import Collector, Learner, data_spec, segment, start_
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"
+ATARI = ROOT / "configs" / "atari" / "pong_muzero.yaml"
 BATCH = 256
 
 
 def learner_rate(obs_shape: tuple, seconds: float) -> float:
-    """Learner steps per second of the shipped config's model on batches of this observation shape."""
+    """Learner steps per second of the shipped configs' model on batches of this observation shape: the
+    CartPole MLP for vectors, the Atari conv network for frames."""
     configure_torch()
-    config = load_config(CONFIG)
+    config = load_config(CONFIG if len(obs_shape) == 1 else ATARI)
     spec = data_spec(obs_shape, 2)
     replay = Replay(spec, capacity=5000, discount=0.997, unroll_steps=5, td_steps=5, rng=np.random.default_rng(0))
     for seq in range(8):

@@ -171,7 +171,14 @@ def plot(runs: list[Run], path: Path) -> None:
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(8, 4.5), dpi=100, layout="constrained")
-    ax = fig.subplots()
+    draw_curves(fig.subplots(), runs, "CartPole-v0: mean over seeds, band ±1 std")
+    fig.savefig(path)
+
+
+def draw_curves(ax, runs: list[Run], title: str) -> None:
+    """Draws each system's runs on `ax`: the mean over seeds on a log grid of env steps, a +-1 std band, and
+    each seed's curve faint (before its first evaluation a run counts at its first return; after its last,
+    at its last)."""
     systems = list(dict.fromkeys(r.system for r in runs))
     for i, system in enumerate(systems):
         curves = [monotone(*r.curve) for r in runs if r.system == system and len(r.curve[0])]
@@ -179,7 +186,6 @@ def plot(runs: list[Run], path: Path) -> None:
             continue
         top = max(x[-1] for x, _ in curves)
         grid = np.geomspace(100.0, max(top, 200.0), 300)  # from 100 env steps: a run starts with an evaluation at 0
-        # before its first evaluation a run counts at its first return; after its last, at its last
         values = np.stack([np.interp(grid, x, y) for x, y in curves])
         mean, std = values.mean(0), values.std(0)
         color = f"C{i}"
@@ -191,10 +197,9 @@ def plot(runs: list[Run], path: Path) -> None:
     ax.set_xlim(left=100.0)
     ax.set_xlabel("env steps (log scale)")
     ax.set_ylabel("eval return (mean)")
-    ax.set_title("CartPole-v0: mean over seeds, band ±1 std")
+    ax.set_title(title)
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small")
-    fig.savefig(path)
 
 
 def write_json(runs: list[Run], path: Path) -> None:

@@ -36,11 +36,33 @@ def _write(tmp_path, text):
      "algorithm.temperature_schedule[1]: steps must increase"),
     ("arranger:\n  capacity: 10\n  min_size: 20\n", "arranger.min_size: 20 is above arranger.capacity"),
     ("learner: [\n", "is not valid YAML"),
+    ("base: 3\n", "base: expected the file name of the config this one builds on, got int 3"),
+    ("base: nowhere.yaml\n", "cannot read config file"),
+    ("base: c.yaml\n", "base: c.yaml leads back to"),
+    ("algorithm:\n  search: sampled\n  value_prefix_horizon: 5\n",
+     "algorithm.value_prefix_horizon: the 'sampled' search does not take a value prefix"),
 ])
 def test_bad_config_names_the_key(tmp_path, text, message):
     with pytest.raises(ConfigError) as info:
         load_config(_write(tmp_path, text))
     assert message in str(info.value)
+
+
+def test_a_config_builds_on_its_base_section_by_section(tmp_path):
+    (tmp_path / "base.yaml").write_text("run:\n  name: base\n  collectors: 3\nlearner:\n  batch_size: 64\n")
+    (tmp_path / "mid.yaml").write_text("base: base.yaml\nrun:\n  name: mid\n")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "top.yaml").write_text("base: ../mid.yaml\nlearner:\n  learning_rate: 0.01\n")
+    config = load_config(tmp_path / "sub" / "top.yaml", ["learner.batch_size=32"])
+    assert (config.run.name, config.run.collectors) == ("mid", 3)  # the nearest file's setting wins
+    assert (config.learner.batch_size, config.learner.learning_rate) == (32, 0.01)  # then the overrides
+
+
+def test_every_shipped_config_loads_with_a_name_of_its_own():
+    configs = sorted(CARTPOLE.parent.rglob("*.yaml"))
+    assert len(configs) >= 4 + 7 + 18  # CartPole, MinAtar, Atari
+    names = [load_config(path).run.name for path in configs]
+    assert len(set(names)) == len(names), names
 
 
 def test_override_is_checked_like_the_file():

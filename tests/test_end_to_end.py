@@ -113,3 +113,17 @@ def test_ctrl_c_stops_every_process(tmp_path):
     assert "stopping: stopped by SIGINT" in out
     time.sleep(0.5)
     assert not any(_alive(pid) for pid in pids.values())
+
+
+def test_an_env_step_budget_ends_the_run_after_evaluating_its_final_weights(tmp_path):
+    """run.max_env_steps: the launcher stops the run once the collectors have made that many env steps."""
+    endpoint = free_tcp_endpoint()
+    result = subprocess.run(launch_command(endpoint, tmp_path / "runs", "run.name=budget", "run.max_env_steps=2000",
+                                           "run.max_wall_s=240", "run.progress_interval_s=2"),
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "stopping: run.max_env_steps = 2,000 reached" in result.stdout
+    summary = json.loads(next(tmp_path.glob("runs/*/summary.json")).read_text())
+    assert 2000 <= summary["env_steps"] < 2000 + 4000  # at most a few segments of the collectors' 16 envs on
+    last = last_metrics(next(tmp_path.glob("runs/*")))
+    assert "eval_return_mean" in last["evaluator"]

@@ -109,3 +109,48 @@ def test_a_game_gives_the_player_to_move_and_the_winner_its_reward():
     fresh.step(np.array(0))
     with pytest.raises(EnvError, match="action 0 is not legal"):
         fresh.step(np.array(0))
+
+
+def test_minatar_frames_are_uint8_planes_stacked_oldest_first_with_the_minimal_actions():
+    env = make_env(EnvConfig(id="MinAtar/breakout", frame_stack=2))
+    assert env.spec.obs_shape == (8, 10, 10) and env.spec.obs_dtype == "uint8" and env.spec.num_actions == 3
+    first = env.reset(seed=0).obs
+    assert set(np.unique(first)) <= {0, 255} and np.array_equal(first[:4], first[4:])  # the first frame twice
+    step = env.step(np.int64(1))
+    assert np.array_equal(step.obs[:4], first[4:])  # the newest frame moved back
+    assert not np.array_equal(step.obs[4:], first[4:])  # the ball moved
+    with pytest.raises(EnvError, match="unknown MinAtar game 'pacman'"):
+        make_env(EnvConfig(id="MinAtar/pacman"))
+
+
+def _play_until(env, done, rng, limit=5000):
+    """Plays random actions until done(timestep); returns the timesteps."""
+    steps = []
+    for _ in range(limit):
+        steps.append(env.step(np.int64(rng.integers(env.spec.num_actions))))
+        if done(steps[-1]):
+            return steps
+    raise AssertionError("the condition never held")
+
+
+def test_atari_frames_are_stacked_grey_or_rgb_squares_of_the_configured_size():
+    grey = make_env(EnvConfig(id="ALE/Pong-v5", kwargs={"repeat_action_probability": 0.0}))
+    assert grey.spec.obs_shape == (4, 64, 64) and grey.spec.obs_dtype == "uint8" and grey.spec.num_actions == 6
+    assert grey.reset(seed=0).obs.shape == (4, 64, 64)
+    rgb = make_env(EnvConfig(id="ALE/Pong-v5", grayscale=False, screen_size=96, frame_stack=2))
+    obs = rgb.reset(seed=0).obs
+    assert rgb.spec.obs_shape == obs.shape == (6, 96, 96)
+    assert not np.array_equal(obs[0], obs[1])  # channels are colours of one frame, not copies
+
+
+def test_atari_training_clips_rewards_and_ends_at_a_lost_life_while_evaluation_plays_whole_scored_games():
+    rng = np.random.default_rng(0)
+    config = EnvConfig(id="ALE/MsPacman-v5", kwargs={"repeat_action_probability": 0.0})
+    train, evaluate = make_env(config), make_env(config, training=False)
+    train.reset(seed=0)
+    steps = _play_until(train, lambda s: s.terminated, rng)
+    assert {s.reward for s in steps} <= {0.0, 1.0} and 1.0 in {s.reward for s in steps}  # dots: 10 -> 1
+    assert train.env.unwrapped.ale.lives() > 0  # the episode ended at a lost life, not at game over
+    evaluate.reset(seed=0)
+    steps = _play_until(evaluate, lambda s: s.terminated, rng, limit=20000)
+    assert max(s.reward for s in steps) >= 10.0 and evaluate.env.unwrapped.ale.lives() == 0

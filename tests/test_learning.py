@@ -9,6 +9,7 @@ from conftest import CARTPOLE
 
 from zenzero.bus.messages import BOOTSTRAPS, UNROLL_OBS, DataSpec
 from zenzero.config import ConfigError, load_config
+from zenzero.learning.augment import augment
 from zenzero.learning.losses import (
     BatchTensors,
     ConsistencyLoss,
@@ -152,3 +153,33 @@ def test_the_consistency_loss_needs_projection_heads():
     with pytest.raises(ConfigError, match="consistency_loss_weight.*no projection heads"):
         Trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.consistency_loss_weight=2"]))
     assert Trainer(SPEC, load_config(CARTPOLE, CONSISTENT[:-1])).net.projection is None  # off: no parameters
+
+
+def test_random_shift_moves_each_image_by_at_most_four_pixels_with_its_channels_together():
+    g = torch.Generator().manual_seed(0)
+    images = torch.zeros(64, 2, 20, 20)
+    images[:, :, 10, 10] = 1.0  # one lit pixel, away from the edges
+    shifted = augment(images, ["shift"], g)
+    assert shifted.shape == images.shape
+    lit = shifted.nonzero()
+    assert len(lit) == 64 * 2  # every image keeps its pixel, on both channels
+    per_image = lit.view(64, 2, 4)
+    assert torch.equal(per_image[:, 0, 2:], per_image[:, 1, 2:])  # the channels moved together
+    offsets = per_image[:, 0, 2:] - 10
+    assert offsets.abs().max() <= 4 and len({tuple(o.tolist()) for o in offsets}) > 10  # at random, per image
+
+
+def test_random_intensity_scales_each_image_within_ten_percent_and_uint8_becomes_floats_in_0_1():
+    g = torch.Generator().manual_seed(0)
+    images = torch.full((256, 1, 4, 4), 200, dtype=torch.uint8)
+    out = augment(images, ["intensity"], g)
+    assert out.dtype == torch.float32
+    scale = out[:, 0, 0, 0] / (200 / 255)
+    assert torch.allclose(out, out[:, :1, :1, :1].expand_as(out))  # one factor per image
+    assert scale.min() >= 0.9 - 1e-6 and scale.max() <= 1.1 + 1e-6 and scale.std() > 0.03
+
+
+def test_augmentation_is_for_images_only():
+    config = load_config(CARTPOLE, ["algorithm.augmentation=[shift]"])
+    with pytest.raises(ConfigError, match="augments images"):
+        Trainer(DataSpec.discrete((4,), 2), config)

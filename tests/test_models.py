@@ -7,11 +7,12 @@ import pytest
 import torch
 from conftest import CARTPOLE
 
-from zenzero.config import ConfigError, load_config
+from zenzero.config import AlgorithmConfig, ConfigError, load_config
 from zenzero.envs.spec import ActionSpec, EnvSpec
 from zenzero.games.tictactoe import TicTacToe
 from zenzero.learning.losses import scale_gradient, unroll
 from zenzero.models.inference import InferenceModel
+from zenzero.models.mlp import MLPNetwork
 from zenzero.models.params import ParamsError, export_params
 from zenzero.models.protocol import NetworkOutput, RecurrentOutput, RootOutput, SimulatorModel
 from zenzero.models.registry import NETWORKS, make_model
@@ -153,3 +154,27 @@ def test_services_flush_denormal_floats_to_zero():
     configure_torch()
     tiny = torch.tensor([1e-39], dtype=torch.float32)  # below float32's smallest normal, 1.2e-38
     assert float(tiny * 1.0) == 0.0 and torch.get_num_threads() == 1
+
+
+def test_the_value_prefix_lstm_restarts_every_horizon_in_the_unroll():
+    """With value_prefix_horizon 2, the unroll's third step starts from zero memory (the state of step 2
+    with its memory zeroed gives the same value prefix), its second carries the first's memory."""
+    spec = EnvSpec.discrete((4,), 2)
+    algo = AlgorithmConfig(hidden_size=16, latent_size=8, value_support_size=5, reward_support_size=5,
+                           value_prefix_horizon=2, lstm_hidden_size=6)
+    torch.manual_seed(0)
+    net = MLPNetwork(spec, algo)
+    obs, actions = torch.randn(5, 4), torch.randint(0, 2, (5, 3))
+    with torch.no_grad():
+        steps = unroll(net, obs, actions, value_prefix_horizon=2)
+        assert steps[0].latent.shape == (5, 8 + 2 * 6)  # the state and the LSTM's (h, c)
+        assert torch.count_nonzero(steps[0].latent[:, 8:]) == 0
+        state, _ = net.split(steps[2].latent)
+        restarted = net.recurrent(net.latent_of(state), actions[:, 2], reset=torch.zeros(5, dtype=torch.bool))
+        assert torch.allclose(steps[3].reward_logits, restarted.reward_logits, atol=1e-6)
+        carried = net.recurrent(steps[2].latent, actions[:, 2], reset=torch.zeros(5, dtype=torch.bool))
+        assert not torch.allclose(carried.reward_logits, restarted.reward_logits, atol=1e-4)
+        second = net.recurrent(steps[1].latent, actions[:, 1], reset=torch.zeros(5, dtype=torch.bool))
+        assert torch.allclose(steps[2].reward_logits, second.reward_logits, atol=1e-6)
+        # the projection heads and predictions read the state, not the memory
+        assert torch.equal(net.state_of(steps[3].latent), steps[3].latent[:, :8])

@@ -311,3 +311,44 @@ def test_sampled_search_finds_the_best_sampled_continuous_action(implementation)
     rewards = -((root_actions - target[:, None, :]) ** 2).sum(-1)
     chosen = result.visit_counts.argmax(1)
     assert (chosen == rewards.argmax(1)).mean() > 0.9
+
+
+def _chain(with_prefix: bool, arms: int = 3):
+    """A learned-model stand-in with rewards at every step, exact in float32: latent [state] (with a value
+    prefix [state, prefix since the last reset], the prefix returned in place of the reward)."""
+
+    def step(state, actions):
+        nxt = (state * 3 + actions + 1) % 97
+        reward = ((state + actions) % 5) / 4.0
+        logits = np.stack([(nxt + a) % 3 for a in range(arms)], axis=1).astype(np.float32)
+        return nxt, reward, logits, (nxt % 7) / 8.0
+
+    def recurrent(latent, actions):
+        nxt, reward, logits, value = step(latent[:, 0], actions)
+        return RecurrentOutput(nxt[:, None].astype(np.float32), reward, logits, value)
+
+    def recurrent_prefix(latent, actions, reset):
+        nxt, reward, logits, value = step(latent[:, 0], actions)
+        prefix = np.where(reset, 0.0, latent[:, 1]) + reward
+        return RecurrentOutput(np.stack([nxt, prefix], axis=1).astype(np.float32), prefix, logits, value)
+
+    return recurrent_prefix if with_prefix else recurrent
+
+
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+@pytest.mark.parametrize("horizon", [1, 2, 3])
+def test_a_value_prefix_model_searches_as_its_per_step_rewards_do(implementation, horizon):
+    """The search's value-prefix mode with the loop's memory resets recovers each step's reward as the
+    prefix's difference from its parent's (or the prefix itself below a reset): the same search as the
+    per-step rewards give."""
+    batch, arms = 16, 3
+    states = np.arange(batch, dtype=np.float32)[:, None]
+    logits, values = np.zeros((batch, arms), np.float32), np.zeros(batch, np.float32)
+    legal = np.ones((batch, arms), bool)
+    plain = _muzero(states, logits, values, legal, _chain(False), SearchParams(num_simulations=40),
+                    implementation=implementation)
+    prefixed = _muzero(np.concatenate([states, np.zeros_like(states)], axis=1), logits, values, legal, _chain(True),
+                       SearchParams(num_simulations=40, value_prefix_horizon=horizon), implementation=implementation)
+    assert np.array_equal(plain.visit_counts, prefixed.visit_counts)
+    assert np.allclose(plain.root_values, prefixed.root_values, atol=1e-6)
+    assert np.allclose(plain.q_values, prefixed.q_values, atol=1e-6)

@@ -168,3 +168,37 @@ def test_batches_carry_the_player_to_move_and_the_played_actions():
     b = replay.targets(np.array([1]), 0, "a")
     assert np.array_equal(b.to_play[0], [1, 0, 1])   # positions 1, 2 and the terminal o_3
     assert b.actions[0, 0] == 1 and b.actions[0, 1] == 0  # actions 1 % 2 and 2 % 2
+
+
+def test_value_prefix_targets_restart_every_horizon_and_hold_past_the_end():
+    """EfficientZero's value prefix targets: the sum of the rewards since the last reset, every 2 steps."""
+    replay = Replay(SPEC, capacity=1000, discount=G, unroll_steps=5, td_steps=2, rng=np.random.default_rng(0),
+                    value_prefix_horizon=2)
+    replay.insert(_segment([1, 2, 3, 4, 5, 6], terminated=True))
+    b = replay.targets(np.array([0, 3]), 0, "a")
+    # from position 0: rewards 1..5 -> 1, 1+2, 3, 3+4, 5
+    assert np.allclose(b.target_rewards[0], [1, 3, 3, 7, 5])
+    # from position 3: rewards 4, 5, 6, then none past the terminal end (the prefix holds until its reset)
+    assert np.allclose(b.target_rewards[1], [4, 9, 6, 6, 0]) and np.allclose(b.reward_weights[1], 1)
+    # the value targets are the same as without the value prefix
+    plain = _replay(unroll=5, td=2)
+    plain.insert(_segment([1, 2, 3, 4, 5, 6], terminated=True))
+    assert np.allclose(plain.targets(np.array([0, 3]), 0, "a").target_values, b.target_values)
+
+
+def test_the_off_policy_correction_shortens_the_td_horizon_of_older_positions():
+    """td_steps 3, one step shorter for every 4 replay rows written since a position (at least 1)."""
+    replay = Replay(SPEC, capacity=1000, discount=G, unroll_steps=1, td_steps=3, rng=np.random.default_rng(0),
+                    off_policy_age=4)
+    replay.insert(_segment([1, 2, 3, 4, 5, 6], terminated=False, seq=0))  # rows 0..6
+    replay.insert(_segment([1, 2, 3, 4, 5, 6], terminated=False, seq=1))  # rows 7..13; 14 rows written
+    # ages 14 and 13 (rows 0, 1): 3 - 3 -> 1 step; ages 4 and 3 (rows 10, 11): 2 and 3 steps
+    assert np.array_equal(replay.td_horizons(np.array([0, 1, 10, 11])), [1, 1, 2, 3])
+    partial, discount, boot = replay.value_parts(np.array([0, 10]))
+    # row 0: r0 then the value of row 1; row 1: r1 then row 2
+    assert np.allclose(partial[0], [1, 2]) and np.allclose(discount[0], [G, G]) and np.array_equal(boot[0], [1, 2])
+    # row 10 (B's step 3): r3 + G r4, value of row 12; row 11: r4 + G r5 + G^2 r6, then B's final observation
+    assert np.allclose(partial[1], [4 + G * 5, 5 + G * 6]) and np.array_equal(boot[1], [12, 13])
+    assert np.allclose(discount[1], [G**2, G**2])
+    b = replay.targets(np.array([10]), 0, "a")
+    assert np.allclose(b.target_values[0], [4 + G * 5 + G**2 * 15, 5 + G * 6 + G**2 * 16])  # values 10 + k

@@ -6,6 +6,7 @@ from __future__ import annotations
 import os
 import time
 
+import pytest
 from conftest import CARTPOLE, QUICK, MetricsWatcher, quick_config_file, start_service, stop
 
 from zenzero.config import load_config
@@ -65,3 +66,42 @@ def test_the_sample_efficient_config_trains_with_its_consistency_loss_at_its_rep
     # run the band is wide against its few samples; test_replay_ratio measures the ratio over longer runs)
     band = build_limiter(config)
     assert band.min_diff <= limiter["inserts"] * 256 - limiter["samples"] <= band.max_diff, (limiter, band)
+
+
+@pytest.mark.parametrize("name, term", [("cartpole_efficientzero.yaml", "value_prefix_loss"),
+                                        ("cartpole_gumbel_muzero.yaml", "policy_loss")])
+def test_the_family_configs_run_round_their_services(name, term):
+    """EfficientZero (value prefix in the search, the arranger's targets and the learner) and Gumbel MuZero
+    at few simulations, from their configs shrunk as the quick runs are."""
+    run_name = f"run.name=family-{os.getpid()}-{time.monotonic_ns() % 10**6}"
+    config = load_config(CARTPOLE.with_name(name), [*QUICK, run_name])
+
+    def trained(m: dict) -> bool:
+        return _trained(m) and term in m["learner"]
+
+    with LocalRun(config) as run:
+        assert run.wait(trained, timeout=120), (run.metrics, run.errors)
+    assert run.errors == {}, run.errors
+
+
+@pytest.mark.parametrize("name, extra", [
+    ("minatar/breakout_efficientzero.yaml", ["algorithm.channels=16", "collector.segment_length=50",
+                                            "arranger.capacity=5000"]),
+    ("atari/pong_efficientzero.yaml", ["algorithm.channels=16", "collector.segment_length=50", "arranger.capacity=5000",
+                                       "algorithm.lstm_hidden_size=32", "algorithm.projection_size=32"]),
+])
+def test_the_image_configs_train_on_real_frames(name, extra):
+    """MinAtar and Atari (real ALE frames, uint8 on the bus) through the conv network with EfficientZero's
+    value prefix, consistency loss and (Atari) augmentation; shrunk, and without waiting for an evaluation
+    (an Atari game is thousands of steps)."""
+    run_name = f"run.name=images-{os.getpid()}-{time.monotonic_ns() % 10**6}"
+    config = load_config(CARTPOLE.parent / name, [*QUICK, *extra, "arranger.replay_ratio=0", run_name])
+
+    def trained(m: dict) -> bool:
+        learner = m.get("learner", {})
+        return learner.get("learner_step", 0) >= 10 and "value_prefix_loss" in learner and "consistency_loss" in learner
+
+    with LocalRun(config) as run:
+        assert run.wait(trained, timeout=150), (run.metrics, run.errors)
+        assert "dropped/segment" not in run.metrics["arranger"]
+    assert run.errors == {}, run.errors

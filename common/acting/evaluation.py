@@ -60,7 +60,8 @@ def evaluate(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
 
     Only the episodes still running are searched, so the batch shrinks as episodes end.
     """
-    envs = [first_env if first_env is not None and i == 0 else make_env(env_config) for i in range(episodes)]
+    envs = [first_env if first_env is not None and i == 0 else make_env(env_config, training=False)
+            for i in range(episodes)]
     batch = EnvBatch(envs, [seed + i for i in range(episodes)], auto_reset=False)
     try:
         while len(active := batch.active):

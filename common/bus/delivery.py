@@ -30,7 +30,7 @@ class SegmentSender:
         self.acked = -1
         self.insert_open = True
         self.last_progress = time.monotonic()
-        self.sent = self.resent = self.positions = 0
+        self.sent = self.resent = self.positions = self.bytes_sent = 0  # bytes: payloads put, resends too
 
     def send(self, segment: Segment) -> None:
         """Publishes a new segment and keeps it until acknowledged."""
@@ -39,6 +39,7 @@ class SegmentSender:
         self.publisher.put(payload)
         self.sent += 1
         self.positions += segment.num_positions
+        self.bytes_sent += len(payload)
 
     def poll(self) -> None:
         """Reads acknowledgements, the limiter and arranger membership; resends when needed."""
@@ -66,6 +67,7 @@ class SegmentSender:
         for payload in self.unacked.values():
             self.publisher.put(payload)
             self.resent += 1
+            self.bytes_sent += len(payload)
         self.last_progress = time.monotonic()
 
     @property

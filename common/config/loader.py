@@ -19,26 +19,50 @@ class ConfigError(ValueError):
 
 
 def load_config(path: str | Path | None, overrides: list[str] | tuple[str, ...] = ()) -> Config:
-    """Returns the Config of a YAML file (None: the defaults) with `key.path=value` overrides applied."""
-    data: Any = {}
-    if path is not None:
-        try:
-            text = Path(path).read_text()
-        except OSError as exc:
-            raise ConfigError(f"cannot read config file {path}: {exc.strerror}") from None
-        try:
-            data = yaml.safe_load(text)
-        except yaml.YAMLError as exc:
-            raise ConfigError(f"{path} is not valid YAML: {exc}") from None
-        if data is None:
-            data = {}
-        if not isinstance(data, dict):
-            raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    """Returns the Config of a YAML file (None: the defaults) with `key.path=value` overrides applied. A file
+    may name another in `base:` (relative to its own folder): its settings are laid over the base's, section
+    by section, so that a config says only how it differs from the one it builds on."""
+    data: Any = {} if path is None else _read(Path(path), ())
     for item in overrides:
         apply_override(data, item)
     config = _build(Config, data, "")
     _check_consistency(config)
     return config
+
+
+def _read(path: Path, chain: tuple[Path, ...]) -> dict:
+    """Returns the mapping of a config file with its `base:` chain merged in."""
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"cannot read config file {path}: {exc.strerror}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path} is not valid YAML: {exc}") from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping at the top level, got {type(data).__name__}")
+    base = data.pop("base", None)
+    if base is None:
+        return data
+    if not isinstance(base, str) or not base:
+        raise ConfigError(f"{path}: base: expected the file name of the config this one builds on, got "
+                          f"{_describe(base)}")
+    chain = (*chain, path.resolve())
+    base_path = path.parent / base
+    if base_path.resolve() in chain:
+        raise ConfigError(f"{path}: base: {base} leads back to {base_path} (a cycle of bases)")
+    return _merged(_read(base_path, chain), data)
+
+
+def _merged(base: dict, over: dict) -> dict:
+    """Returns `base` with `over` laid on it: mappings merged key by key, anything else replaced."""
+    out = dict(base)
+    for key, value in over.items():
+        out[key] = _merged(out[key], value) if isinstance(value, dict) and isinstance(out.get(key), dict) else value
+    return out
 
 
 def apply_override(data: dict, item: str) -> None:
@@ -149,6 +173,13 @@ def _check_consistency(config: Config) -> None:
         last_step = pair[0]
     if schedule[0][0] != 0:
         raise ConfigError(f"{path}[0]: the first pair must start at step 0, got {schedule[0][0]}")
+    algo = config.algorithm
+    unknown = [kind for kind in algo.augmentation if kind not in ("shift", "intensity")]
+    if unknown:
+        raise ConfigError(f"algorithm.augmentation: expected a list of shift and intensity, got {unknown[0]!r}")
+    if algo.value_prefix_horizon and algo.search not in ("muzero", "gumbel"):
+        raise ConfigError(f"algorithm.value_prefix_horizon: the {algo.search!r} search does not take a value prefix "
+                          "(muzero and gumbel do)")
     if config.arranger.min_size > config.arranger.capacity:
         raise ConfigError(f"arranger.min_size: {config.arranger.min_size} is above arranger.capacity "
                           f"{config.arranger.capacity}; sampling would never start")

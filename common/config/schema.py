@@ -26,6 +26,9 @@ class RunConfig:
     name: str = option("cartpole-muzero", "run name; every key expression starts with zenzero/<name>/")
     goal_return: float = option(195.0, "the launcher stops the run when the evaluator's mean return reaches this")
     max_wall_s: float = option(3600.0, "the launcher stops the run (exit 3) after this many seconds", min=1.0)
+    max_env_steps: int = option(0, "the launcher stops the run (exit 0, after evaluating the final weights) once the "
+                                   "collectors have made this many env steps: a budget such as Atari 100k "
+                                   "(0: no limit)", min=0)
     seed: int = option(0, "base seed; each service and environment derives its own from it", min=0)
     # what the launcher starts on one machine
     collectors: int = option(2, "number of collector processes the launcher starts", min=0)
@@ -52,6 +55,16 @@ class EnvConfig:
 
     id: str = option("CartPole-v0", "gymnasium environment id, or module:Class of an env of your own")
     kwargs: dict = option({}, "keyword arguments passed to the environment's constructor")
+    # images (zenzero.envs.images): Atari (ALE/<Game>-v5, <Game>NoFrameskip-v4) and MinAtar (MinAtar/<game>)
+    frame_stack: int = option(4, "images: frames stacked along the channels into one observation", min=1)
+    frame_skip: int = option(4, "Atari: frames each action repeats (the last two max-pooled)", min=1)
+    screen_size: int = option(64, "Atari: frames resized to this square (MuZero, EfficientZero: 96; LightZero: 64)",
+                              min=8)
+    grayscale: bool = option(True, "Atari: grey frames (false: RGB, 3 channels per frame)")
+    noop_max: int = option(30, "Atari: episodes start with up to this many no-op actions", min=0)
+    clip_rewards: bool = option(True, "Atari: training rewards clipped to their sign (the evaluator reports raw "
+                                      "scores)")
+    episode_life: bool = option(True, "Atari: a lost life ends the training episode (the evaluator plays whole games)")
 
 
 @dataclass(frozen=True)
@@ -70,6 +83,11 @@ class AlgorithmConfig:
     value_support_size: int = option(300, "categorical value support covers [-n, n] after the value transform", min=1)
     reward_support_size: int = option(300, "categorical reward support covers [-n, n] after the value transform",
                                       min=1)
+    value_prefix_horizon: int = option(0, "EfficientZero's value prefix: the reward head is an LSTM over the unroll "
+                                          "predicting the sum of rewards since its last reset, reset every this many "
+                                          "steps, in the search and the learner alike (EfficientZero: 5; 0: per-step "
+                                          "rewards)", min=0)
+    lstm_hidden_size: int = option(64, "value prefix: hidden size of the LSTM (EfficientZero's Atari: 512)", min=1)
     # targets
     discount: float = option(0.997, "discount factor", min=0.0, max=1.0)
     unroll_steps: int = option(5, "number of steps the dynamics network is unrolled in training", min=1)
@@ -78,6 +96,11 @@ class AlgorithmConfig:
                                             "stored with the position n steps on) or target (the learner's target "
                                             "network, updated every learner.target_update_interval steps)",
                                   choices=("stored", "target"))
+    off_policy_correction_age: int = option(0, "EfficientZero's off-policy correction: a position's TD horizon is "
+                                               "td_steps - (its age // this), at least 1, its age counted in replay "
+                                               "rows written since it (one per env step, one per segment); "
+                                               "EfficientZero: 0.3 x the run's env steps, 30,000 for Atari 100k "
+                                               "(0: off)", min=0)
     # search (see zenzero.acting.agent)
     search: str = option("muzero", "search loop: muzero (pUCT), gumbel (Gumbel MuZero), sampled (Sampled MuZero), "
                                    "stochastic (Stochastic MuZero) or alphazero (the game's rules as the model)",
@@ -103,6 +126,8 @@ class AlgorithmConfig:
                                                  "the dynamics' latents and the next observations' (MuZero w/ SSL: 2)",
                                             min=0.0)
     projection_size: int = option(128, "width of the consistency loss's projection heads", min=1)
+    augmentation: list = option([], "image augmentations of the learner's batches, of shift and intensity "
+                                    "(EfficientZero: both; images [C, H, W] only)")
 
 
 @dataclass(frozen=True)

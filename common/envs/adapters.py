@@ -1,9 +1,9 @@
 """Environments behind one interface (`Env`): gymnasium envs (Discrete, Box or MultiDiscrete actions, Box
 observations) and the two-player games of `zenzero.games`, with every output validated.
 
-`make_env(config)` picks the adapter from `env.id`: a game name of `zenzero.games.GAMES`, a
-`module:Class` of your own, or any gymnasium id. A `module:Class` may be a gymnasium env or implement
-`Env` itself (it then has a `spec` attribute).
+`make_env(config)` picks the adapter from `env.id`: a game name of `zenzero.games.GAMES`, an Atari or
+MinAtar id (`zenzero.envs.images`), a `module:Class` of your own, or any gymnasium id. A `module:Class`
+may be a gymnasium env or implement `Env` itself (it then has a `spec` attribute).
 """
 
 from __future__ import annotations
@@ -204,20 +204,28 @@ class GameEnv:
         pass
 
 
-def make_env(config: EnvConfig, **kwargs) -> Env:
+def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> Env:
     """Returns a new environment for `env.id` (see the module docstring); `kwargs` go to its constructor
-    besides `env.kwargs`."""
+    besides `env.kwargs`. `training` False (the evaluator's) plays whole, unclipped Atari games."""
+    from zenzero.envs import images  # imports this module
+
     kwargs = {**config.kwargs, **kwargs}
     if config.id in GAMES:
         return GameEnv(GAMES[config.id], config.id)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # gymnasium warns about old versions such as -v0
         try:
-            if ":" in config.id and "/" not in config.id.split(":")[0]:
+            if images.is_minatar(config.id):
+                return images.MinAtarEnv(config, **kwargs)
+            if images.is_atari(config.id):
+                env = images.make_atari(config, training, **kwargs)
+            elif ":" in config.id and "/" not in config.id.split(":")[0]:
                 module_name, _, class_name = config.id.partition(":")
                 env = getattr(importlib.import_module(module_name), class_name)(**kwargs)
             else:
                 env = gym.make(config.id, **kwargs)
+        except EnvError:
+            raise
         except Exception as exc:  # whatever the env's own code raises
             raise EnvError(f"env.id {config.id!r}: cannot make the environment: {type(exc).__name__}: {exc}") from exc
     if isinstance(getattr(env, "spec", None), EnvSpec):

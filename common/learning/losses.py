@@ -12,9 +12,9 @@ hidden state passed into each further dynamics step is halved, "so that the tota
 dynamics function stays constant" (`unroll`; the representation's output enters the first step
 unscaled, as in the pseudocode).
 
-Terms here: policy, value, reward, policy entropy, and EfficientZero's consistency (MuZero w/ SSL). A
-term that needs the network itself (not only its unroll) holds it. Where the coming ones plug in:
-EfficientZero's value prefix replaces `RewardLoss`'s targets with prefix sums; Stochastic MuZero's chance
+Terms here: policy, value, reward (or EfficientZero's value prefix: the same term on the arranger's prefix
+targets), policy entropy, and EfficientZero's consistency (MuZero w/ SSL). A term that needs the network
+itself (not only its unroll) holds it. Where the coming ones plug in: Stochastic MuZero's chance
 and commitment losses read the network's afterstate outputs and `batch.chance_outcomes`; RND's predictor
 loss reads `batch.obs`.
 """
@@ -72,14 +72,20 @@ def scale_gradient(x: torch.Tensor, scale: float) -> torch.Tensor:
     return x * scale + x.detach() * (1.0 - scale)
 
 
-def unroll(net: Network, obs: torch.Tensor, actions: torch.Tensor) -> list[NetworkOutput]:
+def unroll(net: Network, obs: torch.Tensor, actions: torch.Tensor,
+           value_prefix_horizon: int = 0) -> list[NetworkOutput]:
     """Returns the K + 1 steps of the network's unroll: from the observations [B, ...], then after each of
-    the actions [B, K, ...]; the gradient of each hidden state passed on to a further dynamics step is halved."""
+    the actions [B, K, ...]; the gradient of each hidden state passed on to a further dynamics step is halved.
+    With a value prefix, its memory restarts after every `value_prefix_horizon` steps, as in the search."""
     out = net.initial(obs)
     steps = [out]
     latent = out.latent
     for k in range(actions.shape[1]):
-        out = net.recurrent(latent, actions[:, k])
+        if value_prefix_horizon:
+            reset = torch.full((actions.shape[0],), k % value_prefix_horizon == 0)
+            out = net.recurrent(latent, actions[:, k], reset=reset)
+        else:
+            out = net.recurrent(latent, actions[:, k])
         steps.append(out)
         latent = scale_gradient(out.latent, 0.5)
     return steps
@@ -149,7 +155,8 @@ class ValueLoss:
 
 @dataclass(frozen=True)
 class RewardLoss:
-    """Cross-entropy between the categorical reward of each recurrent step and the two-hot reward."""
+    """Cross-entropy between the categorical reward of each recurrent step and the two-hot reward (with a
+    value prefix, the arranger's targets are value prefixes and the term is named `value_prefix_loss`)."""
 
     weight: float
     support: int
@@ -213,7 +220,8 @@ def make_loss_terms(config: Config, spec: DataSpec, net: Network) -> list[LossTe
                          "needs a Gaussian or factored policy head, which no network has yet")
     terms = [PolicyLoss(algo.policy_loss_weight, sampled=spec.num_sampled > 0),
              ValueLoss(algo.value_loss_weight, algo.value_support_size),
-             RewardLoss(algo.reward_loss_weight, algo.reward_support_size),
+             RewardLoss(algo.reward_loss_weight, algo.reward_support_size,
+                        name="value_prefix_loss" if algo.value_prefix_horizon else "reward_loss"),
              EntropyBonus(algo.entropy_loss_weight)]
     if algo.consistency_loss_weight > 0:
         if not callable(getattr(net, "project", None)):

@@ -3,18 +3,21 @@
 Value targets come ready in the batch (bootstrapped from stored search values or a reanalyzer's fresh
 ones), or, with `algorithm.value_bootstrap: target`, are recomputed here from the batch's bootstrap
 observations by a target network, a copy of the network refreshed every `learner.target_update_interval`
-steps (LightZero's choice).
+steps (LightZero's choice). With `algorithm.augmentation`, image observations are shifted and scaled at
+random first (`zenzero.learning.augment`).
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
 
 import numpy as np
 import torch
 
 from zenzero.bus.messages import BOOTSTRAPS, Batch, DataSpec
 from zenzero.config import Config, ConfigError
+from zenzero.learning.augment import augment
 from zenzero.learning.losses import BatchTensors, make_loss_terms, tensor, unroll
 from zenzero.models.params import ParamsError, check_params
 from zenzero.models.registry import make_model
@@ -27,6 +30,7 @@ class Trainer:
 
     def __init__(self, spec: DataSpec, config: Config, seed: int = 0):
         self.config = config.learner
+        self.value_prefix_horizon = config.algorithm.value_prefix_horizon
         self.net = make_model(spec.env, config, seed=seed)
         try:
             self.terms = make_loss_terms(config, spec, self.net)
@@ -41,6 +45,11 @@ class Trainer:
         if self.target_net is not None:
             needs.add(BOOTSTRAPS)
         self.extras = tuple(sorted(needs))  # what the learner asks batches to carry
+        self.augmentation = tuple(config.algorithm.augmentation)
+        if self.augmentation and len(spec.env.obs_shape) != 3:
+            raise ConfigError(f"algorithm.augmentation: augments images [C, H, W]; this environment's observations "
+                              f"are {spec.env.obs_shape}")
+        self.generator = torch.Generator().manual_seed(seed)
         self.step = 0
 
     @torch.no_grad()
@@ -58,7 +67,12 @@ class Trainer:
         self.net.train()
         target_values = self.bootstrapped_values(batch) if self.target_net is not None else None
         data = BatchTensors.of(batch, target_values)
-        steps = unroll(self.net, data.obs, data.actions)
+        if self.augmentation:  # EfficientZero's: the observations and the consistency loss's targets alike
+            unroll_obs = data.unroll_obs
+            data = dataclasses.replace(data, obs=augment(data.obs, self.augmentation, self.generator),
+                                       unroll_obs=None if unroll_obs is None else
+                                       augment(unroll_obs, self.augmentation, self.generator))
+        steps = unroll(self.net, data.obs, data.actions, self.value_prefix_horizon)
         with torch.no_grad():
             predicted = support_to_scalar(steps[0].value_logits, self.net.value_support)
             priorities = (predicted - data.target_values[:, 0]).abs().numpy().astype(np.float32)

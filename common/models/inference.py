@@ -38,8 +38,11 @@ class InferenceModel:
         return RootOutput(latent=out.latent.numpy(), policy_logits=logits, value=value)
 
     @torch.no_grad()
-    def recurrent(self, latent: np.ndarray, action: np.ndarray) -> RecurrentOutput:
-        out = self.net.recurrent(_tensor(latent), _tensor(action))
+    def recurrent(self, latent: np.ndarray, action: np.ndarray, reset: np.ndarray | None = None) -> RecurrentOutput:
+        if reset is None:
+            out = self.net.recurrent(_tensor(latent), _tensor(action))
+        else:  # a value prefix network: the rows of `reset` start from zero memory
+            out = self.net.recurrent(_tensor(latent), _tensor(action), reset=torch.from_numpy(np.asarray(reset, bool)))
         logits, value = self._scalars(out)
         reward = support_to_scalar(out.reward_logits, self.net.reward_support)
         return RecurrentOutput(latent=out.latent.numpy(), reward=reward.numpy(), policy_logits=logits, value=value)

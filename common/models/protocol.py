@@ -10,9 +10,11 @@ Two sides of one network:
   any Network as a Model; `SimulatorModel` (below) is AlphaZero's: the real rules instead of dynamics.
 
 Latent states are one array per node ([B, ...]); a network that carries more recurrent state (the LSTM of
-EfficientZero's value prefix) packs it into that array. Actions are [B, *action_shape] of the action
-spec's dtype (int64 indices, float32 vectors). P, the width of the policy parameters, is the number of
-actions for a categorical head (2 x D for a Gaussian, D x bins for a factored head).
+EfficientZero's value prefix, `zenzero.models.parts.ValuePrefix`) packs it into that array, and its
+`recurrent` takes `reset` [B] bool, the rows whose memory restarts at zero before the step. Actions are
+[B, *action_shape] of the action spec's dtype (int64 indices, float32 vectors). P, the width of the
+policy parameters, is the number of actions for a categorical head (2 x D for a Gaussian, D x bins for a
+factored head).
 """
 
 from __future__ import annotations
@@ -94,7 +96,7 @@ class Model(Protocol):
     learner_step: int
 
     def initial(self, obs: np.ndarray) -> RootOutput: ...
-    def recurrent(self, latent: np.ndarray, action: np.ndarray) -> RecurrentOutput: ...
+    def recurrent(self, latent: np.ndarray, action: np.ndarray, reset: np.ndarray | None = None) -> RecurrentOutput: ...
     def afterstate(self, latent: np.ndarray, action: np.ndarray) -> AfterstateOutput: ...
     def chance(self, afterstate: np.ndarray, outcome: np.ndarray) -> RecurrentOutput: ...
 
@@ -147,7 +149,8 @@ class Network(Protocol):
     categorical heads. Networks with chance nodes (Stochastic MuZero) add `afterstate(latent, action)` (a
     NetworkOutput whose latent is the afterstate, policy_logits the chance logits and value_logits its
     value) and `chance(afterstate, outcome)` (a NetworkOutput like `recurrent`'s). Networks trained with the
-    consistency loss add `project(latent, with_prediction)` -> [B, P] (`zenzero.models.mlp.ProjectionHeads`)."""
+    consistency loss add `project(latent, with_prediction)` -> [B, P] (`zenzero.models.parts.ProjectionHeads`).
+    Networks with a value prefix take `reset` [B] bool in `recurrent` (see the module's doc)."""
 
     value_support: int
     reward_support: int

@@ -7,7 +7,9 @@ EfficientZero Atari design, at EfficientZero's size by default).
 - dynamics: the latent and one plane per action (one-hot) through a 3x3 conv added to the latent, then
   `res_blocks` blocks; the reward head is a 1x1 conv to `head_channels` and an MLP;
 - prediction: `res_blocks` blocks, then policy and value heads like the reward head.
-Latents are min-max scaled to [0, 1] per sample, as in `zenzero.models.mlp`.
+Latents are min-max scaled to [0, 1] per sample, as in `zenzero.models.mlp`. With a value prefix
+(`zenzero.models.parts.ValuePrefix`) its LSTM reads the reward head's 1x1 conv, flattened, and latents
+are flat [B, C*h*w + 2L].
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from torch import nn
 
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.spec import EnvSpec
-from zenzero.models.mlp import Projects, as_float, mlp, projection_heads, require_discrete, scale_latent
+from zenzero.models.parts import Heads, ValuePrefix, as_float, mlp, projection_heads, require_discrete, scale_latent
 from zenzero.models.protocol import NetworkOutput
 
 
@@ -70,7 +72,7 @@ class _Head(nn.Module):
         return self.fc(self.conv(x).flatten(1))
 
 
-class ResNetNetwork(Projects, nn.Module):
+class ResNetNetwork(Heads, nn.Module):
     """Implements `zenzero.models.protocol.Network` for observations [C, H, W] (uint8 frames or float planes)."""
 
     def __init__(self, spec: EnvSpec, algo: AlgorithmConfig):
@@ -91,7 +93,13 @@ class ResNetNetwork(Projects, nn.Module):
             raise ValueError(f"algorithm.downsample: observations {spec.obs_shape} are too small to downsample")
         self.action_conv = _conv_bn(channels + self.num_actions, channels)
         self.dynamics = _blocks(channels, algo.res_blocks)
-        self.reward_head = _Head(channels, algo.head_channels, area, algo.hidden_size, 2 * algo.reward_support_size + 1)
+        if algo.value_prefix_horizon > 0:  # the LSTM reads a 1x1 conv like the reward head's
+            conv = nn.Sequential(_conv_bn(channels, algo.head_channels, kernel=1), nn.ReLU(), nn.Flatten())
+            self.prefix, self.reward_head = ValuePrefix(self.latent_shape, conv, algo.head_channels * area, algo), None
+        else:
+            self.prefix = None
+            self.reward_head = _Head(channels, algo.head_channels, area, algo.hidden_size,
+                                     2 * algo.reward_support_size + 1)
         self.prediction = _blocks(channels, algo.res_blocks)
         self.policy_head = _Head(channels, algo.head_channels, area, algo.hidden_size, self.num_actions)
         self.value_head = _Head(channels, algo.head_channels, area, algo.hidden_size, 2 * algo.value_support_size + 1)
@@ -102,14 +110,17 @@ class ResNetNetwork(Projects, nn.Module):
         return self.policy_head(trunk), self.value_head(trunk)
 
     def initial(self, obs: torch.Tensor) -> NetworkOutput:
-        """obs [B, C, H, W] -> latent [B, channels, h, w], policy [B, A], value [B, 2n+1]."""
-        latent = scale_latent(self.representation(as_float(obs)))
-        return NetworkOutput(latent, *self._predict(latent))
+        """obs [B, C, H, W] -> latent [B, channels, h, w] (flat with a value prefix), policy [B, A], value."""
+        state = scale_latent(self.representation(as_float(obs)))
+        return NetworkOutput(self.latent_of(state), *self._predict(state))
 
-    def recurrent(self, latent: torch.Tensor, action: torch.Tensor) -> NetworkOutput:
-        """latent [B, channels, h, w], action [B] int64 -> next latent, policy, value and reward [B, 2m+1]."""
-        planes = nn.functional.one_hot(action, self.num_actions).to(latent.dtype)[:, :, None, None]
-        planes = planes.expand(-1, -1, *latent.shape[2:])
-        hidden = torch.relu(latent + self.action_conv(torch.cat([latent, planes], dim=1)))
-        next_latent = scale_latent(self.dynamics(hidden))
-        return NetworkOutput(next_latent, *self._predict(next_latent), reward_logits=self.reward_head(next_latent))
+    def recurrent(self, latent: torch.Tensor, action: torch.Tensor, reset: torch.Tensor | None = None) -> NetworkOutput:
+        """latent, action [B] int64 (and with a value prefix reset [B] bool) -> next latent, policy, value and
+        reward (or value prefix) [B, 2m+1]."""
+        state, memory = self.split(latent)
+        planes = nn.functional.one_hot(action, self.num_actions).to(state.dtype)[:, :, None, None]
+        planes = planes.expand(-1, -1, *state.shape[2:])
+        hidden = torch.relu(state + self.action_conv(torch.cat([state, planes], dim=1)))
+        next_state = scale_latent(self.dynamics(hidden))
+        reward, next_latent = self.reward(next_state, memory, reset)
+        return NetworkOutput(next_latent, *self._predict(next_state), reward_logits=reward)

@@ -7,10 +7,11 @@ for any sampled position are gathered with array indexing. The oldest segments a
 the positions stored would exceed `capacity` or the ring needs their rows.
 
 Value targets are n-step returns bootstrapped from the search value stored with the position n steps on
-(the MuZero paper's targets when reanalyze is off); the arranger replaces the bootstraps of reanalyzed
-positions with a reanalyzer's fresh values (`value_parts`), and a learner with a target network asks for
-the bootstrap observations (`BOOTSTRAPS`) to recompute them. So a batch carries one observation per
-sampled position unless a loss term asks for more.
+(the MuZero paper's targets when reanalyze is off; with EfficientZero's off-policy correction, n shrinks
+with the position's age); the arranger replaces the bootstraps of reanalyzed positions with a
+reanalyzer's fresh values (`value_parts`), and a learner with a target network asks for the bootstrap
+observations (`BOOTSTRAPS`) to recompute them. So a batch carries one observation per sampled position
+unless a loss term asks for more. Reward targets are the rewards, or EfficientZero's value prefixes.
 
 Each sampleable position has a priority; sampling is proportional to priority^alpha through a sum tree
 (uniform when priorities are off), with importance weights (N P(i))^-beta normalised by the batch's
@@ -26,6 +27,7 @@ from collections import deque
 import numpy as np
 
 from zenzero.bus.messages import BOOTSTRAPS, UNROLL_OBS, Batch, DataSpec, Segment
+from zenzero.config import ConfigError
 from zenzero.replay.sumtree import MaxTree, SumTree
 
 PRIORITY_EPS = 1e-6
@@ -35,18 +37,27 @@ _ROW_FIELDS = ("obs", "actions", "rewards", "values", "policies", "sampled", "ch
 
 class Replay:
     def __init__(self, spec: DataSpec, *, capacity: int, discount: float, unroll_steps: int, td_steps: int,
-                 rng: np.random.Generator, prioritized: bool = False, alpha: float = 0.6):
+                 rng: np.random.Generator, prioritized: bool = False, alpha: float = 0.6,
+                 value_prefix_horizon: int = 0, off_policy_age: int = 0):
         self.spec = spec
         self.capacity = capacity
         self.discount = discount
         self.unroll_steps = unroll_steps
         self.td_steps = td_steps
+        self.value_prefix_horizon = value_prefix_horizon
+        self.off_policy_age = off_policy_age
         self.rng = rng
         self.prioritized = prioritized
         self.alpha = alpha
         self.rows = 2 * capacity + 1024
         env, action = spec.env, spec.action
-        self.obs = np.zeros((self.rows, *env.obs_shape), env.obs_dtype)
+        try:
+            self.obs = np.zeros((self.rows, *env.obs_shape), env.obs_dtype)
+        except MemoryError:
+            need = self.rows * np.dtype(env.obs_dtype).itemsize * int(np.prod(env.obs_shape))
+            raise ConfigError(f"arranger.capacity: {capacity:,} positions need {need / 2**30:.1f} GiB for the replay's "
+                              f"observations {list(env.obs_shape)} {env.obs_dtype} ({self.rows:,} rows), more than "
+                              "this machine can allocate; lower arranger.capacity") from None
         self.actions = np.zeros((self.rows, *action.shape), action.dtype)
         self.rewards = np.zeros(self.rows, np.float32)
         self.values = np.zeros(self.rows, np.float32)  # search value at each observation
@@ -178,18 +189,41 @@ class Replay:
         the row whose value closes the window). The target is partial + discount * value[boot]."""
         n = self.td_steps
         end, pos, inside = self._unroll(start)
+        horizon = self.td_horizons(np.minimum(pos, end))             # [B, K+1]: n, or shorter for older data
         player = self.to_play[np.minimum(pos, end)]                  # [B, K+1]
         # rewards and the bootstrap of the other player's positions count with the opposite sign
         window = pos[..., None] + np.arange(n)                       # [B, K+1, n]
         window_rows = np.minimum(window, end[..., None])
         sign = np.where(self.to_play[window_rows] == player[..., None], 1.0, -1.0)
-        gathered = self.rewards[window_rows] * (window < end[..., None]) * sign
+        counted = (window < end[..., None]) & (np.arange(n) < horizon[..., None])
+        gathered = self.rewards[window_rows] * counted * sign
         partial = (gathered * self.discount ** np.arange(n)).sum(-1)
-        boot = np.minimum(pos + n, end)
+        boot = np.minimum(pos + horizon, end)
         boot_sign = np.where(self.to_play[boot] == player, 1.0, -1.0)
         discount = np.where(inside, boot_sign * self.discount ** (boot - pos).astype(np.float64), 0.0)
         discount = np.where(inside & (boot == end) & self.terminated[start][:, None], 0.0, discount)
         return partial, discount, boot
+
+    def td_horizons(self, rows: np.ndarray) -> np.ndarray:
+        """Returns the TD horizon of the positions at `rows`: td_steps, or with the off-policy correction
+        td_steps - age // off_policy_age (at least 1), age being the replay rows written since (EfficientZero
+        section 4.3: older data were collected by an older policy, so they bootstrap sooner)."""
+        if not self.off_policy_age:
+            return np.full(rows.shape, self.td_steps, np.int64)
+        age = (self.lap * self.rows + self.head) - self.ids[rows]
+        return np.clip(self.td_steps - age // self.off_policy_age, 1, self.td_steps)
+
+    def reward_targets(self, rewards: np.ndarray) -> np.ndarray:
+        """Returns the reward targets [B, K] of the unroll's rewards [B, K]: the rewards, or with a value
+        prefix of horizon H the sums of rewards since the last reset, at every H-th step (EfficientZero)."""
+        horizon = self.value_prefix_horizon
+        if not horizon:
+            return rewards
+        k = rewards.shape[1]
+        sums = rewards.cumsum(axis=1)
+        first = (np.arange(k) // horizon) * horizon  # the step each prefix starts at
+        before = np.where(first > 0, sums[:, np.maximum(first - 1, 0)], 0.0)
+        return sums - before
 
     def targets(self, start: np.ndarray, batch_id: int, sender: str, weights: np.ndarray | None = None,
                 extras=()) -> Batch:
@@ -217,7 +251,8 @@ class Replay:
             sender=sender, batch_id=batch_id,
             obs=self.obs[start],
             actions=actions.astype(self.spec.action.dtype),
-            target_rewards=np.where(acted, self.rewards[safe[:, :k_steps]], 0.0).astype(np.float32),
+            target_rewards=self.reward_targets(np.where(acted, self.rewards[safe[:, :k_steps]], 0.0)
+                                               ).astype(np.float32),
             reward_weights=(acted | terminated).astype(np.float32),
             target_policies=(self.policies[safe] * inside[..., None]).astype(np.float32),
             policy_weights=inside.astype(np.float32),

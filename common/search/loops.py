@@ -2,7 +2,7 @@
 
 Each variant is a loop over the same `SearchTrees`; they differ only in how a leaf is evaluated, through
 the typed outputs of `zenzero.models.protocol`:
-- `muzero_search`: a learned model, `recurrent_fn(latent, action) -> RecurrentOutput`; MuZero,
+- `muzero_search`: a learned model, `recurrent_fn(latent, action[, reset]) -> RecurrentOutput`; MuZero,
   EfficientZero (value prefix) and Gumbel MuZero by `SearchParams`;
 - `sampled_search`: K actions sampled per node from the policy (Sampled MuZero);
 - `stochastic_search`: `afterstate_fn -> AfterstateOutput` and `chance_fn -> RecurrentOutput` (Stochastic
@@ -23,8 +23,9 @@ from zenzero.search.trees import SearchTrees
 from zenzero.search.types import SearchParams, SearchResult
 
 # recurrent_fn(latent [N, ...], actions [N, *action_shape]) -> the next latents, rewards (or value prefixes),
-# policy logits and values
-RecurrentFn = Callable[[np.ndarray, np.ndarray], RecurrentOutput]
+# policy logits and values; with a value prefix (SearchParams.value_prefix_horizon > 0) muzero_search passes a
+# third argument, reset [N] bool: the rows whose value prefix memory restarts at this step
+RecurrentFn = Callable[..., RecurrentOutput]
 
 
 def mix_noise(logits: np.ndarray, legal: np.ndarray, noise: np.ndarray | None, weight: float) -> np.ndarray:
@@ -64,9 +65,14 @@ def muzero_search(root: RootOutput, legal: np.ndarray, recurrent_fn: RecurrentFn
     # No terminal nodes and every interior action legal: simulation s ends at a new leaf in every tree,
     # node s + 1, so its latents fill rows (s + 1) * B .. (s + 2) * B of the table, and leaf_slot is an
     # action (a view that the next traverse overwrites: recurrent_fn must not keep it).
+    # With a value prefix, the model's memory restarts below every node at a depth that is a multiple of
+    # the horizon, and those nodes are the trees' reset points (their children's rewards are their prefixes).
     for s in range(params.num_simulations):
         traverse()
-        out = recurrent_fn(latents[trees.leaf_parent_row], trees.leaf_slot)
+        if horizon:
+            out = recurrent_fn(latents[trees.leaf_parent_row], trees.leaf_slot, (trees.depth - 1) % horizon == 0)
+        else:
+            out = recurrent_fn(latents[trees.leaf_parent_row], trees.leaf_slot)
         latents[(s + 1) * batch:(s + 2) * batch] = out.latent
         expand(_f32(out.policy_logits), _f32(out.value), _f32(out.reward), None, None,
                (trees.depth % horizon == 0) if horizon else None)

@@ -34,7 +34,7 @@ class SearchParams:
                    pb_c_init=algo.pb_c_init, pb_c_base=algo.pb_c_base,
                    dirichlet_alpha=algo.dirichlet_alpha, dirichlet_weight=algo.dirichlet_weight,
                    gumbel=algo.search == "gumbel", max_considered=algo.max_considered_actions,
-                   gumbel_scale=algo.gumbel_scale)
+                   gumbel_scale=algo.gumbel_scale, value_prefix_horizon=algo.value_prefix_horizon)
 
 
 @dataclass(frozen=True)

@@ -90,7 +90,7 @@ def make_render_env(env_config: EnvConfig):
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")  # pygame without a display
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     try:
-        return make_env(env_config, render_mode="rgb_array")
+        return make_env(env_config, training=False, render_mode="rgb_array")
     except EnvError as exc:
         raise EvalError(f"--record: {exc} (does the environment take render_mode='rgb_array'?)") from None
 

@@ -195,6 +195,8 @@ class Launcher:
                 return exited
             if self.stop_requested:
                 return 130, f"stopped by {self.stop_requested[0]}"
+            if run.max_env_steps and self.progress.env_steps >= run.max_env_steps:
+                return 0, f"run.max_env_steps = {run.max_env_steps:,} reached"
             if time.monotonic() - self.progress.started > run.max_wall_s:
                 return 3, f"run.max_wall_s = {run.max_wall_s:.0f} s passed before the goal"
             if progress_line.due():

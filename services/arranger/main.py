@@ -12,6 +12,7 @@ import numpy as np
 from zenzero.bus import topics
 from zenzero.bus.messages import BatchRequest, LimiterState, Priorities, ReanalyzeResult, Segment, SegmentAck
 from zenzero.bus.runtime import ServiceRuntime
+from zenzero.config import ConfigError
 from zenzero.replay.arranger import Arranger
 from zenzero.replay.store import ArrangerStore, StoreError
 
@@ -130,7 +131,11 @@ class ArrangerService:
 def run(runtime: ServiceRuntime) -> int:
     config, acfg, spec = runtime.config, runtime.config.arranger, runtime.spec
     store = ArrangerStore(runtime.run_dir / "arranger") if runtime.run_dir else None
-    arranger = Arranger(spec, config, store, log=runtime.log, rng=np.random.default_rng(config.run.seed + 20_000))
+    try:
+        arranger = Arranger(spec, config, store, log=runtime.log, rng=np.random.default_rng(config.run.seed + 20_000))
+    except ConfigError as exc:  # a replay that does not fit in memory
+        runtime.log.error("config error: %s", exc)
+        return 2
     try:
         try:
             restored = arranger.restore(spec)

@@ -44,6 +44,7 @@ def run(runtime: ServiceRuntime) -> int:
         def values() -> dict:
             out = {**counts, "segments_sent": sender.sent, "segments_resent": sender.resent,
                    "segments_unacked": len(sender.unacked), "positions_sent": sender.positions,
+                   "segment_bytes_sent": sender.bytes_sent,
                    "model_version": model.version, "paused": float(sender.paused is not None)}
             if recent_returns:
                 out["train_return_mean"] = float(np.mean(recent_returns))

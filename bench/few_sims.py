@@ -1,0 +1,105 @@
+"""The LightZero paper's observation O7: with few simulations Gumbel MuZero learns where MuZero's pUCT
+struggles. Both searches, the same configs otherwise, the same env-step budget.
+
+    python bench/few_sims.py [--envs cartpole lunarlander] [--sims 2 5] [--seeds 3] [--out DIR]
+                             [--json FILE] [--from-json FILE ...] [--plot PNG]
+
+For each env (its MuZero config: configs/cartpole_muzero.yaml, configs/lunarlander_muzero.yaml), number of
+simulations, search (`muzero`, `gumbel`) and seed, one `zenzero launch` to the env's budget
+(`run.max_env_steps`; a run that reaches its goal first stops there and counts at its last return). Prints
+per cell each seed's final eval return (the evaluator's, on the last weights) with the mean and standard
+deviation, and with --plot one PNG: a panel per (env, simulations), each search's mean over seeds with a
++-1 std band against env steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import statistics
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from e2e import ROOT, Run, draw_curves, run_zenzero, write_json
+
+ENVS = {  # config, env-step budget, wall-clock cap per run
+    "cartpole": (ROOT / "configs" / "cartpole_muzero.yaml", 30_000, 600.0),
+    "lunarlander": (ROOT / "configs" / "lunarlander_muzero.yaml", 200_000, 2400.0),
+}
+SEARCHES = ("muzero", "gumbel")
+
+
+def system(env: str, sims: int, search: str) -> str:
+    return f"{env} {search} {sims} sims"
+
+
+def final_return(run: Run) -> float | None:
+    return float(run.curve[1][-1]) if len(run.curve[1]) else None
+
+
+def report(runs: list[Run]) -> str:
+    lines = [f"{'cell':<32} {'seeds':>5} {'final eval returns':<30} {'mean':>8} {'std':>7}"]
+    for name in dict.fromkeys(r.system for r in runs):
+        finals = [final_return(r) for r in runs if r.system == name]
+        known = [f for f in finals if f is not None]
+        mean = f"{statistics.mean(known):.1f}" if known else "-"
+        std = f"{statistics.pstdev(known):.1f}" if known else "-"
+        shown = ", ".join("-" if f is None else f"{f:.1f}" for f in finals)
+        lines.append(f"{name:<32} {len(finals):>5} {shown:<30} {mean:>8} {std:>7}")
+    return "\n".join(lines)
+
+
+def plot(runs: list[Run], path: Path) -> None:
+    from matplotlib.figure import Figure
+
+    cell = {r.system: r.system.split() for r in runs}  # env, search, sims, "sims"
+    panels = list(dict.fromkeys((cell[r.system][0], cell[r.system][2]) for r in runs))
+    fig = Figure(figsize=(6 * len(panels), 4.2), dpi=100, layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(panels)))
+    for ax, (env, sims) in zip(axes, panels):
+        mine = [dataclasses.replace(r, system=cell[r.system][1]) for r in runs
+                if (cell[r.system][0], cell[r.system][2]) == (env, sims)]
+        draw_curves(ax, mine, f"{env}, {sims} simulations: mean over seeds, ±1 std")
+    fig.savefig(path)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--envs", nargs="*", default=list(ENVS), choices=list(ENVS))
+    parser.add_argument("--sims", nargs="*", type=int, default=[2, 5])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--json", type=Path, default=None)
+    parser.add_argument("--from-json", nargs="*", type=Path, default=None, help="report runs saved with --json")
+    parser.add_argument("--plot", type=Path, default=None)
+    args = parser.parse_args()
+    if args.from_json:
+        runs = [Run(r["system"], r["seed"], r["wall_s"], r["env_steps"], r["trained_on"],
+                    (np.asarray(r["curve"][0], float), np.asarray(r["curve"][1], float)), r["note"])
+                for path in args.from_json for r in json.loads(path.read_text())]
+    else:
+        out = args.out or Path(tempfile.mkdtemp(prefix="zenzero-few-sims-"))
+        runs = []
+        for env in args.envs:
+            config, budget, cap = ENVS[env]
+            for sims in args.sims:
+                for search in SEARCHES:
+                    for seed in range(args.seeds):
+                        extra = [f"algorithm.search={search}", f"algorithm.num_simulations={sims}",
+                                 f"run.max_env_steps={budget}"]
+                        run = run_zenzero(config, seed, out / f"{env}-{search}-{sims}", extra, cap)
+                        runs.append(dataclasses.replace(run, system=system(env, sims, search)))
+                        if args.json:
+                            write_json(runs, args.json)
+    print(report(runs))
+    if args.plot:
+        plot(runs, args.plot)
+        print(f"plot: {args.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

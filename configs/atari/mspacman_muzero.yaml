@@ -1,0 +1,7 @@
+# MuZero on Atari MsPacman: pong_muzero.yaml on another game.
+base: pong_muzero.yaml
+run:
+  name: atari-mspacman-muzero
+  goal_return: 1.0e+9  # no goal: the run stops at learner.max_steps (100k) or run.max_wall_s
+env:
+  id: ALE/MsPacman-v5

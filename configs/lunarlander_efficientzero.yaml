@@ -1,0 +1,10 @@
+# EfficientZero on LunarLander-v3: lunarlander_muzero.yaml with the consistency loss (weight 2) and the value
+# prefix (an LSTM of 128, reset every 5 steps). With algorithm.value_prefix_horizon=0 it is MuZero w/ SSL, the
+# comparison of the paper's observation O3 (the value prefix gives no guarantee of better results).
+base: lunarlander_muzero.yaml
+run:
+  name: lunarlander-efficientzero
+algorithm:
+  consistency_loss_weight: 2.0
+  value_prefix_horizon: 5
+  lstm_hidden_size: 128
