@@ -6,8 +6,9 @@ simulated learner at the same time, against this machine's learner speed measure
 For each observation size it prints inserted transitions per second, batches (256 x 5 unroll steps)
 served per second, the learner's steps per second on such batches (Trainer.train_step, CPU: the MLP of
 configs/cartpole_muzero.yaml for CartPole, the conv ResNet of configs/atari/pong_muzero.yaml for
-Atari-sized frames), and the ratio of the two. Goal: batches served at least 3x faster than the learner
-consumes them.
+Atari-sized frames; the simulated learner asks for the batch extras that learner asks, such as the
+bootstrap observations of target-network values), and the ratio of the two. Goal: batches served at
+least 3x faster than the learner consumes them.
 """
 
 from __future__ import annotations
@@ -36,27 +37,29 @@ ATARI = ROOT / "configs" / "atari" / "pong_muzero.yaml"
 BATCH = 256
 
 
-def learner_rate(obs_shape: tuple, seconds: float) -> float:
-    """Learner steps per second of the shipped configs' model on batches of this observation shape: the
-    CartPole MLP for vectors, the Atari conv network for frames."""
+def learner_rate(obs_shape: tuple, seconds: float) -> tuple[float, tuple[str, ...]]:
+    """Returns the learner steps per second of the shipped configs' model on batches of this observation
+    shape (the CartPole MLP for vectors, the Atari conv network for frames), and the batch extras it asks."""
     configure_torch()
     config = load_config(CONFIG if len(obs_shape) == 1 else ATARI)
     spec = data_spec(obs_shape, 2)
-    replay = Replay(spec, capacity=5000, discount=0.997, unroll_steps=5, td_steps=5, rng=np.random.default_rng(0))
+    algo = config.algorithm
+    replay = Replay(spec, capacity=5000, discount=algo.discount, unroll_steps=algo.unroll_steps,
+                    td_steps=algo.td_steps, rng=np.random.default_rng(0))
     for seq in range(8):
         replay.insert(segment("c", 0, seq, 50, obs_shape, 2))
     trainer = Trainer(spec, config)
-    batch = replay.sample(BATCH, 0, "bench")
+    batch = replay.sample(BATCH, 0, "bench", extras=trainer.extras)
     trainer.train_step(batch)
     done, start = 0, time.perf_counter()
     while time.perf_counter() - start < seconds or done < 3:
         trainer.train_step(batch)
         done += 1
-    return done / (time.perf_counter() - start)
+    return done / (time.perf_counter() - start), trainer.extras
 
 
-def serve_rate(obs_shape: tuple, collectors: int, steps: int, seconds: float,
-               rate: float) -> tuple[float, float, float]:
+def serve_rate(obs_shape: tuple, collectors: int, steps: int, seconds: float, rate: float,
+               extras: tuple[str, ...]) -> tuple[float, float, float]:
     """Returns (inserted transitions/s, batches served/s, MB/s of batches) with everything running at once."""
     endpoint = free_tcp_endpoint()
     overrides = [f"bus.router={endpoint}", "run.name=bench-arranger", "arranger.capacity=20000",
@@ -74,7 +77,7 @@ def serve_rate(obs_shape: tuple, collectors: int, steps: int, seconds: float,
             while not router.members("arranger", timeout=0.5):
                 time.sleep(0.2)
             sims = [Collector(peers, f"sim-{i}", steps, obs_shape, 2, rate, stop) for i in range(collectors)]
-            learner = Learner(peers, BATCH, 0, stop)
+            learner = Learner(peers, BATCH, 0, stop, extras)
             for t in (*sims, learner):
                 t.start()
             time.sleep(2.0)  # fill past min_size
@@ -105,8 +108,8 @@ def main() -> None:
     print(f"{'observation':<14} {'inserted/s':>11} {'batches/s':>10} {'MB/s':>7} {'learner steps/s':>16} {'ratio':>6}")
     # 16 collectors, each sending 10x what a real CartPole collector makes (about 200 transitions/s)
     for obs_shape, collectors, steps, rate in (((4,), 16, 200, 10.0), ((4, 96, 96), 4, 20, 2.0)):
-        consumed = learner_rate(obs_shape, 5.0)
-        inserted, served, mb = serve_rate(obs_shape, collectors, steps, args.seconds, rate)
+        consumed, extras = learner_rate(obs_shape, 5.0)
+        inserted, served, mb = serve_rate(obs_shape, collectors, steps, args.seconds, rate, extras)
         label = "x".join(map(str, obs_shape))
         print(f"{label:<14} {inserted:>11,.0f} {served:>10.1f} {mb:>7.0f} {consumed:>16.2f} {served / consumed:>6.1f}")
 

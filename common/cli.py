@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import signal
 import sys
 from pathlib import Path
@@ -80,6 +81,9 @@ def check_run_config(config: Config) -> None:
     if algo.search == "stochastic" and not hasattr(network, "afterstate"):
         raise ConfigError(f"algorithm.search 'stochastic': network {algo.network!r} has no afterstate and chance "
                           "steps (Stochastic MuZero needs a network with chance nodes)")
+    if algo.value_prefix_horizon and "reset" not in inspect.signature(network.recurrent).parameters:
+        raise ConfigError(f"algorithm.value_prefix_horizon: network {algo.network!r} has no value prefix (its "
+                          "recurrent takes no reset); mlp and resnet have one")
     if algo.search == "alphazero":
         if config.env.id not in GAMES:
             raise ConfigError(f"algorithm.search 'alphazero' plans with a game's rules: env.id must be one of "

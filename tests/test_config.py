@@ -103,6 +103,8 @@ def test_temperature_schedule():
     (["algorithm.search=alphazero", "env.id=tictactoe", "arranger.reanalyze_ratio=0.5"],
      "AlphaZero's reanalyze would need the games' states"),
     (["algorithm.network=nowhere:Net"], "algorithm.network: cannot import 'nowhere:Net'"),
+    (["algorithm.network=zenzero.testing.fakes:FakeNetwork", "algorithm.value_prefix_horizon=5"],
+     "network 'zenzero.testing.fakes:FakeNetwork' has no value prefix"),
 ])
 def test_settings_the_services_could_not_run_together_stop_launch_with_exit_2(overrides, message, capsys):
     from zenzero import cli

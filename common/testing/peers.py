@@ -86,14 +86,15 @@ class Learner(threading.Thread):
     """Asks for batches one after the other (at most `rate` per second; 0: as fast as served) and sends
     priorities back."""
 
-    def __init__(self, bus: Bus, batch_size: int, rate: float, stop: threading.Event):
+    def __init__(self, bus: Bus, batch_size: int, rate: float, stop: threading.Event, extras: tuple[str, ...] = ()):
         super().__init__(daemon=True)
         self.bus, self.batch_size, self.rate, self.stop = bus, batch_size, rate, stop
+        self.extras = list(extras)  # of BATCH_EXTRAS, as a real learner's loss terms ask
         self.batches = 0
         self.bytes = 0
 
     def run(self) -> None:
-        request = BatchRequest(sender="sim-learner", batch_size=self.batch_size).to_bytes()
+        request = BatchRequest(sender="sim-learner", batch_size=self.batch_size, extras=self.extras).to_bytes()
         priorities = self.bus.publisher(topics.PRIORITIES, reliable=False)
         rng = np.random.default_rng(0)
         next_time = time.monotonic()
