@@ -7,7 +7,15 @@ import os
 import signal
 import time
 
-from conftest import MetricsWatcher, quick_config_file, start_service, stop
+from conftest import CARTPOLE, MetricsWatcher, quick_config_file, start_service, stop
+
+from zenzero.bus import topics
+from zenzero.bus.delivery import SegmentSender
+from zenzero.bus.messages import DataSpec, LimiterState
+from zenzero.bus.runtime import ServiceRuntime
+from zenzero.bus.session import Bus
+from zenzero.config import load_config
+from zenzero.testing.fakes import segment
 
 
 def _stored_seq(arranger: dict, collector: str) -> int:
@@ -67,3 +75,40 @@ def test_kill_9_of_the_arranger_loses_and_duplicates_nothing(router, tmp_path):
     finally:
         for process in [*procs, arranger]:
             stop(process)
+
+
+def test_a_collector_does_not_resend_while_the_limiter_holds_inserts_closed(router):
+    """While the limiter holds inserts closed the arranger keeps what it got without acknowledging it: the
+    sender waits (a 400-step Atari segment is 12 MB) and resends only once inserts are open again and the
+    arranger stays silent for resend_after_s."""
+    endpoint, run, bus = router
+    config = load_config(CARTPOLE, [f"run.name={run}"])
+    limiter = bus.publisher(topics.LIMITER, reliable=True)
+
+    def limiter_says(insert_open: bool) -> None:
+        limiter.put(LimiterState(sender="arranger", inserts=100, samples=0, size=100, replay_ratio=64.0, ratio=0.0,
+                                 insert_open=insert_open, sample_open=True).to_bytes())
+
+    client = Bus.open(run, "client", connect=[endpoint])
+    try:
+        with ServiceRuntime("collector", config, bus=client, ident="c0") as runtime:
+            sender = SegmentSender(runtime, max_unacked=8, resend_after_s=0.2)
+            time.sleep(0.5)  # the subscriptions reach the router
+            limiter_says(False)
+            sender.send(segment(DataSpec.discrete((4,), 2), 10))
+
+            def poll_for(seconds: float) -> None:
+                end = time.monotonic() + seconds
+                while time.monotonic() < end:
+                    sender.poll()
+                    time.sleep(0.01)
+
+            poll_for(1.5)  # seven resend periods, inserts closed
+            assert not sender.insert_open and sender.paused is not None and sender.resent == 0
+            limiter_says(True)
+            poll_for(0.1)
+            assert sender.insert_open and sender.resent == 0  # the wait for acks starts when inserts open
+            poll_for(0.5)
+            assert sender.resent >= 1  # open and silent: resent
+    finally:
+        client.close()

@@ -55,11 +55,15 @@ class SegmentSender:
         if sample is not None:
             state = self.runtime.receive(sample, LimiterState)
             if state is not None:
+                if state.insert_open and not self.insert_open:
+                    self.last_progress = time.monotonic()  # the arranger stores again: its acks are due from now
                 self.insert_open = state.insert_open
         rejoined = False
         while (sample := self.arrangers.try_recv()) is not None:
             rejoined |= sample.kind == zenoh.SampleKind.PUT
-        silent = self.unacked and time.monotonic() - self.last_progress > self.resend_after_s
+        # while the limiter holds inserts closed the arranger keeps what it got without acknowledging it: no
+        # resends then (a 400-step Atari segment is 12 MB), only when it rejoins or stays silent once open
+        silent = self.unacked and self.insert_open and time.monotonic() - self.last_progress > self.resend_after_s
         if self.unacked and (rejoined or silent):
             self.resend()
 
