@@ -65,6 +65,31 @@ def test_every_shipped_config_loads_with_a_name_of_its_own():
     assert len(set(names)) == len(names), names
 
 
+def test_every_shipped_config_makes_its_environment_and_steps_it():
+    import dataclasses
+
+    import numpy as np
+
+    from zenzero.envs.adapters import make_env
+
+    envs = {}
+    for path in sorted(CARTPOLE.parent.rglob("*.yaml")):
+        env = load_config(path).env
+        envs.setdefault(repr(dataclasses.asdict(env)), (env, path))
+    assert len(envs) >= 2 + 5 + 6  # CartPole and LunarLander, the MinAtar games, the Atari games
+    rng = np.random.default_rng(0)
+    for env_config, path in envs.values():
+        env = make_env(env_config)
+        try:
+            step = env.reset(seed=0)
+            assert step.obs.shape == env.spec.obs_shape, path
+            for _ in range(3):
+                step = env.step(np.int64(rng.integers(env.spec.num_actions)))
+                assert step.obs.shape == env.spec.obs_shape and step.obs.dtype == env.spec.obs_dtype, path
+        finally:
+            env.close()
+
+
 def test_override_is_checked_like_the_file():
     assert load_config(CARTPOLE, ["learner.batch_size=64"]).learner.batch_size == 64
     with pytest.raises(ConfigError, match="learner.nope: unknown key"):
