@@ -6,7 +6,8 @@ struggles. Both searches, the same configs otherwise, the same env-step budget.
 
 For each env (its MuZero config: configs/cartpole_muzero.yaml, configs/lunarlander_muzero.yaml), number of
 simulations, search (`muzero`, `gumbel`) and seed, one `zenzero launch` to the env's budget
-(`run.max_env_steps`; a run that reaches its goal first stops there and counts at its last return). Prints
+(`run.max_env_steps`; a run that reaches its goal first stops there and counts at its last return), at a
+replay ratio that makes both searches train as much per env step. Prints
 per cell each seed's final eval return (the evaluator's, on the last weights) with the mean and standard
 deviation, and with --plot one PNG: a panel per (env, simulations), each search's mean over seeds with a
 +-1 std band against env steps.
@@ -25,9 +26,13 @@ from pathlib import Path
 import numpy as np
 from e2e import ROOT, Run, draw_curves, run_zenzero, write_json
 
-ENVS = {  # config, env-step budget, wall-clock cap per run
-    "cartpole": (ROOT / "configs" / "cartpole_muzero.yaml", 30_000, 600.0),
-    "lunarlander": (ROOT / "configs" / "lunarlander_muzero.yaml", 200_000, 2400.0),
+# config, env-step budget, wall-clock cap per run, settings: a replay ratio, so that both searches train as
+# much per env step (without one, collectors at 2 simulations outrun the learner and the budget buys few
+# learner steps)
+ENVS = {
+    "cartpole": (ROOT / "configs" / "cartpole_muzero.yaml", 6_000, 600.0,
+                 ["arranger.replay_ratio=64", "arranger.min_size=256", "run.collectors=1"]),
+    "lunarlander": (ROOT / "configs" / "lunarlander_muzero.yaml", 200_000, 2400.0, []),
 }
 SEARCHES = ("muzero", "gumbel")
 
@@ -84,11 +89,11 @@ def main() -> int:
         out = args.out or Path(tempfile.mkdtemp(prefix="zenzero-few-sims-"))
         runs = []
         for env in args.envs:
-            config, budget, cap = ENVS[env]
+            config, budget, cap, settings = ENVS[env]
             for sims in args.sims:
                 for search in SEARCHES:
                     for seed in range(args.seeds):
-                        extra = [f"algorithm.search={search}", f"algorithm.num_simulations={sims}",
+                        extra = [*settings, f"algorithm.search={search}", f"algorithm.num_simulations={sims}",
                                  f"run.max_env_steps={budget}"]
                         run = run_zenzero(config, seed, out / f"{env}-{search}-{sims}", extra, cap)
                         runs.append(dataclasses.replace(run, system=system(env, sims, search)))
