@@ -189,8 +189,9 @@ class Replay:
         the row whose value closes the window). The target is partial + discount * value[boot]."""
         n = self.td_steps
         end, pos, inside = self._unroll(start)
-        horizon = self.td_horizons(np.minimum(pos, end))             # [B, K+1]: n, or shorter for older data
-        player = self.to_play[np.minimum(pos, end)]                  # [B, K+1]
+        at = np.minimum(pos, end)                                    # [B, K+1]: rows of the unroll's positions
+        horizon = self.td_horizons(at)                               # n, or shorter for older data
+        player = self.to_play[at]
         # rewards and the bootstrap of the other player's positions count with the opposite sign
         window = pos[..., None] + np.arange(n)                       # [B, K+1, n]
         window_rows = np.minimum(window, end[..., None])
