@@ -93,16 +93,17 @@ def test_a_collector_does_not_resend_while_the_limiter_holds_inserts_closed(rout
     try:
         with ServiceRuntime("collector", config, bus=client, ident="c0") as runtime:
             sender = SegmentSender(runtime, max_unacked=8, resend_after_s=0.2)
-            time.sleep(0.5)  # the subscriptions reach the router
-            limiter_says(False)
-            sender.send(segment(DataSpec.discrete((4,), 2), 10))
 
-            def poll_for(seconds: float) -> None:
+            def poll_for(seconds: float, until=lambda: False) -> None:
                 end = time.monotonic() + seconds
-                while time.monotonic() < end:
+                while time.monotonic() < end and not until():
                     sender.poll()
                     time.sleep(0.01)
 
+            time.sleep(0.5)  # the subscriptions reach the router
+            limiter_says(False)
+            poll_for(10.0, until=lambda: not sender.insert_open)  # the collector has heard it
+            sender.send(segment(DataSpec.discrete((4,), 2), 10))
             poll_for(1.5)  # seven resend periods, inserts closed
             assert not sender.insert_open and sender.paused is not None and sender.resent == 0
             limiter_says(True)
