@@ -17,8 +17,10 @@ from zenzero.bus.session import free_tcp_endpoint
 def test_launch_short_run(tmp_path):
     endpoint = free_tcp_endpoint()
     run = "e2e"
+    # a goal out of reach, so that the run ends at learner.max_steps (a quick run can reach 195 by then)
     launcher = subprocess.Popen(launch_command(endpoint, tmp_path / "runs", f"run.name={run}", "learner.max_steps=200",
-                                               "run.max_wall_s=240", "run.progress_interval_s=2"),
+                                               "run.max_wall_s=240", "run.progress_interval_s=2",
+                                               "run.goal_return=1000"),
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     joined = None
     try:
@@ -119,7 +121,7 @@ def test_an_env_step_budget_ends_the_run_after_evaluating_its_final_weights(tmp_
     """run.max_env_steps: the launcher stops the run once the collectors have made that many env steps."""
     endpoint = free_tcp_endpoint()
     result = subprocess.run(launch_command(endpoint, tmp_path / "runs", "run.name=budget", "run.max_env_steps=2000",
-                                           "run.max_wall_s=240", "run.progress_interval_s=2"),
+                                           "run.max_wall_s=240", "run.progress_interval_s=2", "run.goal_return=1000"),
                             capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stdout + result.stderr
     assert "stopping: run.max_env_steps = 2,000 reached" in result.stdout

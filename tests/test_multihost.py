@@ -43,7 +43,7 @@ def test_a_collector_on_another_host_joins_the_run(two_hosts, tmp_path):
     head, worker, head_ip = two_hosts
     endpoint = f"tcp/{head_ip}:7447"
     command = launch_command(endpoint, tmp_path / "runs", "run.collectors=0", "learner.max_steps=40",
-                             "run.max_wall_s=200", "run.progress_interval_s=1")
+                             "run.max_wall_s=200", "run.progress_interval_s=1", "run.goal_return=1000")
     launcher = subprocess.Popen(["ip", "netns", "exec", head, *command], stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True)
     remote = None

@@ -15,7 +15,8 @@ from zenzero.replay.store import read_records
 def _launch(tmp_path, name: str, extra: list[str]) -> tuple[int, str, dict]:
     runs = tmp_path / name
     result = subprocess.run(launch_command(free_tcp_endpoint(), runs, "learner.max_steps=60", "run.max_wall_s=180",
-                                           *extra), capture_output=True, text=True, timeout=300)
+                                           "run.goal_return=1000", *extra),  # ends at max_steps, not a goal
+                            capture_output=True, text=True, timeout=300)
     return result.returncode, result.stdout + result.stderr, last_metrics(next(runs.glob("*")))
 
 
