@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import json
 import statistics
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
-from e2e import ROOT, Run, draw_curves, run_zenzero, write_json
+from e2e import ROOT, Run, draw_curves, run_zenzero, saved_runs, write_json
 
 # config, env-step budget, wall-clock cap per run, settings: a replay ratio, so that both searches train as
 # much per env step (without one, collectors at 2 simulations outrun the learner and the budget buys few
@@ -82,9 +81,7 @@ def main() -> int:
     parser.add_argument("--plot", type=Path, default=None)
     args = parser.parse_args()
     if args.from_json:
-        runs = [Run(r["system"], r["seed"], r["wall_s"], r["env_steps"], r["trained_on"],
-                    (np.asarray(r["curve"][0], float), np.asarray(r["curve"][1], float)), r["note"])
-                for path in args.from_json for r in json.loads(path.read_text())]
+        runs = saved_runs(args.from_json, None)
     else:
         out = args.out or Path(tempfile.mkdtemp(prefix="zenzero-few-sims-"))
         runs = []

@@ -15,7 +15,7 @@ from torch import nn
 
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.spec import EnvSpec
-from zenzero.models.parts import Heads, as_float, mlp, projection_heads, require_discrete, scale_latent, value_prefix
+from zenzero.models.parts import Heads, ValuePrefix, as_float, mlp, projection_heads, require_discrete, scale_latent
 from zenzero.models.protocol import NetworkOutput
 
 
@@ -31,7 +31,7 @@ class MLPNetwork(Heads, nn.Module):
         hidden, latent = algo.hidden_size, algo.latent_size
         self.representation = mlp([obs_size, hidden, latent])
         self.dynamics = mlp([latent + self.num_actions, hidden, hidden, latent])
-        self.prefix = value_prefix((latent,), nn.Identity(), latent, algo)
+        self.prefix = ValuePrefix((latent,), nn.Identity(), latent, algo) if algo.value_prefix_horizon else None
         self.reward_head = mlp([latent, hidden, 2 * algo.reward_support_size + 1]) if self.prefix is None else None
         self.prediction_trunk = mlp([latent, hidden])
         self.policy_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, self.num_actions))

@@ -118,14 +118,8 @@ class ValuePrefix(nn.Module):
         return self.head(h), (h, c)
 
 
-def value_prefix(state_shape: tuple[int, ...], features: nn.Module, feature_size: int,
-                 algo: AlgorithmConfig) -> ValuePrefix | None:
-    """Returns the value prefix head when `algorithm.value_prefix_horizon` is above 0 (else None)."""
-    return ValuePrefix(state_shape, features, feature_size, algo) if algo.value_prefix_horizon > 0 else None
-
-
 class Heads:
-    """What a network with `self.reward_head` (per-step rewards) or `self.prefix = value_prefix(...)`, and
+    """What a network with `self.reward_head` (per-step rewards) or `self.prefix` (a `ValuePrefix`, or None), and
     `self.projection = projection_heads(...)`, gets: latents with the value prefix's memory packed in, one
     `reward` step for both kinds of reward head, and `project` for the consistency loss."""
 
