@@ -62,6 +62,14 @@ def _parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--record", default=None, metavar="FILE.gif", help="save the first episode as a GIF")
     evaluate.add_argument("--seed", type=int, default=0)
     common(evaluate)
+
+    play = sub.add_parser("play", help="play a board game against a checkpoint in the terminal")
+    play.add_argument("checkpoint", help="weights_final.pt or learner/checkpoint.pt of a run directory")
+    play.add_argument("--side", choices=("first", "second"), default="first", help="whether you move first")
+    play.add_argument("--simulations", type=int, default=0, help="the agent's simulations (default: the evaluator's)")
+    play.add_argument("--config", default=None, help="config of the run (default: config.yaml beside the run)")
+    play.add_argument("--seed", type=int, default=0)
+    common(play)
     return parser
 
 
@@ -84,10 +92,16 @@ def check_run_config(config: Config) -> None:
     if algo.value_prefix_horizon and "reset" not in inspect.signature(network.recurrent).parameters:
         raise ConfigError(f"algorithm.value_prefix_horizon: network {algo.network!r} has no value prefix (its "
                           "recurrent takes no reset); mlp and resnet have one")
+    if algo.unroll_steps == 0 and algo.search != "alphazero":
+        raise ConfigError(f"algorithm.unroll_steps: 0 trains no dynamics, which search {algo.search!r} plans with; "
+                          "only alphazero (the game's rules as the model) can train without an unroll")
     if algo.search == "alphazero":
         if config.env.id not in GAMES:
             raise ConfigError(f"algorithm.search 'alphazero' plans with a game's rules: env.id must be one of "
                               f"{', '.join(GAMES)}, got {config.env.id!r}")
+        if config.evaluator.opponent == "perfect" and config.env.id != "tictactoe":
+            raise ConfigError(f"evaluator.opponent 'perfect' searches the whole game tree, which only TicTacToe's "
+                              f"is small enough for; env.id is {config.env.id!r} (use lookahead or mcts)")
         if config.arranger.reanalyze_ratio > 0:
             raise ConfigError("arranger.reanalyze_ratio: AlphaZero's reanalyze would need the games' states, which "
                               "reanalyze jobs do not carry; set it to 0")
@@ -104,6 +118,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "eval":
         from zenzero.tools.eval import main as eval_main
         return eval_main(args)
+    if args.command == "play":
+        from zenzero.tools.play import main as play_main
+        return play_main(args)
     config_path = args.config
     if args.command == "launch":
         if (config_path is None) == (args.resume is None):

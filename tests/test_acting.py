@@ -11,7 +11,6 @@ from zenzero.config import load_config
 from zenzero.envs.adapters import GameEnv
 from zenzero.envs.batch import EnvBatch, Observations, StepResult
 from zenzero.envs.spec import EnvSpec
-from zenzero.games.tictactoe import TicTacToe
 from zenzero.models.protocol import AfterstateOutput, RecurrentOutput, RootOutput
 from zenzero.models.registry import make_inference_model
 
@@ -145,7 +144,7 @@ class _Uniform:
 def test_the_alphazero_agent_plays_with_the_rules_of_a_game():
     config = load_config(CARTPOLE, ["algorithm.search=alphazero", "algorithm.num_simulations=100",
                                     "algorithm.discount=1.0"])
-    env = GameEnv(TicTacToe, "tictactoe")
+    env = GameEnv("tictactoe")
     batch = EnvBatch([env], [0])
     agent = make_agent(_Uniform(), config, env.spec.action, np.random.default_rng(0))
     assert isinstance(agent.policy, AlphaZeroPolicy)

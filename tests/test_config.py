@@ -76,15 +76,15 @@ def test_every_shipped_config_makes_its_environment_and_steps_it():
     for path in sorted(CARTPOLE.parent.rglob("*.yaml")):
         env = load_config(path).env
         envs.setdefault(repr(dataclasses.asdict(env)), (env, path))
-    assert len(envs) >= 2 + 5 + 6  # CartPole and LunarLander, the MinAtar games, the Atari games
+    assert len(envs) >= 2 + 5 + 6 + 1  # CartPole and LunarLander, the MinAtar and Atari games, board games
     rng = np.random.default_rng(0)
     for env_config, path in envs.values():
         env = make_env(env_config)
         try:
             step = env.reset(seed=0)
             assert step.obs.shape == env.spec.obs_shape, path
-            for _ in range(3):
-                step = env.step(np.int64(rng.integers(env.spec.num_actions)))
+            for _ in range(3):  # a random legal action (board games refuse the others)
+                step = env.step(np.int64(rng.choice(np.flatnonzero(step.legal))))
                 assert step.obs.shape == env.spec.obs_shape and step.obs.dtype == env.spec.obs_dtype, path
         finally:
             env.close()
@@ -124,7 +124,10 @@ def test_temperature_schedule():
 
 @pytest.mark.parametrize("overrides, message", [
     (["algorithm.search=stochastic"], "network 'mlp' has no afterstate and chance steps"),
-    (["algorithm.search=alphazero"], "env.id must be one of tictactoe, got 'CartPole-v0'"),
+    (["algorithm.search=alphazero"], "env.id must be one of tictactoe, connect_four, gomoku, go, got 'CartPole-v0'"),
+    (["algorithm.unroll_steps=0"], "unroll_steps: 0 trains no dynamics, which search 'muzero' plans with"),
+    (["algorithm.search=alphazero", "env.id=connect_four", "evaluator.opponent=perfect"],
+     "evaluator.opponent 'perfect' searches the whole game tree"),
     (["algorithm.search=alphazero", "env.id=tictactoe", "arranger.reanalyze_ratio=0.5"],
      "AlphaZero's reanalyze would need the games' states"),
     (["algorithm.network=nowhere:Net"], "algorithm.network: cannot import 'nowhere:Net'"),

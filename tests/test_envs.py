@@ -10,7 +10,6 @@ from zenzero.config import EnvConfig
 from zenzero.envs.adapters import EnvError, GameEnv, GymEnv, env_spec, make_env
 from zenzero.envs.batch import EnvBatch
 from zenzero.envs.spec import ONE_PLAYER
-from zenzero.games.tictactoe import TicTacToe
 
 
 class Masked(gym.Env):
@@ -91,7 +90,7 @@ def test_with_auto_reset_an_ended_episode_starts_again():
 
 
 def test_a_game_gives_the_player_to_move_and_the_winner_its_reward():
-    env = GameEnv(TicTacToe, "tictactoe")
+    env = GameEnv("tictactoe")
     assert env.spec.num_players == 2 and env.spec.obs_shape == (3, 3, 3)
     batch = EnvBatch([env], seeds=[0])
     players = []
@@ -104,10 +103,10 @@ def test_a_game_gives_the_player_to_move_and_the_winner_its_reward():
     assert not legal[[0, 1, 3, 4]].any() and legal[2]
     step = batch.step(np.array([2]))  # x completes the top row
     assert step.terminated[0] and step.rewards[0] == 1.0 and step.returns == [1.0]
-    fresh = GameEnv(TicTacToe, "tictactoe")
+    fresh = GameEnv("tictactoe")
     fresh.reset()
     fresh.step(np.array(0))
-    with pytest.raises(EnvError, match="action 0 is not legal"):
+    with pytest.raises(EnvError, match=r"action 0 \(a3\) is not legal"):
         fresh.step(np.array(0))
 
 

@@ -9,7 +9,7 @@ from conftest import CARTPOLE
 
 from zenzero.config import AlgorithmConfig, ConfigError, load_config
 from zenzero.envs.spec import ActionSpec, EnvSpec
-from zenzero.games.tictactoe import TicTacToe
+from zenzero.games import TicTacToe
 from zenzero.learning.losses import scale_gradient, unroll
 from zenzero.models.inference import InferenceModel
 from zenzero.models.mlp import MLPNetwork

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 import pytest
 
-from zenzero.games.tictactoe import TicTacToe
+from zenzero.games import TicTacToe
+from zenzero.games.opponents import PerfectPlayer
 from zenzero.models.protocol import AfterstateOutput, PredictionOutput, RecurrentOutput, RootOutput
 from zenzero.search import (
     SearchParams,
@@ -131,29 +130,17 @@ def test_stochastic_search_gets_the_expected_value_of_a_dice_game(implementation
     assert result.visit_counts[0].argmax() == 0
 
 
-@functools.lru_cache(maxsize=None)
-def _solve(board: bytes, player: int) -> float:
-    """Exact value of a TicTacToe position for the player to move (negamax)."""
-    game = TicTacToe(np.frombuffer(board, np.int8), player)
-    if game.is_terminal():
-        return game.terminal_value()
-    best = -1.0
-    for action in np.flatnonzero(game.legal_mask()):
-        child = game.clone()
-        child.step(int(action))
-        best = max(best, -_solve(child.board.tobytes(), child.player))
-    return best
+PERFECT = PerfectPlayer()
 
 
 def _forced_win_positions() -> list[TicTacToe]:
     seen, out, frontier = set(), [], [TicTacToe()]
     while frontier:
         game = frontier.pop()
-        key = (game.board.tobytes(), game.player)
-        if key in seen or game.is_terminal():
+        if game.key() in seen or game.is_terminal():
             continue
-        seen.add(key)
-        if _solve(*key) == 1.0:
+        seen.add(game.key())
+        if PERFECT.value(game) == 1.0:
             out.append(game)
         for action in np.flatnonzero(game.legal_mask()):
             child = game.clone()
@@ -163,7 +150,7 @@ def _forced_win_positions() -> list[TicTacToe]:
 
 
 def _exact_evaluator(games):
-    values = np.array([_solve(g.board.tobytes(), g.player) for g in games], np.float32)
+    values = np.array([PERFECT.value(g) for g in games], np.float32)
     return PredictionOutput(np.zeros((len(games), 9), np.float32), values)
 
 
@@ -177,7 +164,7 @@ def test_alphazero_with_exact_values_never_gives_up_a_forced_win(gumbel):
     for game, action in zip(positions, actions):
         child = game.clone()
         child.step(int(action))
-        assert -_solve(child.board.tobytes(), child.player) == 1.0, (game.board, action)
+        assert -PERFECT.value(child) == 1.0, (game.render(), action)
 
 
 @pytest.mark.parametrize("implementation", IMPLEMENTATIONS)

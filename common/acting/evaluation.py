@@ -1,7 +1,8 @@
 """Playing evaluation episodes: the agent searches without noise and plays the most visited action.
 
-`evaluate` serves the evaluator service and `zenzero eval` (zenzero.tools.eval); both play through the
-env-stepping loop of `zenzero.envs.batch`.
+`evaluate` (one-player environments: the returns) and `play_match` (board games: the outcomes against a
+fixed opponent of `zenzero.games.opponents`, half the games as each side) serve the evaluator service and
+`zenzero eval` (zenzero.tools.eval); both play through the env-stepping loop of `zenzero.envs.batch`.
 """
 
 from __future__ import annotations
@@ -11,9 +12,10 @@ from typing import Callable
 import numpy as np
 
 from zenzero.acting.agent import Agent
-from zenzero.config import EnvConfig
+from zenzero.config import Config, EnvConfig
 from zenzero.envs.adapters import Env, make_env
 from zenzero.envs.batch import EnvBatch
+from zenzero.games.opponents import Opponent, make_opponent
 
 
 class Recorder:
@@ -78,3 +80,61 @@ def return_metrics(returns: list[float]) -> dict[str, float]:
     """Returns the metrics of one evaluation round's returns (what the evaluator publishes)."""
     return {"eval_return_mean": float(np.mean(returns)), "eval_return_std": float(np.std(returns)),
             "eval_episodes": len(returns)}
+
+
+def play_match(env_config: EnvConfig, agent: Agent, opponent: Opponent, games: int, seed: int,
+               should_continue: Callable[[], bool] = lambda: True) -> list[tuple[int, float]] | None:
+    """Plays `games` games of a board game against `opponent`, all together, the agent moving first (as
+    player 0) in the even-numbered ones; returns per game (the agent's player, its outcome: 1 win, 0 draw,
+    -1 loss), or None if stopped first. The agent's moves are searched in one batch per turn."""
+    agent_player = np.arange(games) % 2
+    rng = np.random.default_rng(seed)
+    batch = EnvBatch([make_env(env_config, training=False) for _ in range(games)],
+                     [seed + i for i in range(games)], auto_reset=False)
+    try:
+        while len(active := batch.active):
+            if not should_continue():
+                return None
+            observed = batch.observe(active)
+            mine = observed.to_play == agent_player[active]
+            if mine.any():
+                rows = active[mine]
+                batch.step(agent.act(batch.observe(rows), temperature=None).actions, rows)
+            for row, game in zip(active[~mine], [g for g, m in zip(observed.games, mine) if not m]):
+                batch.step(np.array([opponent(game, rng)]), np.array([row]))
+        results = []
+        for player, env in zip(agent_player, batch.envs):
+            game = env.game()
+            outcome = game.terminal_value() if game.to_play() == player else -game.terminal_value()
+            results.append((int(player), float(outcome)))
+        return results
+    finally:
+        batch.close()
+
+
+def match_metrics(results: list[tuple[int, float]]) -> dict[str, float]:
+    """Returns the metrics of one round of games against an opponent: the mean outcome as the round's
+    return (1 win, 0 draw, -1 loss), and win, draw and loss rates overall and as each side (first: the
+    agent moved first)."""
+    outcomes = np.array([o for _, o in results])
+    players = np.array([p for p, _ in results])
+    metrics = {"eval_return_mean": float(outcomes.mean()), "eval_return_std": float(outcomes.std()),
+               "eval_episodes": len(results)}
+    for side, rows in (("", np.ones(len(results), bool)), ("first_", players == 0), ("second_", players == 1)):
+        if rows.any():
+            for name, value in (("win", 1.0), ("draw", 0.0), ("loss", -1.0)):
+                metrics[f"eval_{side}{name}_rate"] = float((outcomes[rows] == value).mean())
+    return metrics
+
+
+def evaluation_round(config: Config, agent: Agent, num_players: int, seed: int,
+                     should_continue: Callable[[], bool] = lambda: True) -> dict[str, float] | None:
+    """Plays one evaluation round as the evaluator does (`evaluator.episodes` episodes, or games against
+    `evaluator.opponent` in a two-player game); returns its metrics, or None if stopped first."""
+    ecfg = config.evaluator
+    if num_players == 2:
+        opponent = make_opponent(ecfg.opponent, simulations=ecfg.opponent_simulations, seed=seed)
+        results = play_match(config.env, agent, opponent, ecfg.episodes, seed, should_continue)
+        return None if results is None else match_metrics(results)
+    returns = evaluate(config.env, agent, ecfg.episodes, seed, should_continue)
+    return None if returns is None else return_metrics(returns)

@@ -90,7 +90,8 @@ class AlgorithmConfig:
     lstm_hidden_size: int = option(64, "value prefix: hidden size of the LSTM (EfficientZero's Atari: 512)", min=1)
     # targets
     discount: float = option(0.997, "discount factor", min=0.0, max=1.0)
-    unroll_steps: int = option(5, "number of steps the dynamics network is unrolled in training", min=1)
+    unroll_steps: int = option(5, "number of steps the dynamics network is unrolled in training (0 for AlphaZero, "
+                                  "which has no dynamics to train)", min=0)
     td_steps: int = option(5, "n of the n-step value targets", min=1)
     value_bootstrap: str = option("stored", "what n-step value targets bootstrap from: stored (the search value "
                                             "stored with the position n steps on) or target (the learner's target "
@@ -202,6 +203,11 @@ class EvaluatorConfig:
 
     episodes: int = option(20, "episodes per evaluation, played together", min=1)
     num_simulations: int = option(0, "simulations per search in evaluation (0: the algorithm's)", min=0)
+    opponent: str = option("random", "board games: the fixed opponent played, half the games as each side: random, "
+                                     "lookahead (wins if it can, blocks if it must), perfect (exact negamax; "
+                                     "TicTacToe only) or mcts (pure MCTS with random rollouts)",
+                           choices=("random", "lookahead", "perfect", "mcts"))
+    opponent_simulations: int = option(200, "board games: simulations per move of the mcts opponent", min=1)
     min_interval_s: float = option(0.0, "seconds to wait between two evaluations", min=0.0)
     metrics_interval_s: float = option(2.0, "seconds between metrics messages (besides one after each evaluation)",
                                        min=0.1)

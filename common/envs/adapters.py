@@ -18,7 +18,7 @@ import numpy as np
 
 from zenzero.config import EnvConfig
 from zenzero.envs.spec import ONE_PLAYER, ActionSpec, EnvSpec
-from zenzero.games import GAMES, Game
+from zenzero.games import GAMES, Game, make_game
 
 
 class EnvError(RuntimeError):
@@ -166,12 +166,15 @@ class GameEnv:
     legal masks from the rules, and the reward of the player who moved (1 for a winning move, -1 for a
     losing one, where the game's outcome is decided)."""
 
-    def __init__(self, game_class: type, env_id: str):
-        self.game_class = game_class
+    def __init__(self, env_id: str, **kwargs):
         self.env_id = env_id
-        self.state: Game = game_class()
+        self.kwargs = kwargs
+        try:
+            self.state: Game = make_game(env_id, **kwargs)
+        except ValueError as exc:
+            raise EnvError(str(exc)) from None
         obs = np.asarray(self.state.observation(), np.float32)
-        self.spec = EnvSpec(obs.shape, ActionSpec("discrete", (), int(game_class.num_actions)), "float32",
+        self.spec = EnvSpec(obs.shape, ActionSpec("discrete", (), int(self.state.num_actions)), "float32",
                             num_players=2)
 
     def _timestep(self, reward: float = 0.0) -> TimeStep:
@@ -182,7 +185,7 @@ class GameEnv:
                         reward=reward, terminated=terminal)
 
     def reset(self, seed: int | None = None) -> TimeStep:
-        self.state = self.game_class()
+        self.state = make_game(self.env_id, **self.kwargs)
         return self._timestep()
 
     def step(self, action: np.ndarray) -> TimeStep:
@@ -211,7 +214,7 @@ def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> Env:
 
     kwargs = {**config.kwargs, **kwargs}
     if config.id in GAMES:
-        return GameEnv(GAMES[config.id], config.id)
+        return GameEnv(config.id, **kwargs)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # gymnasium warns about old versions such as -v0
         try:

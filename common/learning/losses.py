@@ -220,7 +220,8 @@ def make_loss_terms(config: Config, spec: DataSpec, net: Network) -> list[LossTe
                          "needs a Gaussian or factored policy head, which no network has yet")
     terms = [PolicyLoss(algo.policy_loss_weight, sampled=spec.num_sampled > 0),
              ValueLoss(algo.value_loss_weight, algo.value_support_size),
-             RewardLoss(algo.reward_loss_weight, algo.reward_support_size,
+             RewardLoss(algo.reward_loss_weight if algo.unroll_steps else 0.0,  # AlphaZero's no unroll: no rewards
+                        algo.reward_support_size,
                         name="value_prefix_loss" if algo.value_prefix_horizon else "reward_loss"),
              EntropyBonus(algo.entropy_loss_weight)]
     if algo.consistency_loss_weight > 0:

@@ -1,5 +1,7 @@
 """`zenzero eval CHECKPOINT`: plays a saved network with the evaluator's agent, prints statistics of its
-returns (mean, std, median, IQM, CVaR) and can record the first episode as a GIF."""
+returns (mean, std, median, IQM, CVaR) and can record the first episode as a GIF. In a board game it plays
+the evaluator's opponent (`--set evaluator.opponent=...`), half the games as each side, and prints the
+win, draw and loss rates."""
 
 from __future__ import annotations
 
@@ -8,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from zenzero.acting.agent import make_agent
-from zenzero.acting.evaluation import Recorder, evaluate
+from zenzero.acting.evaluation import Recorder, evaluate, match_metrics, play_match
 from zenzero.config import EnvConfig
 from zenzero.envs.adapters import EnvError, make_env
 from zenzero.models.inference import InferenceModel
@@ -148,6 +150,8 @@ def _eval(args) -> int:
           f"{config_path}: {config.env.id}, {config.algorithm.search} search, {episodes}, {simulations} "
           f"simulations, seed {args.seed}", flush=True)
     configure_torch()  # as the services
+    if spec.num_players == 2:
+        return _match(config, agent, args)
     recorder = Recorder(make_render_env(config.env), frame_of) if record is not None else None
     returns = evaluate(config.env, agent, args.episodes, args.seed, first_env=recorder)
     stats = return_statistics(returns)
@@ -163,6 +167,23 @@ def _eval(args) -> int:
             raise EvalError(f"--record {record}: cannot write: {exc}") from None
         print(f"recorded episode (seed {args.seed}): return {returns[0]:g}, {len(frames) - 1} steps, "
               f"{len(frames)} frames -> {record}")
+    return 0
+
+
+def _match(config, agent, args) -> int:
+    """Plays --episodes games against the evaluator's opponent and prints the rates as each side."""
+    from zenzero.games.opponents import make_opponent
+
+    if args.record is not None:
+        raise EvalError("--record: board games are not rendered as images")
+    ecfg = config.evaluator
+    opponent = make_opponent(ecfg.opponent, simulations=ecfg.opponent_simulations, seed=args.seed)
+    metrics = match_metrics(play_match(config.env, agent, opponent, args.episodes, args.seed))
+    print(f"against {opponent.name}: mean outcome {metrics['eval_return_mean']:.3f} (1 win, 0 draw, -1 loss)")
+    for side, label in (("", "all games"), ("first_", "moving first"), ("second_", "moving second")):
+        if f"eval_{side}win_rate" in metrics:
+            won, drew, lost = (metrics[f"eval_{side}{name}_rate"] for name in ("win", "draw", "loss"))
+            print(f"{label:>13}: won {won:.1%}  drew {drew:.1%}  lost {lost:.1%}")
     return 0
 
 

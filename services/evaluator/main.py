@@ -7,10 +7,18 @@ import time
 import numpy as np
 
 from zenzero.acting.agent import make_agent
-from zenzero.acting.evaluation import evaluate, return_metrics
+from zenzero.acting.evaluation import evaluation_round
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
 from zenzero.models.registry import configure_torch, make_inference_model
+
+
+def _rates(metrics: dict) -> str:
+    """Returns ", won W% drew D% lost L%" for rounds against an opponent, else ""."""
+    if "eval_win_rate" not in metrics:
+        return ""
+    return (f", won {metrics['eval_win_rate']:.0%} drew {metrics['eval_draw_rate']:.0%} lost "
+            f"{metrics['eval_loss_rate']:.0%}")
 
 
 def run(runtime: ServiceRuntime) -> int:
@@ -43,14 +51,14 @@ def run(runtime: ServiceRuntime) -> int:
         started = time.monotonic()
         agent = make_agent(model, config, runtime.spec.action, np.random.default_rng(seed),
                            num_simulations=ecfg.num_simulations or None)
-        returns = evaluate(config.env, agent, ecfg.episodes, seed, should_continue=go_on)
-        if returns is None:
+        metrics = evaluation_round(config, agent, runtime.spec.env.num_players, seed, should_continue=go_on)
+        if metrics is None:
             break
         rounds += 1
         evaluated_version = version
-        metrics = return_metrics(returns)
-        runtime.log.info("weights v%d (learner step %d): mean return %.1f over %d episodes in %.1f s",
-                         version, step, metrics["eval_return_mean"], len(returns), time.monotonic() - started)
+        runtime.log.info("weights v%d (learner step %d): mean return %.2f over %d episodes in %.1f s%s",
+                         version, step, metrics["eval_return_mean"], metrics["eval_episodes"],
+                         time.monotonic() - started, _rates(metrics))
         runtime.publish_metrics({**metrics, "model_version": version, "learner_step": step, "eval_rounds": rounds})
         heartbeat = {"eval_rounds": rounds, "last_eval_return_mean": metrics["eval_return_mean"],
                      "last_eval_version": version}

@@ -1,0 +1,226 @@
+"""The board games (OpenSpiel's rules behind zenzero.games), their observations and notation, the fixed
+opponents, and matches against them."""
+
+import numpy as np
+import pytest
+
+from zenzero.acting.agent import make_agent
+from zenzero.acting.evaluation import match_metrics, play_match
+from zenzero.config import EnvConfig, load_config
+from zenzero.envs.adapters import EnvError, GameEnv
+from zenzero.games import TicTacToe, make_game
+from zenzero.games.opponents import LookaheadPlayer, PerfectPlayer, make_opponent
+from zenzero.models.protocol import RootOutput
+
+CARTPOLE = "configs/cartpole_muzero.yaml"
+# a Connect Four game that fills the board without four in a row (found by random play, checked here)
+CONNECT_FOUR_DRAW = "555054466351352123041430222100021613443666"
+
+
+def play(game, moves: list[str]):
+    for move in moves:
+        game.step(game.parse_action(move))
+    return game
+
+
+def assert_won_by_last_mover(game):
+    assert game.is_terminal() and game.terminal_value() == -1.0 and not game.legal_mask().any()
+
+
+@pytest.mark.parametrize("cells", [(0, 1, 2), (3, 4, 5), (6, 7, 8), (0, 3, 6), (1, 4, 7), (2, 5, 8), (0, 4, 8),
+                                   (2, 4, 6)])
+@pytest.mark.parametrize("winner", [0, 1])
+def test_tictactoe_is_won_by_three_in_every_line_for_either_player(cells, winner):
+    others = [c for c in range(9) if c not in cells]
+    # the loser's stones go where they make no line of their own: two of the others, not in one line
+    game = TicTacToe()
+    if winner == 1:
+        game.step(next(c for c in others if game.legal_mask()[c]))
+    loser_cells = [c for c in others if c not in game_cells(game)]
+    for i, cell in enumerate(cells):
+        game.step(cell)
+        if i < 2:
+            game.step(next(c for c in loser_cells if game.legal_mask()[c] and not _completes_line(game, c)))
+    assert_won_by_last_mover(game)
+    assert game.to_play() == 1 - winner
+
+
+def game_cells(game) -> set[int]:
+    stones = game.stones().reshape(2, 9)
+    return set(np.flatnonzero(stones.any(0)).tolist())
+
+
+def _completes_line(game, cell) -> bool:
+    child = game.clone()
+    child.step(cell)
+    return child.is_terminal()
+
+
+def test_tictactoe_positions_from_strings_and_a_full_board_draw():
+    game = TicTacToe.from_string("xoxxooo.x")
+    assert game.to_play() == 0 and not game.is_terminal()
+    game.step(game.parse_action("b1"))  # the last cell, bottom middle
+    assert game.is_terminal() and game.terminal_value() == 0.0
+    with pytest.raises(ValueError, match="not a TicTacToe position"):
+        TicTacToe.from_string("xxx......")
+
+
+@pytest.mark.parametrize("moves", [
+    ["1", "1", "2", "2", "3", "3", "4"],                    # a row
+    ["1", "2", "1", "2", "1", "2", "1"],                    # a column
+    ["1", "2", "2", "3", "3", "4", "3", "4", "4", "7", "4"],  # a rising diagonal
+    ["7", "6", "6", "5", "5", "4", "5", "4", "4", "1", "4"],  # a falling diagonal
+])
+def test_connect_four_is_won_by_four_in_every_direction(moves):
+    game = play(make_game("connect_four"), moves)
+    assert_won_by_last_mover(game)
+    assert game.to_play() == 1  # X (player 0) made the last move
+
+
+def test_connect_four_full_board_draw_and_full_columns():
+    game = make_game("connect_four")
+    for i, column in enumerate(CONNECT_FOUR_DRAW):
+        assert not game.is_terminal()
+        game.step(int(column))
+        if i == 13:  # the sixth stone in column 6 (action 5)
+            assert not game.legal_mask()[5] and game.parse_action("6") == 5
+    assert game.is_terminal() and game.terminal_value() == 0.0
+    assert (game.stones().sum(0) == 1).all()
+
+
+@pytest.mark.parametrize("size", [6, 15])
+@pytest.mark.parametrize("direction", [(0, 1), (1, 0), (1, 1), (1, -1)])
+def test_gomoku_is_won_by_five_in_every_direction(size, direction):
+    game = make_game("gomoku", size=size)
+    dr, dc = direction
+    start_c = 0 if dc >= 0 else 4
+    line = [(r * dr, start_c + r * dc) for r in range(5)]
+    elsewhere = [(size - 1, c) for c in range(size)] if dr else [(r, size - 1) for r in range(1, size)]
+    elsewhere = [cell for cell in elsewhere if cell not in line]
+    for i, (r, c) in enumerate(line):
+        game.step(r * size + c)
+        if i < 4:
+            game.step(elsewhere[i][0] * size + elsewhere[i][1])
+    assert_won_by_last_mover(game)
+    with pytest.raises(ValueError, match="size: expected 5 to 19"):
+        make_game("gomoku", size=3)
+
+
+def test_go_captures_suicide_ko_and_scoring():
+    # black captures a white stone in the corner
+    game = play(make_game("go"), ["b1", "a1", "a2"])
+    assert game.stones()[1].sum() == 0 and game.stones()[0].sum() == 2
+    # white may not play where its stone would have no liberty (suicide)
+    game = play(make_game("go"), ["b1", "j9", "a2"])
+    assert not game.legal_mask()[game.parse_action("a1")]
+    # ko: black takes at c2; white may not take back at once, but may after playing elsewhere twice
+    game = play(make_game("go"), ["b3", "c3", "a2", "b2", "b1", "c1", "j9", "d2", "c2"])
+    assert game.stones()[1, 9 - 2, 1] == 0 and not game.legal_mask()[game.parse_action("b2")]
+    play(game, ["h8", "j8"])
+    assert game.legal_mask()[game.parse_action("b2")]
+    # area scoring with komi 7.5: two passes on an empty board give white the game
+    game = play(make_game("go"), ["pass", "pass"])
+    assert game.is_terminal() and game.to_play() == 0 and game.terminal_value() == -1.0  # black lost
+    assert game.state.returns() == [-1.0, 1.0]
+
+
+def test_observations_are_seen_from_the_player_to_move():
+    game = play(TicTacToe(), ["a3"])  # X at the top left, O to move
+    obs = game.observation()
+    assert obs.shape == (3, 3, 3)
+    assert obs[1, 0, 0] == 1 and obs[0].sum() == 0 and (obs[2] == 1).all()  # the opponent's X; O to move
+    play(game, ["c1"])
+    obs = game.observation()
+    assert obs[0, 0, 0] == 1 and obs[1, 2, 2] == 1 and (obs[2] == 0).all()
+    go = play(make_game("go"), ["a1", "b1"])
+    planes = go.observation()
+    assert planes.shape == (17, 9, 9)
+    assert planes[0, 8, 0] == 1 and planes[1, 8, 1] == 1      # now: own (black) a1, the opponent's b1
+    assert planes[2, 8, 0] == 1 and planes[3].sum() == 0     # one move ago: black a1 only
+    assert planes[4:16].sum() == 0 and (planes[16] == 0).all()  # before: the empty board; black to move
+
+
+def test_moves_are_written_as_people_write_them():
+    assert [TicTacToe().action_name(a) for a in (0, 4, 8)] == ["a3", "b2", "c1"]
+    assert make_game("connect_four").action_name(0) == "1"
+    go = make_game("go")
+    assert go.action_name(0) == "a1" and go.action_name(8) == "j1" and go.action_name(81) == "pass"
+    assert go.parse_action("J9") == 80 and go.parse_action(" Pass ") == 81
+    with pytest.raises(ValueError, match="'i1' is not a move of Go"):
+        go.parse_action("i1")
+
+
+def test_a_game_env_takes_its_parameters_from_env_kwargs():
+    env = GameEnv("gomoku", size=6)
+    assert env.spec.obs_shape == (3, 6, 6) and env.spec.num_actions == 36 and env.spec.num_players == 2
+    with pytest.raises(EnvError, match="env.kwargs for 'gomoku'"):
+        GameEnv("gomoku", width=6)
+    with pytest.raises(EnvError, match="size: expected 5 to 19"):
+        GameEnv("gomoku", size=40)
+
+
+def test_the_lookahead_player_wins_when_it_can_and_blocks_when_it_must():
+    rng = np.random.default_rng(0)
+    lookahead = LookaheadPlayer()
+    win_or_block = TicTacToe.from_string("xx.oo....")  # X to move: c3 wins (and would block too)
+    assert lookahead(win_or_block, rng) == 2
+    block = TicTacToe.from_string("xx..o....")         # O to move: only c3 stops X
+    assert all(lookahead(block, rng) == 2 for _ in range(10))
+    game = play(make_game("connect_four"), ["1", "7", "2", "7", "3"])  # O must block at 4
+    assert lookahead(game, rng) == game.parse_action("4")
+
+
+def test_the_perfect_player_knows_tictactoe_is_a_draw_and_never_loses_to_random():
+    perfect = PerfectPlayer()
+    assert perfect.value(TicTacToe()) == 0.0
+    assert perfect.value(TicTacToe.from_string("xx.oo....")) == 1.0
+    rng = np.random.default_rng(1)
+    random = make_opponent("random")
+    for i in range(40):
+        game = TicTacToe()
+        players = [perfect, random] if i % 2 == 0 else [random, perfect]
+        while not game.is_terminal():
+            game.step(players[game.to_play()](game, rng))
+        perfect_to_move = game.to_play() == i % 2
+        assert (game.terminal_value() if perfect_to_move else -game.terminal_value()) >= 0
+
+
+def test_the_mcts_player_plays_legal_moves_and_finds_a_win():
+    mcts = make_opponent("mcts", simulations=200, seed=0)
+    game = play(make_game("connect_four"), ["1", "7", "2", "7", "3", "7"])  # X to move: 4 wins
+    assert mcts(game, np.random.default_rng(0)) == game.parse_action("4")
+    with pytest.raises(ValueError, match="unknown opponent 'stockfish'"):
+        make_opponent("stockfish")
+
+
+class _Uniform:
+    """A model with uniform priors and zero values: the search alone decides."""
+
+    version = learner_step = 0
+
+    def initial(self, obs):
+        n = len(obs)
+        return RootOutput(np.zeros((n, 1), np.float32), np.zeros((n, 9), np.float32), np.zeros(n, np.float32))
+
+
+def test_a_match_plays_half_the_games_as_each_side_and_counts_from_the_agents_view():
+    config = load_config(CARTPOLE, ["algorithm.search=alphazero", "algorithm.num_simulations=200",
+                                    "algorithm.discount=1.0"])
+    agent = make_agent(_Uniform(), config, GameEnv("tictactoe").spec.action, np.random.default_rng(0))
+    results = play_match(EnvConfig(id="tictactoe"), agent, make_opponent("random"), 20, seed=0)
+    assert [p for p, _ in results] == [0, 1] * 10
+    outcomes = np.array([o for _, o in results])
+    assert set(outcomes) <= {-1.0, 0.0, 1.0} and (outcomes == 1).mean() > 0.6  # 200 rule-based simulations
+    metrics = match_metrics(results)
+    assert metrics["eval_return_mean"] == pytest.approx(outcomes.mean())
+    assert metrics["eval_first_win_rate"] == pytest.approx((outcomes[::2] == 1).mean())
+    assert metrics["eval_second_loss_rate"] == pytest.approx((outcomes[1::2] == -1).mean())
+    assert metrics["eval_win_rate"] + metrics["eval_draw_rate"] + metrics["eval_loss_rate"] == pytest.approx(1.0)
+
+
+def test_match_metrics_by_hand():
+    metrics = match_metrics([(0, 1.0), (1, -1.0), (0, 0.0), (1, 1.0)])
+    assert metrics["eval_return_mean"] == 0.25 and metrics["eval_episodes"] == 4
+    assert metrics["eval_first_win_rate"] == 0.5 and metrics["eval_first_draw_rate"] == 0.5
+    assert metrics["eval_second_win_rate"] == 0.5 and metrics["eval_second_loss_rate"] == 0.5
+    assert metrics["eval_loss_rate"] == 0.25
