@@ -70,6 +70,13 @@ def _parser() -> argparse.ArgumentParser:
     play.add_argument("--config", default=None, help="config of the run (default: config.yaml beside the run)")
     play.add_argument("--seed", type=int, default=0)
     common(play)
+
+    gtp = sub.add_parser("gtp", help="the agent of a Go checkpoint as a Go Text Protocol engine on stdin/stdout")
+    gtp.add_argument("checkpoint", help="weights_final.pt or learner/checkpoint.pt of a Go run directory")
+    gtp.add_argument("--simulations", type=int, default=0, help="the agent's simulations (default: the evaluator's)")
+    gtp.add_argument("--config", default=None, help="config of the run (default: config.yaml beside the run)")
+    gtp.add_argument("--seed", type=int, default=0)
+    common(gtp)
     return parser
 
 
@@ -92,12 +99,13 @@ def check_run_config(config: Config) -> None:
     if algo.value_prefix_horizon and "reset" not in inspect.signature(network.recurrent).parameters:
         raise ConfigError(f"algorithm.value_prefix_horizon: network {algo.network!r} has no value prefix (its "
                           "recurrent takes no reset); mlp and resnet have one")
-    if algo.unroll_steps == 0 and algo.search != "alphazero":
+    plans_with_rules = algo.search in ("alphazero", "gumbel_alphazero")
+    if algo.unroll_steps == 0 and not plans_with_rules:
         raise ConfigError(f"algorithm.unroll_steps: 0 trains no dynamics, which search {algo.search!r} plans with; "
-                          "only alphazero (the game's rules as the model) can train without an unroll")
-    if algo.search == "alphazero":
+                          "only alphazero and gumbel_alphazero (the game's rules as the model) can train without an unroll")
+    if plans_with_rules:
         if config.env.id not in GAMES:
-            raise ConfigError(f"algorithm.search 'alphazero' plans with a game's rules: env.id must be one of "
+            raise ConfigError(f"algorithm.search {algo.search!r} plans with a game's rules: env.id must be one of "
                               f"{', '.join(GAMES)}, got {config.env.id!r}")
         if config.evaluator.opponent == "perfect" and config.env.id != "tictactoe":
             raise ConfigError(f"evaluator.opponent 'perfect' searches the whole game tree, which only TicTacToe's "
@@ -121,6 +129,9 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "play":
         from zenzero.tools.play import main as play_main
         return play_main(args)
+    if args.command == "gtp":
+        from zenzero.tools.gtp import main as gtp_main
+        return gtp_main(args)
     config_path = args.config
     if args.command == "launch":
         if (config_path is None) == (args.resume is None):

@@ -224,3 +224,35 @@ def test_match_metrics_by_hand():
     assert metrics["eval_first_win_rate"] == 0.5 and metrics["eval_first_draw_rate"] == 0.5
     assert metrics["eval_second_win_rate"] == 0.5 and metrics["eval_second_loss_rate"] == 0.5
     assert metrics["eval_loss_rate"] == 0.25
+
+
+@pytest.mark.parametrize("search", ["alphazero", "gumbel_alphazero"])
+def test_both_rule_based_searches_take_a_win_in_one_and_train_on_their_policy(search):
+    config = load_config(CARTPOLE, [f"algorithm.search={search}", "algorithm.num_simulations=16",
+                                    "algorithm.discount=1.0"])
+    env = GameEnv("tictactoe")
+    agent = make_agent(_Uniform(), config, env.spec.action, np.random.default_rng(0))
+    from zenzero.envs.batch import EnvBatch
+
+    batch = EnvBatch([env], [0])
+    for move in ("a3", "a2", "b3", "b2"):  # X on a3 and b3, O on a2 and b2: X wins at c3
+        batch.step(np.array([env.game().parse_action(move)]))
+    decision = agent.act(batch.observe(), temperature=None)
+    assert env.game().action_name(int(decision.actions[0])) == "c3"
+    assert decision.policy[0].argmax() == 2 and decision.policy[0].sum() == pytest.approx(1.0)
+    exploring = agent.act(batch.observe(), temperature=1.0)
+    assert exploring.policy[0][~env.game().legal_mask()].sum() == 0
+
+
+def test_go_area_scores_agree_with_the_rules_winner_of_finished_games():
+    rng = np.random.default_rng(0)
+    finished = 0
+    for _ in range(60):
+        game = make_game("go", board_size=7, komi=7.5)
+        while not game.is_terminal():
+            moves = np.flatnonzero(game.legal_mask()[:-1])
+            game.step(int(rng.choice(moves)) if moves.size and rng.random() < 0.97 else game.pass_action)
+        if game.moves[-2:] == (game.pass_action, game.pass_action):  # (OpenSpiel ends a repetition as a draw)
+            finished += 1
+            assert np.sign(game.area_score()) == game.state.returns()[0], game.render()
+    assert finished > 40

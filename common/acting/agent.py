@@ -10,6 +10,7 @@ reanalyzers and `zenzero eval` all act through `Agent.act`, never through a loop
     sampled           SampledPolicy       sampled_search
     stochastic        StochasticPolicy    stochastic_search
     alphazero         AlphaZeroPolicy     alphazero_search (the game's rules)
+    gumbel_alphazero  AlphaZeroPolicy     alphazero_search with the Gumbel rule
 """
 
 from __future__ import annotations
@@ -150,7 +151,8 @@ class StochasticPolicy:
 @dataclass(frozen=True)
 class AlphaZeroPolicy:
     """AlphaZero: the game's own rules step the search (the observations must carry game states); the
-    network only evaluates positions."""
+    network only evaluates positions. With the Gumbel rule (Gumbel AlphaZero) it explores and plays as
+    GumbelPolicy does; else as PuctPolicy."""
 
     params: SearchParams
 
@@ -158,8 +160,14 @@ class AlphaZeroPolicy:
         if obs.games is None:
             raise ValueError("algorithm.search 'alphazero' needs an environment with game states (env.id one of "
                              "zenzero.games.GAMES)")
+        evaluate = SimulatorModel(model).evaluate
+        if self.params.gumbel:
+            scale = self.params.gumbel_scale if temperature is not None else 0.0
+            gumbel = (rng.gumbel(size=obs.legal.shape) * scale).astype(np.float32)
+            result = alphazero_search(obs.games, evaluate, self.params, gumbel=gumbel)
+            return _decision(result.action, result)
         noise = dirichlet_noise(rng, obs.legal, self.params.dirichlet_alpha) if temperature is not None else None
-        result = alphazero_search(obs.games, SimulatorModel(model).evaluate, self.params, noise=noise)
+        result = alphazero_search(obs.games, evaluate, self.params, noise=noise)
         return _decision(_choose(rng, result, obs.legal, temperature), result)
 
 

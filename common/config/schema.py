@@ -104,8 +104,9 @@ class AlgorithmConfig:
                                                "(0: off)", min=0)
     # search (see zenzero.acting.agent)
     search: str = option("muzero", "search loop: muzero (pUCT), gumbel (Gumbel MuZero), sampled (Sampled MuZero), "
-                                   "stochastic (Stochastic MuZero) or alphazero (the game's rules as the model)",
-                         choices=("muzero", "gumbel", "sampled", "stochastic", "alphazero"))
+                                   "stochastic (Stochastic MuZero), alphazero (pUCT with the game's rules as the "
+                                   "model) or gumbel_alphazero (the Gumbel rule with the game's rules)",
+                         choices=("muzero", "gumbel", "sampled", "stochastic", "alphazero", "gumbel_alphazero"))
     num_simulations: int = option(50, "simulations per search", min=1)
     pb_c_init: float = option(1.25, "pUCT c1", min=0.0)
     pb_c_base: float = option(19652.0, "pUCT c2", min=1.0)

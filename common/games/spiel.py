@@ -209,5 +209,41 @@ class Go(SpielGame):
         length = int(max_game_length) if max_game_length is not None else 4 * int(board_size) ** 2
         return {"board_size": int(board_size), "komi": float(komi), "max_game_length": length}
 
+    @property
+    def komi(self) -> float:
+        return self.params["komi"]
+
+    @property
+    def pass_action(self) -> int:
+        return self.rows * self.cols
+
     def action_name(self, action: int) -> str:
-        return "pass" if int(action) == self.rows * self.cols else super().action_name(action)
+        return "pass" if int(action) == self.pass_action else super().action_name(action)
+
+    def area_score(self) -> float:
+        """Returns black's area minus white's minus komi (area scoring: a player's stones, and the empty
+        points from which only that player's stones can be reached); > 0 means black is ahead."""
+        stones = self.stones() > 0
+        occupied = stones[0] | stones[1]
+        score = float(stones[0].sum()) - float(stones[1].sum())
+        seen = np.zeros_like(occupied)
+        for start in zip(*np.nonzero(~occupied)):
+            if seen[start]:
+                continue
+            region, borders, frontier = 0, set(), [start]
+            seen[start] = True
+            while frontier:
+                r, c = frontier.pop()
+                region += 1
+                for nr, nc in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
+                    if 0 <= nr < self.rows and 0 <= nc < self.cols:
+                        if occupied[nr, nc]:
+                            borders.add(0 if stones[0, nr, nc] else 1)
+                        elif not seen[nr, nc]:
+                            seen[nr, nc] = True
+                            frontier.append((nr, nc))
+            if borders == {0}:
+                score += region
+            elif borders == {1}:
+                score -= region
+        return score - self.komi

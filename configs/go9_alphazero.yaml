@@ -1,0 +1,50 @@
+# AlphaZero on Go 9x9 (OpenSpiel's rules: area scoring, komi 7.5, suicide illegal, ko; a game ends after two
+# passes, or at 324 moves). As configs/connect_four_alphazero.yaml, with:
+# - observations of 17 planes: the stones of both players now and in the 7 positions before, and the player
+#   to move (AlphaGo Zero's);
+# - Dirichlet alpha 0.1 (AlphaZero's 0.03 was for 362 moves; it scales inversely with the legal moves, 82
+#   here), td_steps 324 (the longest game);
+# - 50 simulations, three residual blocks of 32 channels: what two CPU cores can train in a few hours;
+# - evaluation: 20 games against random moves; `zenzero gtp` and bench/gnugo_match.py play GNU Go.
+run:
+  name: go9-alphazero
+  goal_return: 2.0       # out of reach: the run goes on to max_wall_s
+  max_wall_s: 14400
+  collectors: 1
+env:
+  id: go
+  kwargs: {board_size: 9, komi: 7.5}
+algorithm:
+  network: resnet
+  downsample: false
+  channels: 32
+  res_blocks: 3
+  head_channels: 8
+  hidden_size: 64
+  value_support_size: 1
+  reward_support_size: 1
+  search: alphazero
+  discount: 1.0
+  unroll_steps: 0
+  td_steps: 324
+  num_simulations: 50
+  dirichlet_alpha: 0.1
+  dirichlet_weight: 0.25
+  temperature_schedule: [[0, 1.0]]
+  value_loss_weight: 1.0
+  policy_loss_weight: 1.0
+collector:
+  num_envs: 16
+  segment_length: 100
+arranger:
+  capacity: 300000
+  min_size: 5000
+  replay_ratio: 4
+learner:
+  batch_size: 256
+  learning_rate: 0.001
+  publish_interval: 100
+  checkpoint_interval: 500
+evaluator:
+  episodes: 20
+  opponent: random
