@@ -102,7 +102,7 @@ def check_run_config(config: Config) -> None:
     plans_with_rules = algo.search in ("alphazero", "gumbel_alphazero")
     if algo.unroll_steps == 0 and not plans_with_rules:
         raise ConfigError(f"algorithm.unroll_steps: 0 trains no dynamics, which search {algo.search!r} plans with; "
-                          "only alphazero and gumbel_alphazero (the game's rules as the model) can train without an unroll")
+                          "only alphazero and gumbel_alphazero (the game's rules as the model) train without one")
     if plans_with_rules:
         if config.env.id not in GAMES:
             raise ConfigError(f"algorithm.search {algo.search!r} plans with a game's rules: env.id must be one of "
