@@ -84,6 +84,7 @@ def check_run_config(config: Config) -> None:
     """Raises ConfigError for settings that the services of a run could not work with together (checked
     here, above the layers that own each rule, before anything starts)."""
     from zenzero.games import GAMES
+    from zenzero.games.opponents import make_opponent
     from zenzero.models.registry import network_class
     from zenzero.replay.rate_limiter import LimiterError, build_limiter
 
@@ -107,7 +108,12 @@ def check_run_config(config: Config) -> None:
         if config.env.id not in GAMES:
             raise ConfigError(f"algorithm.search {algo.search!r} plans with a game's rules: env.id must be one of "
                               f"{', '.join(GAMES)}, got {config.env.id!r}")
-        if config.evaluator.opponent == "perfect" and config.env.id != "tictactoe":
+        for name in config.evaluator.ladder:
+            try:
+                make_opponent(str(name))
+            except ValueError as exc:
+                raise ConfigError(f"evaluator.ladder: {exc} or mctsN") from None
+        if "perfect" in (config.evaluator.opponent, *config.evaluator.ladder) and config.env.id != "tictactoe":
             raise ConfigError(f"evaluator.opponent 'perfect' searches the whole game tree, which only TicTacToe's "
                               f"is small enough for; env.id is {config.env.id!r} (use lookahead or mcts)")
         if config.arranger.reanalyze_ratio > 0:

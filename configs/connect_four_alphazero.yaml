@@ -7,7 +7,9 @@
 #   0.3 for chess's ~35; Connect Four has 7), td_steps 42 (the longest game);
 # - Adam at 0.001 and a replay ratio of 8;
 # - evaluation: 100 games against pure MCTS with 200 random-rollout simulations (issue 11's bar: at least
-#   70% won as each side); the run goes on to max_wall_s unless it wins 95% (mean outcome 0.9).
+#   70% won as each side); the run goes on to max_wall_s unless it wins 95% (mean outcome 0.9); and an
+#   Elo-style rating on a ladder of random, lookahead and pure MCTS with 200 and 1,000 simulations (random
+#   at 0), 20 games against each every round.
 run:
   name: connect-four-alphazero
   goal_return: 0.9
@@ -50,3 +52,5 @@ evaluator:
   episodes: 100
   opponent: mcts
   opponent_simulations: 200
+  ladder: [random, lookahead, mcts200, mcts1000]
+  ladder_games: 20

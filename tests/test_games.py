@@ -256,3 +256,31 @@ def test_go_area_scores_agree_with_the_rules_winner_of_finished_games():
             finished += 1
             assert np.sign(game.area_score()) == game.state.returns()[0], game.render()
     assert finished >= 15  # random play on 7x7 repeats a position in about half the games
+
+
+def test_elo_ratings_by_hand():
+    from zenzero.acting.rating import expected_score, ladder_ratings, rate
+
+    assert expected_score(200.0, 0.0) == pytest.approx(1 / (1 + 10 ** -0.5))
+    # 76 wins in 100 games, plus the virtual draw: 101 E(r) = 76.5, r = 400 log10(E / (1 - E))
+    e = 76.5 / 101
+    assert rate([(0.0, 1.0)] * 76 + [(0.0, 0.0)] * 24) == pytest.approx(400 * np.log10(e / (1 - e)), abs=1e-6)
+    assert rate([(300.0, 0.5)] * 8) == pytest.approx(300.0, abs=1e-6)
+    assert 0 < rate([(0.0, 1.0)] * 10) < 1000  # all won: finite
+    ratings = ladder_ratings(3, {(0, 1): [0.0] * 76 + [1.0] * 24, (1, 2): [0.0] * 76 + [1.0] * 24})
+    assert ratings[0] == 0 and ratings[1] == pytest.approx(ratings[2] - ratings[1], abs=1.0)
+    assert ratings[1] == pytest.approx(400 * np.log10(e / (1 - e)), abs=3.0)
+
+
+def test_a_ladder_rates_its_members_in_order_and_the_agent_on_their_scale():
+    from zenzero.acting.evaluation import Ladder
+
+    ladder = Ladder(EnvConfig(id="tictactoe"), ["random", "lookahead", "perfect"], games=20, seed=0)
+    assert ladder.ratings[0] == 0 and ladder.ratings[0] < ladder.ratings[1] < ladder.ratings[2]
+    config = load_config(CARTPOLE, ["algorithm.search=alphazero", "algorithm.num_simulations=300",
+                                    "algorithm.discount=1.0"])
+    agent = make_agent(_Uniform(), config, GameEnv("tictactoe").spec.action, np.random.default_rng(0))
+    rated = ladder.rate(agent)
+    assert set(rated) == {"eval_elo", "eval_score_vs_random", "eval_score_vs_lookahead", "eval_score_vs_perfect"}
+    assert rated["eval_score_vs_random"] > rated["eval_score_vs_perfect"]
+    assert ladder.ratings[0] < rated["eval_elo"] < ladder.ratings[2] + 400

@@ -12,10 +12,12 @@ from typing import Callable
 import numpy as np
 
 from zenzero.acting.agent import Agent
+from zenzero.acting.rating import ladder_ratings, rate
 from zenzero.config import Config, EnvConfig
 from zenzero.envs.adapters import Env, make_env
 from zenzero.envs.batch import EnvBatch
-from zenzero.games.opponents import Opponent, make_opponent
+from zenzero.games import make_game
+from zenzero.games.opponents import Opponent, make_opponent, play_games
 
 
 class Recorder:
@@ -127,14 +129,48 @@ def match_metrics(results: list[tuple[int, float]]) -> dict[str, float]:
     return metrics
 
 
+class Ladder:
+    """A fixed ladder of opponents (`evaluator.ladder`) rated once from a round robin among themselves
+    (`ladder_games` games a pair); `rate(agent)` plays `ladder_games` games against each member and returns
+    the agent's rating on the ladder's scale (the first member at 0) and its score against each."""
+
+    def __init__(self, env_config: EnvConfig, names: list[str], games: int, seed: int):
+        self.env_config, self.names, self.games, self.seed = env_config, list(names), games, seed
+        self.members = [make_opponent(name, seed=seed) for name in self.names]
+        rng = np.random.default_rng(seed)
+
+        def new_game():
+            return make_game(env_config.id, **env_config.kwargs)
+
+        scores = {(i, j): [(o + 1) / 2 for o in play_games(new_game, self.members[i], self.members[j], games, rng)]
+                  for i in range(len(self.members)) for j in range(i + 1, len(self.members))}
+        self.ratings = ladder_ratings(len(self.members), scores)
+
+    def rate(self, agent: Agent, should_continue: Callable[[], bool] = lambda: True) -> dict[str, float] | None:
+        games, metrics = [], {}
+        for name, member, rating in zip(self.names, self.members, self.ratings):
+            results = play_match(self.env_config, agent, member, self.games, self.seed, should_continue)
+            if results is None:
+                return None
+            scores = [(o + 1) / 2 for _, o in results]
+            games += [(rating, s) for s in scores]
+            metrics[f"eval_score_vs_{name}"] = float(np.mean(scores))
+        return {"eval_elo": rate(games), **metrics}
+
+
 def evaluation_round(config: Config, agent: Agent, num_players: int, seed: int,
-                     should_continue: Callable[[], bool] = lambda: True) -> dict[str, float] | None:
+                     should_continue: Callable[[], bool] = lambda: True,
+                     ladder: Ladder | None = None) -> dict[str, float] | None:
     """Plays one evaluation round as the evaluator does (`evaluator.episodes` episodes, or games against
-    `evaluator.opponent` in a two-player game); returns its metrics, or None if stopped first."""
+    `evaluator.opponent` in a two-player game, and against the ladder's members when there is one); returns
+    its metrics, or None if stopped first."""
     ecfg = config.evaluator
     if num_players == 2:
         opponent = make_opponent(ecfg.opponent, simulations=ecfg.opponent_simulations, seed=seed)
         results = play_match(config.env, agent, opponent, ecfg.episodes, seed, should_continue)
-        return None if results is None else match_metrics(results)
+        if results is None:
+            return None
+        rated = ladder.rate(agent, should_continue) if ladder is not None else {}
+        return None if rated is None else {**match_metrics(results), **rated}
     returns = evaluate(config.env, agent, ecfg.episodes, seed, should_continue)
     return None if returns is None else return_metrics(returns)

@@ -209,6 +209,11 @@ class EvaluatorConfig:
                                      "TicTacToe only) or mcts (pure MCTS with random rollouts)",
                            choices=("random", "lookahead", "perfect", "mcts"))
     opponent_simulations: int = option(200, "board games: simulations per move of the mcts opponent", min=1)
+    ladder: list = option([], "board games: a fixed ladder of opponents the agent is rated against each round, an "
+                              "Elo-style rating with the first at 0 (eval_elo), e.g. [random, lookahead, mcts200, "
+                              "mcts1000]; empty: none")
+    ladder_games: int = option(20, "board games: games against each ladder member per round (and per pair in the "
+                                   "ladder's own round robin at start)", min=2)
     min_interval_s: float = option(0.0, "seconds to wait between two evaluations", min=0.0)
     metrics_interval_s: float = option(2.0, "seconds between metrics messages (besides one after each evaluation)",
                                        min=0.1)

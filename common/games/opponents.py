@@ -4,14 +4,17 @@
     lookahead  wins at once if it can; else a move after which the opponent cannot win at once (so it
                blocks where it must); else random
     perfect    exact negamax over the whole game tree, a random move among the best (TicTacToe-sized games)
-    mcts       OpenSpiel's MCTS with random rollouts, `simulations` per move (pure MCTS, no network)
+    mcts       OpenSpiel's MCTS with random rollouts, `simulations` per move (pure MCTS, no network);
+               in a ladder, mctsN names it with N simulations (mcts200, mcts1000)
 
-An opponent is called with a position whose player to move it is, and returns its move.
+An opponent is called with a position whose player to move it is, and returns its move. `play_games` plays
+two of them against each other (the ladder's own round robin, `zenzero.acting.rating`).
 """
 
 from __future__ import annotations
 
-from typing import Protocol
+import re
+from typing import Callable, Protocol
 
 import numpy as np
 import pyspiel
@@ -112,7 +115,9 @@ class MCTSPlayer:
 
 
 def make_opponent(name: str, *, simulations: int = 200, seed: int = 0) -> Opponent:
-    """Returns the opponent `name` (of OPPONENTS); raises ValueError for an unknown one."""
+    """Returns the opponent `name` (of OPPONENTS, or mctsN); raises ValueError for an unknown one."""
+    if match := re.fullmatch(r"mcts(\d+)", name):
+        return MCTSPlayer(int(match.group(1)), seed)
     if name == "random":
         return RandomPlayer()
     if name == "lookahead":
@@ -122,3 +127,19 @@ def make_opponent(name: str, *, simulations: int = 200, seed: int = 0) -> Oppone
     if name == "mcts":
         return MCTSPlayer(simulations, seed)
     raise ValueError(f"unknown opponent {name!r} (known: {', '.join(OPPONENTS)})")
+
+
+def play_games(new_game: Callable[[], SpielGame], first: Opponent, second: Opponent, games: int,
+               rng: np.random.Generator) -> list[float]:
+    """Plays `games` games of `first` against `second`, `first` moving first in the even-numbered ones;
+    returns `first`'s outcome of each (1 win, 0 draw, -1 loss)."""
+    outcomes = []
+    for i in range(games):
+        game = new_game()
+        players = (first, second) if i % 2 == 0 else (second, first)
+        while not game.is_terminal():
+            game.step(players[game.to_play()](game, rng))
+        first_player = i % 2
+        value = game.terminal_value()
+        outcomes.append(value if game.to_play() == first_player else -value)
+    return outcomes

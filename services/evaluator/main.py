@@ -7,7 +7,7 @@ import time
 import numpy as np
 
 from zenzero.acting.agent import make_agent
-from zenzero.acting.evaluation import evaluation_round
+from zenzero.acting.evaluation import Ladder, evaluation_round
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
 from zenzero.models.registry import configure_torch, make_inference_model
@@ -17,8 +17,9 @@ def _rates(metrics: dict) -> str:
     """Returns ", won W% drew D% lost L%" for rounds against an opponent, else ""."""
     if "eval_win_rate" not in metrics:
         return ""
+    elo = f", Elo {metrics['eval_elo']:.0f}" if "eval_elo" in metrics else ""
     return (f", won {metrics['eval_win_rate']:.0%} drew {metrics['eval_draw_rate']:.0%} lost "
-            f"{metrics['eval_loss_rate']:.0%}")
+            f"{metrics['eval_loss_rate']:.0%}{elo}")
 
 
 def run(runtime: ServiceRuntime) -> int:
@@ -29,6 +30,11 @@ def run(runtime: ServiceRuntime) -> int:
     # the same episode seeds (and search seed) every round: returns compare weights, not luck (and a
     # resumed run's first evaluation replays the last one's episodes)
     seed = config.run.seed + 10_000
+    ladder = None
+    if ecfg.ladder and runtime.spec.env.num_players == 2:
+        ladder = Ladder(config.env, ecfg.ladder, ecfg.ladder_games, seed)
+        runtime.log.info("ladder rated from its round robin: %s", ", ".join(
+            f"{name} {rating:.0f}" for name, rating in zip(ladder.names, ladder.ratings)))
     if not follower.wait_initial():
         return 0
     evaluated_version, rounds = -1, 0
@@ -51,7 +57,8 @@ def run(runtime: ServiceRuntime) -> int:
         started = time.monotonic()
         agent = make_agent(model, config, runtime.spec.action, np.random.default_rng(seed),
                            num_simulations=ecfg.num_simulations or None)
-        metrics = evaluation_round(config, agent, runtime.spec.env.num_players, seed, should_continue=go_on)
+        metrics = evaluation_round(config, agent, runtime.spec.env.num_players, seed, should_continue=go_on,
+                                   ladder=ladder)
         if metrics is None:
             break
         rounds += 1
