@@ -100,10 +100,10 @@ def check_run_config(config: Config) -> None:
     if algo.value_prefix_horizon and "reset" not in inspect.signature(network.recurrent).parameters:
         raise ConfigError(f"algorithm.value_prefix_horizon: network {algo.network!r} has no value prefix (its "
                           "recurrent takes no reset); mlp and resnet have one")
-    plans_with_rules = algo.search in ("alphazero", "gumbel_alphazero")
+    plans_with_rules = algo.search in ("alphazero", "gumbel_alphazero", "sampled_alphazero")
     if algo.unroll_steps == 0 and not plans_with_rules:
         raise ConfigError(f"algorithm.unroll_steps: 0 trains no dynamics, which search {algo.search!r} plans with; "
-                          "only alphazero and gumbel_alphazero (the game's rules as the model) train without one")
+                          "only the *alphazero searches (the game's rules as the model) train without one")
     if plans_with_rules:
         if config.env.id not in GAMES:
             raise ConfigError(f"algorithm.search {algo.search!r} plans with a game's rules: env.id must be one of "

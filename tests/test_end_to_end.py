@@ -7,8 +7,10 @@ import json
 import os
 import signal
 import subprocess
+import sys
 import time
 
+import pytest
 from conftest import last_metrics, launch_command, start_service, stop
 
 from zenzero.bus.session import free_tcp_endpoint
@@ -129,3 +131,28 @@ def test_an_env_step_budget_ends_the_run_after_evaluating_its_final_weights(tmp_
     assert 2000 <= summary["env_steps"] < 2000 + 4000  # at most a few segments of the collectors' 16 envs on
     last = last_metrics(next(tmp_path.glob("runs/*")))
     assert "eval_return_mean" in last["evaluator"]
+
+
+@pytest.mark.parametrize("search", ["alphazero", "sampled_alphazero"])
+def test_alphazero_self_play_on_a_board_game_end_to_end(tmp_path, search):
+    """One network plays both sides of TicTacToe through the collectors; the evaluator plays a fixed opponent
+    half the games as each side and rates the agent on a ladder."""
+    endpoint = free_tcp_endpoint()
+    overrides = [f"bus.router={endpoint}", f"run.runs_dir={tmp_path / 'runs'}", f"algorithm.search={search}",
+                 "algorithm.num_sampled_actions=4", "learner.max_steps=60", "learner.batch_size=64",
+                 "learner.publish_interval=20", "arranger.min_size=200", "evaluator.episodes=10",
+                 "evaluator.opponent=random", "evaluator.ladder=[random, lookahead]", "evaluator.ladder_games=4",
+                 "run.goal_return=2", "run.max_wall_s=240", "run.progress_interval_s=2"]
+    result = subprocess.run([sys.executable, "-m", "zenzero.cli", "launch", "configs/tictactoe_alphazero.yaml",
+                             *[f"--set={o}" for o in overrides]], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "stopping: learner finished" in result.stdout
+    run_dir = next(tmp_path.glob("runs/*"))
+    last = last_metrics(run_dir)
+    assert last["learner"]["learner_step"] >= 60 and "reward_loss" not in last["learner"]
+    evaluator = last["evaluator"]
+    assert evaluator["eval_episodes"] == 10 and -1 <= evaluator["eval_return_mean"] <= 1
+    first = [evaluator[f"eval_first_{name}_rate"] for name in ("win", "draw", "loss")]
+    assert sum(first) == pytest.approx(1.0)
+    assert {"eval_elo", "eval_score_vs_random", "eval_score_vs_lookahead"} <= evaluator.keys()
+    assert "ladder rated from its round robin: random 0, lookahead" in (run_dir / "logs" / "evaluator.log").read_text()

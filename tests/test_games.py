@@ -226,10 +226,10 @@ def test_match_metrics_by_hand():
     assert metrics["eval_loss_rate"] == 0.25
 
 
-@pytest.mark.parametrize("search", ["alphazero", "gumbel_alphazero"])
-def test_both_rule_based_searches_take_a_win_in_one_and_train_on_their_policy(search):
+@pytest.mark.parametrize("search", ["alphazero", "gumbel_alphazero", "sampled_alphazero"])
+def test_the_rule_based_searches_take_a_win_in_one_and_train_on_their_policy(search):
     config = load_config(CARTPOLE, [f"algorithm.search={search}", "algorithm.num_simulations=16",
-                                    "algorithm.discount=1.0"])
+                                    "algorithm.discount=1.0", "algorithm.num_sampled_actions=5"])
     env = GameEnv("tictactoe")
     agent = make_agent(_Uniform(), config, env.spec.action, np.random.default_rng(0))
     from zenzero.envs.batch import EnvBatch
@@ -237,11 +237,21 @@ def test_both_rule_based_searches_take_a_win_in_one_and_train_on_their_policy(se
     batch = EnvBatch([env], [0])
     for move in ("a3", "a2", "b3", "b2"):  # X on a3 and b3, O on a2 and b2: X wins at c3
         batch.step(np.array([env.game().parse_action(move)]))
-    decision = agent.act(batch.observe(), temperature=None)
+    legal = env.game().legal_mask()
+    for _ in range(5 if search == "sampled_alphazero" else 1):  # c3 must be among the 5 actions sampled
+        decision = agent.act(batch.observe(), temperature=None)
+        if search != "sampled_alphazero" or 2 in decision.sampled_actions[0]:
+            break
     assert env.game().action_name(int(decision.actions[0])) == "c3"
-    assert decision.policy[0].argmax() == 2 and decision.policy[0].sum() == pytest.approx(1.0)
-    exploring = agent.act(batch.observe(), temperature=1.0)
-    assert exploring.policy[0][~env.game().legal_mask()].sum() == 0
+    assert decision.policy[0].sum() == pytest.approx(1.0)
+    if search == "sampled_alphazero":  # the policy is over the K sampled actions, all of them legal
+        slots = decision.policy[0] > 0
+        assert legal[decision.sampled_actions[0][slots]].all()
+        assert decision.sampled_actions[0][decision.policy[0].argmax()] == 2
+    else:
+        assert decision.policy[0].argmax() == 2
+        exploring = agent.act(batch.observe(), temperature=1.0)
+        assert exploring.policy[0][~legal].sum() == 0
 
 
 def test_go_area_scores_agree_with_the_rules_winner_of_finished_games():

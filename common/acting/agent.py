@@ -11,6 +11,7 @@ reanalyzers and `zenzero eval` all act through `Agent.act`, never through a loop
     stochastic        StochasticPolicy    stochastic_search
     alphazero         AlphaZeroPolicy     alphazero_search (the game's rules)
     gumbel_alphazero  AlphaZeroPolicy     alphazero_search with the Gumbel rule
+    sampled_alphazero AlphaZeroPolicy     alphazero_search over K sampled actions per node
 """
 
 from __future__ import annotations
@@ -152,15 +153,21 @@ class StochasticPolicy:
 class AlphaZeroPolicy:
     """AlphaZero: the game's own rules step the search (the observations must carry game states); the
     network only evaluates positions. With the Gumbel rule (Gumbel AlphaZero) it explores and plays as
-    GumbelPolicy does; else as PuctPolicy."""
+    GumbelPolicy does; with `num_samples` K (Sampled AlphaZero) as SampledPolicy does; else as PuctPolicy."""
 
     params: SearchParams
+    num_samples: int = 0
 
     def __call__(self, model, obs, rng, temperature):
         if obs.games is None:
             raise ValueError("algorithm.search 'alphazero' needs an environment with game states (env.id one of "
                              "zenzero.games.GAMES)")
         evaluate = SimulatorModel(model).evaluate
+        if self.num_samples:
+            result, sampled = alphazero_search(obs.games, evaluate, self.params,
+                                               sampler=DiscreteSampler(self.num_samples), rng=rng)
+            slots = _choose(rng, result, result.visit_counts > 0, temperature)
+            return _decision(sampled[np.arange(len(slots)), slots], result, sampled)
         if self.params.gumbel:
             scale = self.params.gumbel_scale if temperature is not None else 0.0
             gumbel = (rng.gumbel(size=obs.legal.shape) * scale).astype(np.float32)
@@ -201,7 +208,7 @@ def search_policy(config: Config, action: ActionSpec, *, num_simulations: int | 
         return SampledPolicy(params, action, algo.num_sampled_actions)
     if algo.search == "stochastic":
         return StochasticPolicy(params, algo.num_chance_outcomes)
-    return AlphaZeroPolicy(params)
+    return AlphaZeroPolicy(params, algo.num_sampled_actions if algo.search == "sampled_alphazero" else 0)
 
 
 def make_agent(model: Model, config: Config, action: ActionSpec, rng: np.random.Generator, *,

@@ -52,7 +52,7 @@ class DataSpec:
     @classmethod
     def of(cls, env: EnvSpec, config: "Config") -> "DataSpec":
         """Returns the data spec of a run of `config` on the environment."""
-        if config.algorithm.search == "sampled":
+        if config.algorithm.search in ("sampled", "sampled_alphazero"):
             return cls(env, config.algorithm.num_sampled_actions, config.algorithm.num_sampled_actions)
         return cls(env, env.num_actions)
 

@@ -105,8 +105,10 @@ class AlgorithmConfig:
     # search (see zenzero.acting.agent)
     search: str = option("muzero", "search loop: muzero (pUCT), gumbel (Gumbel MuZero), sampled (Sampled MuZero), "
                                    "stochastic (Stochastic MuZero), alphazero (pUCT with the game's rules as the "
-                                   "model) or gumbel_alphazero (the Gumbel rule with the game's rules)",
-                         choices=("muzero", "gumbel", "sampled", "stochastic", "alphazero", "gumbel_alphazero"))
+                                   "model), gumbel_alphazero (the Gumbel rule with the game's rules) or "
+                                   "sampled_alphazero (K sampled actions per node with the game's rules)",
+                         choices=("muzero", "gumbel", "sampled", "stochastic", "alphazero", "gumbel_alphazero",
+                                  "sampled_alphazero"))
     num_simulations: int = option(50, "simulations per search", min=1)
     pb_c_init: float = option(1.25, "pUCT c1", min=0.0)
     pb_c_base: float = option(19652.0, "pUCT c2", min=1.0)
@@ -114,7 +116,7 @@ class AlgorithmConfig:
     dirichlet_weight: float = option(0.25, "weight of the Dirichlet noise in the root priors", min=0.0, max=1.0)
     max_considered_actions: int = option(16, "gumbel: actions considered at the root", min=1)
     gumbel_scale: float = option(1.0, "gumbel: scale of the Gumbel noise when collecting (0 in evaluation)", min=0.0)
-    num_sampled_actions: int = option(20, "sampled: actions sampled at each node (K)", min=1)
+    num_sampled_actions: int = option(20, "sampled, sampled_alphazero: actions sampled at each node (K)", min=1)
     num_chance_outcomes: int = option(32, "stochastic: size of the chance outcomes' codebook", min=1)
     # exploration: [learner step, temperature] pairs; the last pair whose step is reached applies
     temperature_schedule: list = option([[0, 1.0], [500000, 0.5], [750000, 0.25]],

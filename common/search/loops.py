@@ -172,23 +172,32 @@ def stochastic_search(root: RootOutput, legal: np.ndarray, afterstate_fn: Callab
 
 def alphazero_search(games: Sequence[Game], evaluate_fn: Callable[[list[Game]], PredictionOutput],
                      params: SearchParams, *, noise: np.ndarray | None = None, gumbel: np.ndarray | None = None,
-                     implementation: str | None = None) -> SearchResult:
-    """AlphaZero: leaves are reached by playing the tree's action path on a copy of each root game;
+                     sampler: ActionSampler | None = None, rng: np.random.Generator | None = None,
+                     implementation: str | None = None) -> SearchResult | tuple[SearchResult, np.ndarray]:
+    """AlphaZero: every new node is its parent's game, copied, after the action of its slot;
     evaluate_fn(games) gives policy logits [N, A] and values [N] seen from each game's player to move;
-    terminal leaves back up their true outcome."""
+    terminal leaves back up their true outcome. With a `sampler` (Sampled AlphaZero), each node's slots are
+    K legal actions sampled from its policy, and the result is (SearchResult over the K slots, root actions
+    [B, K]); else the slots are the actions."""
     batch = len(games)
     root = evaluate_fn(list(games))
-    root_logits, root_values = root.policy_logits, root.value
     legal = np.stack([g.legal_mask() for g in games]).astype(bool)
     to_play = np.array([g.to_play() for g in games], dtype=np.int8)
-    width = legal.shape[1]
+    num_actions = legal.shape[1]
+    node_games: list[Game | None] = [None] * ((params.num_simulations + 1) * batch)  # node-major, node * B + b
+    node_games[:batch] = list(games)
+    if sampler is None:
+        width = num_actions
+        root_logits = mix_noise(root.policy_logits, legal, noise, params.dirichlet_weight)
+        node_actions = None
+    else:
+        root_actions, root_logits, legal = _sample_legal(sampler, root.policy_logits, legal, rng)
+        width = root_actions.shape[1]
+        node_actions = _node_table(root_actions, params.num_simulations)  # the action of every node's slots
     trees = SearchTrees(batch, width, params, implementation=implementation)
-    trees.reset(mix_noise(root_logits, legal, noise, params.dirichlet_weight), _f32(root_values), legal, to_play,
-                None if gumbel is None else _f32(gumbel))
-    max_depth = params.num_simulations + 1
+    trees.reset(_f32(root_logits), _f32(root.value), legal, to_play, None if gumbel is None else _f32(gumbel))
     for _ in range(params.num_simulations):
         trees.traverse()
-        paths = trees.path_slots(max_depth)
         logits = np.zeros((batch, width), np.float32)
         values = np.zeros(batch, np.float32)
         rewards = np.zeros(batch, np.float32)
@@ -196,21 +205,32 @@ def alphazero_search(games: Sequence[Game], evaluate_fn: Callable[[list[Game]], 
         terminal = np.zeros(batch, bool)
         to_evaluate, leaves = [], []
         for b in np.flatnonzero(trees.needs_eval):
-            game = games[b].clone()
-            for slot in paths[b]:
-                if slot < 0:
-                    break
-                rewards[b] = game.step(int(slot))
+            parent_row, slot = trees.leaf_parent_row[b], int(trees.leaf_slot[b])
+            game = node_games[parent_row].clone()
+            rewards[b] = game.step(slot if node_actions is None else int(node_actions[parent_row, slot]))
+            node_games[trees.new_node_row[b]] = game
             if game.is_terminal():
                 terminal[b] = True
                 values[b] = game.terminal_value()
             else:
-                leaf_legal[b] = game.legal_mask()
                 to_evaluate.append(b)
                 leaves.append(game)
         if leaves:
             leaf = evaluate_fn(leaves)
-            logits[to_evaluate] = leaf.policy_logits
             values[to_evaluate] = leaf.value
+            masks = np.stack([g.legal_mask() for g in leaves]).astype(bool)
+            if sampler is None:
+                logits[to_evaluate] = leaf.policy_logits
+                leaf_legal[to_evaluate] = masks
+            else:
+                actions, logits[to_evaluate], leaf_legal[to_evaluate] = _sample_legal(sampler, leaf.policy_logits,
+                                                                                      masks, rng)
+                node_actions[trees.new_node_row[to_evaluate]] = actions
         trees.expand(logits, values, rewards, legal=leaf_legal, terminal=terminal)
-    return _result(trees)
+    result = _result(trees)
+    return result if sampler is None else (result, root_actions)
+
+
+def _sample_legal(sampler: ActionSampler, logits: np.ndarray, legal: np.ndarray, rng: np.random.Generator):
+    """Returns K actions per row sampled among the legal ones [N, K], their prior logits and legal slots."""
+    return sampler.sample(np.where(legal, logits, -np.inf), rng)
