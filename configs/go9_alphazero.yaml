@@ -21,8 +21,8 @@ algorithm:
   res_blocks: 3
   head_channels: 8
   hidden_size: 64
-  value_support_size: 1
-  reward_support_size: 1
+  value_support_size: 0   # a scalar value head, as the paper's AlphaZero
+  reward_support_size: 0
   search: alphazero
   discount: 1.0
   unroll_steps: 0

@@ -1,7 +1,6 @@
 # AlphaZero on Gomoku 6x6 (five in a row; OpenSpiel's rules): the paper's AlphaZero Gomoku settings (board 6,
 # discount 1, policy and value loss weights 1, 100 simulations) on the network of
-# configs/connect_four_alphazero.yaml (a categorical value over [-1, 1]: the networks have no scalar value
-# head yet), Dirichlet alpha 0.3 (36 moves), td_steps 36 (the longest game); evaluation: 100 games against
+# configs/connect_four_alphazero.yaml (a scalar value head: no categorical value), Dirichlet alpha 0.3 (36 moves), td_steps 36 (the longest game); evaluation: 100 games against
 # the lookahead bot (issue 11's bar: at least 70% won; and 95% against random, `zenzero eval`).
 base: connect_four_alphazero.yaml
 run:

@@ -3,8 +3,8 @@
 # - the paper's AlphaZero settings for board games (its Gomoku table): discount 1, policy and value loss
 #   weights 1; value targets are the game's outcome from the view of the player to move (td_steps 9 reaches
 #   past the end of every game, unroll_steps 0: AlphaZero has no dynamics to train);
-# - a categorical value over the support [-1, 1] (3 bins) where the paper has a scalar value head: the
-#   networks here have categorical heads only, and three bins hold any outcome exactly;
+# - a scalar value head trained by squared error (value_support_size 0: the paper's "no categorical
+#   distribution in value modeling");
 # - 25 simulations instead of the paper's 100 (TicTacToe has at most 9 moves), a small conv net (32 channels,
 #   one block), a replay ratio of 16 and segments of one game;
 # - goal: no loss in 200 games against the perfect player, half as each side (issue 11's bar), that is a
@@ -23,8 +23,8 @@ algorithm:
   res_blocks: 1
   head_channels: 4
   hidden_size: 32
-  value_support_size: 1
-  reward_support_size: 1
+  value_support_size: 0
+  reward_support_size: 0
   search: alphazero
   discount: 1.0
   unroll_steps: 0

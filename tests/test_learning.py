@@ -183,3 +183,19 @@ def test_augmentation_is_for_images_only():
     config = load_config(CARTPOLE, ["algorithm.augmentation=[shift]"])
     with pytest.raises(ConfigError, match="augments images"):
         Trainer(DataSpec.discrete((4,), 2), config)
+
+
+def test_a_support_of_zero_is_a_scalar_head_regressed_by_squared_error():
+    from zenzero.learning.losses import scalar_loss
+    from zenzero.models.support import support_to_scalar
+
+    logits = torch.tensor([[0.5], [-0.25]])
+    assert torch.equal(support_to_scalar(logits, 0), torch.tensor([0.5, -0.25]))
+    assert torch.allclose(scalar_loss(logits, torch.tensor([1.0, -1.0]), 0), torch.tensor([0.25, 0.5625]))
+    # a categorical support: the cross-entropy with the two-hot target (h(1) = sqrt(2) - 1 + 0.001 on [-1, 1])
+    h = 2 ** 0.5 - 1 + 0.001
+    three = torch.tensor([[0.0, 0.0, 0.0]])
+    assert torch.allclose(scalar_loss(three, torch.tensor([1.0]), 1), torch.tensor([float(np.log(3.0))]), atol=1e-6)
+    peaked = torch.tensor([[0.0, 1.0, 2.0]])
+    log_p = torch.log_softmax(peaked, -1)[0]
+    assert torch.allclose(scalar_loss(peaked, torch.tensor([1.0]), 1), -((1 - h) * log_p[1] + h * log_p[2]), atol=1e-6)

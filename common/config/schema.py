@@ -80,9 +80,10 @@ class AlgorithmConfig:
     res_blocks: int = option(1, "resnet: residual blocks in each of representation, dynamics and prediction", min=0)
     downsample: bool = option(True, "resnet: cut frames 16-fold in the representation (Atari); false for boards")
     head_channels: int = option(16, "resnet: channels of the 1x1 conv before each head's MLP", min=1)
-    value_support_size: int = option(300, "categorical value support covers [-n, n] after the value transform", min=1)
-    reward_support_size: int = option(300, "categorical reward support covers [-n, n] after the value transform",
-                                      min=1)
+    value_support_size: int = option(300, "categorical value support covers [-n, n] after the value transform (0: a "
+                                          "scalar value head trained by squared error, AlphaZero's)", min=0)
+    reward_support_size: int = option(300, "categorical reward support covers [-n, n] after the value transform (0: "
+                                           "a scalar reward head)", min=0)
     value_prefix_horizon: int = option(0, "EfficientZero's value prefix: the reward head is an LSTM over the unroll "
                                           "predicting the sum of rewards since its last reset, reset every this many "
                                           "steps, in the search and the learner alike (EfficientZero: 5; 0: per-step "

@@ -105,6 +105,14 @@ def cross_entropy(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return -(target * torch.log_softmax(logits, dim=-1)).sum(-1)
 
 
+def scalar_loss(logits: torch.Tensor, targets: torch.Tensor, support: int) -> torch.Tensor:
+    """Returns the loss of a value or reward head against scalar targets [...]: cross-entropy with their
+    two-hot encoding on a categorical support, or the squared error of a scalar head (support 0)."""
+    if support == 0:
+        return (logits[..., 0] - targets) ** 2
+    return cross_entropy(logits, scalar_to_support(targets, support))
+
+
 class LossTerm(Protocol):
     """One term of the loss: `weight` from config, the batch extras it `needs`, a loss per sample [B]."""
 
@@ -140,7 +148,8 @@ class PolicyLoss:
 
 @dataclass(frozen=True)
 class ValueLoss:
-    """Cross-entropy between the categorical value and the two-hot n-step value target."""
+    """Cross-entropy between the categorical value and the two-hot n-step value target (the squared error
+    of a scalar value head, support 0)."""
 
     weight: float
     support: int
@@ -148,9 +157,8 @@ class ValueLoss:
     needs: tuple[str, ...] = ()
 
     def __call__(self, steps, batch):
-        targets = scalar_to_support(batch.target_values, self.support)
-        return over_unroll([cross_entropy(out.value_logits, targets[:, k]) * batch.value_weights[:, k]
-                            for k, out in enumerate(steps)])
+        return over_unroll([scalar_loss(out.value_logits, batch.target_values[:, k], self.support)
+                            * batch.value_weights[:, k] for k, out in enumerate(steps)])
 
 
 @dataclass(frozen=True)
@@ -164,9 +172,9 @@ class RewardLoss:
     needs: tuple[str, ...] = ()
 
     def __call__(self, steps, batch):
-        targets = scalar_to_support(batch.target_rewards, self.support)
-        return over_unroll([cross_entropy(out.reward_logits, targets[:, k - 1]) * batch.reward_weights[:, k - 1]
-                            for k, out in enumerate(steps) if k > 0], first_is_initial=False)
+        return over_unroll([scalar_loss(out.reward_logits, batch.target_rewards[:, k - 1], self.support)
+                            * batch.reward_weights[:, k - 1] for k, out in enumerate(steps) if k > 0],
+                           first_is_initial=False)
 
 
 @dataclass(frozen=True)

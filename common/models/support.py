@@ -2,7 +2,8 @@
 
 h(x) = sign(x) (sqrt(|x| + 1) - 1) + eps x squashes returns; a scalar is represented on the integer
 support [-n, n] by two-hot weights on the two bins around h(x), and read back as h^-1 of the
-expectation of the predicted distribution.
+expectation of the predicted distribution. A support of n = 0 is no categorical at all: the head has one
+output, the value itself (AlphaZero's; the loss terms then regress it, `zenzero.learning.losses`).
 """
 
 from __future__ import annotations
@@ -37,7 +38,10 @@ def scalar_to_support(x: torch.Tensor, support_size: int) -> torch.Tensor:
 
 
 def support_to_scalar(logits: torch.Tensor, support_size: int) -> torch.Tensor:
-    """Returns h^-1 of the expected support value of softmax(logits) [..., 2n+1] -> [...]."""
+    """Returns h^-1 of the expected support value of softmax(logits) [..., 2n+1] -> [...] (n = 0: the one
+    output itself)."""
+    if support_size == 0:
+        return logits[..., 0]
     bins = torch.arange(-support_size, support_size + 1, dtype=logits.dtype, device=logits.device)
     expected = (torch.softmax(logits, dim=-1) * bins).sum(-1)
     return inverse_value_transform(expected)
