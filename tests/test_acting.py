@@ -13,6 +13,7 @@ from zenzero.envs.batch import EnvBatch, Observations, StepResult
 from zenzero.envs.spec import EnvSpec
 from zenzero.models.protocol import AfterstateOutput, RecurrentOutput, RootOutput
 from zenzero.models.registry import make_inference_model
+from zenzero.testing.fakes import UniformModel
 
 SPEC = DataSpec.discrete((1,), 2)
 
@@ -131,22 +132,12 @@ def test_the_stochastic_agent_searches_chance_nodes():
     assert (decision.actions == 1).all()  # action 1 is worth 1.5 in expectation, action 0 worth 0.5
 
 
-class _Uniform:
-    """A network that knows nothing: uniform priors, values 0 (the game's rules must find the win)."""
-
-    version = learner_step = 0
-
-    def initial(self, obs):
-        n = len(obs)
-        return RootOutput(np.zeros((n, 1), np.float32), np.zeros((n, 9), np.float32), np.zeros(n, np.float32))
-
-
 def test_the_alphazero_agent_plays_with_the_rules_of_a_game():
     config = load_config(CARTPOLE, ["algorithm.search=alphazero", "algorithm.num_simulations=100",
                                     "algorithm.discount=1.0"])
     env = GameEnv("tictactoe")
     batch = EnvBatch([env], [0])
-    agent = make_agent(_Uniform(), config, env.spec.action, np.random.default_rng(0))
+    agent = make_agent(UniformModel(), config, env.spec.action, np.random.default_rng(0))
     assert isinstance(agent.policy, AlphaZeroPolicy)
     for action in (0, 3, 1):  # x on 0 and 1, o on 3: x to move wins at 2
         batch.step(np.array([action]))

@@ -10,7 +10,7 @@ from zenzero.config import EnvConfig, load_config
 from zenzero.envs.adapters import EnvError, GameEnv
 from zenzero.games import TicTacToe, make_game
 from zenzero.games.opponents import LookaheadPlayer, PerfectPlayer, make_opponent
-from zenzero.models.protocol import RootOutput
+from zenzero.testing.fakes import UniformModel
 
 CARTPOLE = "configs/cartpole_muzero.yaml"
 # a Connect Four game that fills the board without four in a row (found by random play, checked here)
@@ -193,20 +193,10 @@ def test_the_mcts_player_plays_legal_moves_and_finds_a_win():
         make_opponent("stockfish")
 
 
-class _Uniform:
-    """A model with uniform priors and zero values: the search alone decides."""
-
-    version = learner_step = 0
-
-    def initial(self, obs):
-        n = len(obs)
-        return RootOutput(np.zeros((n, 1), np.float32), np.zeros((n, 9), np.float32), np.zeros(n, np.float32))
-
-
 def test_a_match_plays_half_the_games_as_each_side_and_counts_from_the_agents_view():
     config = load_config(CARTPOLE, ["algorithm.search=alphazero", "algorithm.num_simulations=200",
                                     "algorithm.discount=1.0"])
-    agent = make_agent(_Uniform(), config, GameEnv("tictactoe").spec.action, np.random.default_rng(0))
+    agent = make_agent(UniformModel(), config, GameEnv("tictactoe").spec.action, np.random.default_rng(0))
     results = play_match(EnvConfig(id="tictactoe"), agent, make_opponent("random"), 20, seed=0)
     assert [p for p, _ in results] == [0, 1] * 10
     outcomes = np.array([o for _, o in results])
@@ -231,7 +221,7 @@ def test_the_rule_based_searches_take_a_win_in_one_and_train_on_their_policy(sea
     config = load_config(CARTPOLE, [f"algorithm.search={search}", "algorithm.num_simulations=16",
                                     "algorithm.discount=1.0", "algorithm.num_sampled_actions=5"])
     env = GameEnv("tictactoe")
-    agent = make_agent(_Uniform(), config, env.spec.action, np.random.default_rng(0))
+    agent = make_agent(UniformModel(), config, env.spec.action, np.random.default_rng(0))
     from zenzero.envs.batch import EnvBatch
 
     batch = EnvBatch([env], [0])
@@ -289,7 +279,7 @@ def test_a_ladder_rates_its_members_in_order_and_the_agent_on_their_scale():
     assert ladder.ratings[0] == 0 and ladder.ratings[0] < ladder.ratings[1] < ladder.ratings[2]
     config = load_config(CARTPOLE, ["algorithm.search=alphazero", "algorithm.num_simulations=300",
                                     "algorithm.discount=1.0"])
-    agent = make_agent(_Uniform(), config, GameEnv("tictactoe").spec.action, np.random.default_rng(0))
+    agent = make_agent(UniformModel(), config, GameEnv("tictactoe").spec.action, np.random.default_rng(0))
     rated = ladder.rate(agent)
     assert set(rated) == {"eval_elo", "eval_score_vs_random", "eval_score_vs_lookahead", "eval_score_vs_perfect"}
     assert rated["eval_score_vs_random"] > rated["eval_score_vs_perfect"]

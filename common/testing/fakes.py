@@ -15,7 +15,22 @@ from zenzero.bus.messages import DataSpec, Segment
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.adapters import TimeStep
 from zenzero.envs.spec import ONE_PLAYER, EnvSpec
-from zenzero.models.protocol import NetworkOutput
+from zenzero.models.protocol import NetworkOutput, RootOutput
+
+
+class UniformModel:
+    """A `Model` for rule-based search that knows nothing: uniform priors over `num_actions`, values 0 (the
+    game's rules must find the win)."""
+
+    version = learner_step = 0
+
+    def __init__(self, num_actions: int = 9):
+        self.num_actions = num_actions
+
+    def initial(self, obs):
+        n = len(obs)
+        return RootOutput(np.zeros((n, 1), np.float32), np.zeros((n, self.num_actions), np.float32),
+                          np.zeros(n, np.float32))
 
 
 class FakeEnv:
