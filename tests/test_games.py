@@ -284,3 +284,25 @@ def test_a_ladder_rates_its_members_in_order_and_the_agent_on_their_scale():
     assert set(rated) == {"eval_elo", "eval_score_vs_random", "eval_score_vs_lookahead", "eval_score_vs_perfect"}
     assert rated["eval_score_vs_random"] > rated["eval_score_vs_perfect"]
     assert ladder.ratings[0] < rated["eval_elo"] < ladder.ratings[2] + 400
+
+
+def test_go_refuses_exactly_the_moves_that_would_repeat_an_earlier_board():
+    """Positional superko. OpenSpiel plays such a move and ends the game as a draw; the wrapper's legal
+    moves leave out exactly those, over random games on a small board (where boards repeat often)."""
+    rng = np.random.default_rng(0)
+    refused = 0
+    for _ in range(60):
+        game = make_game("go", board_size=5, komi=0.5)
+        while not game.is_terminal():
+            ours, theirs = game.legal_mask(), np.asarray(game.state.legal_actions_mask(), bool)
+            assert not (ours & ~theirs).any()
+            for point in np.flatnonzero(theirs):
+                child = game.state.clone()
+                child.apply_action(int(point))
+                repeats = child.is_terminal() and child.returns() == [0.0, 0.0] and point != game.pass_action
+                assert ours[point] != repeats, (game.render(), game.action_name(point))
+                refused += repeats
+            moves = np.flatnonzero(ours[:-1])
+            game.step(int(rng.choice(moves)) if moves.size and rng.random() < 0.97 else game.pass_action)
+        assert game.state.returns() != [0.0, 0.0]  # no game ends in a repetition
+    assert refused >= 3

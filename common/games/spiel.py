@@ -19,6 +19,7 @@ import string
 
 import numpy as np
 import pyspiel
+from open_spiel.python.observation import make_observation
 
 MARKS = {0: "X", 1: "O"}  # how the players' stones are drawn
 
@@ -27,6 +28,14 @@ MARKS = {0: "X", 1: "O"}  # how the players' stones are drawn
 def load(name: str, params: tuple) -> pyspiel.Game:
     """Returns the OpenSpiel game `name` with `params` ((key, value) pairs), loaded once per process."""
     return pyspiel.load_game(name, dict(params))
+
+
+@functools.lru_cache(maxsize=None)
+def observer(name: str, params: tuple):
+    """Returns an OpenSpiel observation of the game whose `set_from(state, player)` fills the numpy array
+    `tensor` in C++ (50 times faster than `state.observation_tensor`, which builds a Python list); the array
+    is reused, so callers copy what they keep."""
+    return make_observation(load(name, params))
 
 
 class SpielGame:
@@ -45,13 +54,16 @@ class SpielGame:
 
     def __init__(self, **params):
         self.params = self._params(**params)
-        self.spiel = load(self.spiel_name, tuple(sorted(self.params.items())))
+        key = tuple(sorted(self.params.items()))
+        self.spiel = load(self.spiel_name, key)
+        self._observer = observer(self.spiel_name, key)
         shape = self.spiel.observation_tensor_shape()
         self.rows, self.cols = self._board_shape(shape)
         self.num_actions = self.spiel.num_distinct_actions()
         self.state = self.spiel.new_initial_state()
         self.player = 0
         self.moves: tuple[int, ...] = ()
+        self._mask: np.ndarray | None = None  # the legal moves, computed once per position
         self._past: tuple[np.ndarray, ...] = ()  # stones [2, rows, cols] of the `history` positions before
 
     def _params(self, **params) -> dict:
@@ -80,9 +92,15 @@ class SpielGame:
         self.state.apply_action(action)
         self.player = 1 - self.player
         self.moves = (*self.moves, action)
+        self._mask = None
         return 0.0
 
     def legal_mask(self) -> np.ndarray:
+        if self._mask is None:
+            self._mask = self._legal_mask()
+        return self._mask.copy()
+
+    def _legal_mask(self) -> np.ndarray:
         if self.state.is_terminal():
             return np.zeros(self.num_actions, bool)
         return np.asarray(self.state.legal_actions_mask(), bool)
@@ -112,11 +130,16 @@ class SpielGame:
 
     # what people see
 
+    def _tensor(self, state) -> np.ndarray:
+        """Returns OpenSpiel's observation tensor of `state` for player 0 [planes, rows * cols] (a view of a
+        reused buffer)."""
+        self._observer.set_from(state, 0)
+        return self._observer.tensor.reshape(-1, self.rows * self.cols)
+
     def stones(self) -> np.ndarray:
         """Returns [2, rows, cols] float32: player 0's and player 1's stones, row 0 at the top as drawn."""
-        tensor = np.asarray(self.state.observation_tensor(0), np.float32)
-        tensor = tensor.reshape(-1, self.rows, self.cols)[list(self.stone_planes)]
-        return tensor if self.top_row_first else tensor[:, ::-1]
+        tensor = self._tensor(self.state)[list(self.stone_planes)].reshape(2, self.rows, self.cols)
+        return tensor if self.top_row_first else tensor[:, ::-1].copy()
 
     def render(self) -> str:
         """Returns the board as text: rows numbered from the bottom, columns lettered, X for player 0."""
@@ -193,15 +216,89 @@ class Gomoku(SpielGame):
         return self.params["size"], self.params["size"]
 
 
+@functools.lru_cache(maxsize=None)
+def _board_tables(rows: int, cols: int) -> tuple[np.ndarray, tuple[tuple[int, ...], ...], tuple[tuple[int, ...], ...]]:
+    """Returns Zobrist keys [2, rows * cols] uint64 (one per colour and point), the same as Python ints, and
+    each point's neighbours."""
+    keys = np.random.default_rng(20261215).integers(1, 2**63, size=(2, rows * cols), dtype=np.uint64)
+    neighbours = tuple(tuple(r2 * cols + c2 for r2, c2 in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1))
+                             if 0 <= r2 < rows and 0 <= c2 < cols) for r in range(rows) for c in range(cols))
+    return keys, tuple(tuple(int(k) for k in row) for row in keys), neighbours
+
+
 class Go(SpielGame):
-    """Go on OpenSpiel's rules (area scoring, komi, pass; the game ends after two passes or at
-    `max_game_length` moves). Black is player 0. The observation adds the stones of the 7 positions before
-    (AlphaGo Zero's history); `pass` is the last action."""
+    """Go on OpenSpiel's rules (area scoring, komi, suicide illegal, pass; the game ends after two passes or
+    at `max_game_length` moves), with positional superko: a move that would recreate an earlier board is
+    illegal (OpenSpiel itself plays it and ends the game as a draw; `legal_mask` leaves it out). Black is
+    player 0. The observation adds the stones of the 7 positions before (AlphaGo Zero's history); `pass` is
+    the last action."""
 
     spiel_name = "go"
     top_row_first = False
     history = 7
     columns = "abcdefghjklmnopqrst"
+
+    def __init__(self, **params):
+        super().__init__(**params)
+        self._keys, self._int_keys, self._neighbours = _board_tables(self.rows, self.cols)
+        empty = self._points(self.state)
+        self._hash = 0                         # Zobrist hash of the board (the empty board's: 0)
+        self._hashes = frozenset({0})          # ... of every board of the game so far
+        self._boards = frozenset({empty.tobytes()})  # every board of the game so far, exactly
+
+    def _points(self, state) -> np.ndarray:
+        """Returns [2, points] bool: black's and white's stones, in action order."""
+        return self._tensor(state)[:2] > 0
+
+    def step(self, action: int) -> float:
+        before = self._points(self.state)
+        super().step(action)
+        if int(action) != self.pass_action:
+            after = self._points(self.state)
+            changed = before ^ after  # the stone played and the stones it captured
+            self._hash ^= int(np.bitwise_xor.reduce(self._keys[changed], initial=np.uint64(0)))
+            self._hashes = self._hashes | {self._hash}
+            self._boards = self._boards | {after.tobytes()}
+        return 0.0
+
+    def _capturing_points(self, points: np.ndarray) -> set[int]:
+        """Returns the points that are the last liberty of an opponent group (a stone there captures)."""
+        opponent, occupied = points[1 - self.player], points[0] | points[1]
+        seen, found = np.zeros(len(opponent), bool), set()
+        for start in np.flatnonzero(opponent):
+            if seen[start]:
+                continue
+            group, liberties, frontier = 0, set(), [int(start)]
+            seen[start] = True
+            while frontier and len(liberties) < 2:
+                point = frontier.pop()
+                group += 1
+                for n in self._neighbours[point]:
+                    if not occupied[n]:
+                        liberties.add(n)
+                    elif opponent[n] and not seen[n]:
+                        seen[n] = True
+                        frontier.append(n)
+            if len(liberties) == 1:
+                found |= liberties
+        return found
+
+    def _legal_mask(self) -> np.ndarray:
+        mask = super()._legal_mask()
+        if not mask.any():
+            return mask
+        # a board comes back only after a capture, or by a stone that captures nothing landing on a board
+        # seen before (whose hash is then the current one with that stone added): check those moves exactly
+        legal = mask[: self.pass_action]
+        keys, current, hashes = self._int_keys[self.player], self._hash, self._hashes
+        suspects = {p for p in np.flatnonzero(legal).tolist() if current ^ keys[p] in hashes}
+        suspects |= {p for p in self._capturing_points(self._points(self.state)) if legal[p]}
+        for point in suspects:
+            child = self.state.clone()
+            child.apply_action(point)
+            if self._points(child).tobytes() in self._boards:
+                mask[point] = False
+        return mask
 
     def _params(self, board_size: int = 9, komi: float = 7.5, max_game_length: int | None = None) -> dict:
         if not 5 <= int(board_size) <= 19:
