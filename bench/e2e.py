@@ -165,13 +165,13 @@ def report(runs: list[Run]) -> str:
     return "\n".join(lines)
 
 
-def plot(runs: list[Run], path: Path) -> None:
+def plot(runs: list[Run], path: Path, env: str = "CartPole-v0") -> None:
     """Writes eval return against env steps (log scale: the systems' runs span 1k to 100k env steps): per
     system the mean over seeds and a +-1 std band, each seed's curve faint."""
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(8, 4.5), dpi=100, layout="constrained")
-    draw_curves(fig.subplots(), runs, "CartPole-v0: mean over seeds, band ±1 std")
+    draw_curves(fig.subplots(), runs, f"{env}: mean over seeds, band ±1 std")
     fig.savefig(path)
 
 
@@ -217,6 +217,7 @@ def main() -> int:
     parser.add_argument("--set", dest="overrides", action="append", default=[], help="applied to every config")
     parser.add_argument("--out", type=Path, default=None, help="where the runs' directories go (default: a temp dir)")
     parser.add_argument("--plot", type=Path, default=None, metavar="PNG")
+    parser.add_argument("--title", default="CartPole-v0", help="the environment named in the plot's title")
     parser.add_argument("--max-wall-s", type=float, default=600.0,
                         help="a run that has not reached its goal after this long stops and counts as not reaching it")
     parser.add_argument("--json", type=Path, default=None, help="also write every run's goal and curve as JSON")
@@ -241,7 +242,7 @@ def main() -> int:
         print(f"\nruns in {out}\n")
     print(report(runs))
     if args.plot:
-        plot(runs, args.plot)
+        plot(runs, args.plot, args.title)
         print(f"\nplot: {args.plot}")
     if args.json:
         write_json(runs, args.json)
