@@ -67,16 +67,17 @@ def read_records(run_dir: Path) -> list[dict]:
     return records
 
 
-def eval_curve(records: list[dict]) -> tuple[np.ndarray, np.ndarray]:
-    """Returns (total env steps [E], eval_return_mean [E]) of the evaluator's records, in file order."""
+def eval_curve(records: list[dict], metric: str = "eval_return_mean") -> tuple[np.ndarray, np.ndarray]:
+    """Returns (total env steps [E], the evaluator's `metric` [E], eval_return_mean by default) of the
+    evaluator's records, in file order."""
     env_steps = EnvSteps()
     steps, returns = [], []
     for r in records:
         env_steps.update(r)
-        if r["service"] == "evaluator" and "eval_return_mean" in r:
+        if r["service"] == "evaluator" and metric in r:
             version = r.get("model_version")
             steps.append(env_steps.at_version(version if isinstance(version, int) else None))
-            returns.append(float(r["eval_return_mean"]))
+            returns.append(float(r[metric]))
     return np.asarray(steps, dtype=float), np.asarray(returns, dtype=float)
 
 

@@ -1,0 +1,82 @@
+"""Gumbel AlphaZero with 16 simulations against AlphaZero with 16 and 100 on Connect Four, at the same
+env-step budget: the lookahead bot's loss rate over training (issue 11; the paper's O7 for the rule-based
+family).
+
+    python bench/board_sims.py [--budget 100000] [--seeds 1] [--out DIR] [--json FILE] [--from-json FILE ...]
+                               [--plot PNG]
+
+Each cell is `zenzero launch configs/connect_four_alphazero.yaml` with its search and simulations, the
+evaluator playing the lookahead bot (100 games a round, half as each side) and no ladder, to
+`run.max_env_steps`. Prints each cell's final win rate against the bot (the evaluator's, on the last
+weights), and with --plot its win rate against env steps, the mean over seeds with a +-1 std band.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import statistics
+import sys
+import tempfile
+from pathlib import Path
+
+from e2e import ROOT, Run, draw_curves, run_zenzero, saved_runs, write_json
+
+from zenzero.tools.plot import eval_curve
+from zenzero.tools.run_log import read_jsonl
+
+CONFIG = ROOT / "configs" / "connect_four_alphazero.yaml"
+CELLS = {"gumbel_alphazero 16": ("gumbel_alphazero", 16), "alphazero 16": ("alphazero", 16),
+         "alphazero 100": ("alphazero", 100)}
+SETTINGS = ["evaluator.opponent=lookahead", "evaluator.ladder=[]", "run.goal_return=2"]
+
+
+def win_rate_curve(run_dir: Path):
+    return eval_curve(read_jsonl(run_dir / "metrics.jsonl"), "eval_win_rate")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--budget", type=int, default=100_000, help="env steps per run")
+    parser.add_argument("--seeds", type=int, default=1)
+    parser.add_argument("--max-wall-s", type=float, default=3 * 3600.0)
+    parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--json", type=Path, default=None)
+    parser.add_argument("--from-json", nargs="*", type=Path, default=None, help="report runs saved with --json")
+    parser.add_argument("--plot", type=Path, default=None)
+    args = parser.parse_args()
+    if args.from_json:
+        runs = saved_runs(args.from_json, None)
+    else:
+        out = args.out or Path(tempfile.mkdtemp(prefix="zenzero-board-sims-"))
+        runs: list[Run] = []
+        for name, (search, sims) in CELLS.items():
+            for seed in range(args.seeds):
+                extra = [*SETTINGS, f"algorithm.search={search}", f"algorithm.num_simulations={sims}",
+                         f"run.max_env_steps={args.budget}"]
+                run = run_zenzero(CONFIG, seed, out / name.replace(" ", "-"), extra, args.max_wall_s)
+                run_dir = max((d for d in (out / name.replace(" ", "-") / f"seed{seed}").iterdir() if d.is_dir()),
+                              key=lambda d: d.stat().st_mtime)
+                runs.append(dataclasses.replace(run, system=name, curve=win_rate_curve(run_dir)))
+                if args.json:
+                    write_json(runs, args.json)
+    print(f"{'cell':<22} {'seeds':>5} {'final win rate against lookahead':<34}")
+    for name in dict.fromkeys(r.system for r in runs):
+        finals = [float(r.curve[1][-1]) for r in runs if r.system == name and len(r.curve[1])]
+        shown = ", ".join(f"{f:.0%}" for f in finals) or "-"
+        mean = f"mean {statistics.mean(finals):.0%}" if finals else ""
+        print(f"{name:<22} {len(finals):>5} {shown:<20} {mean}")
+    if args.plot:
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(8, 4.5), dpi=100, layout="constrained")
+        ax = fig.subplots()
+        draw_curves(ax, runs, "Connect Four: win rate against the lookahead bot, mean over seeds")
+        ax.set_ylabel("win rate against lookahead")
+        fig.savefig(args.plot)
+        print(f"plot: {args.plot}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
