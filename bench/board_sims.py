@@ -20,7 +20,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from e2e import ROOT, Run, draw_curves, run_zenzero, saved_runs, write_json
+from e2e import ROOT, Run, draw_curves, latest_run, run_zenzero, saved_runs, write_json
 
 from zenzero.tools.plot import eval_curve
 from zenzero.tools.run_log import read_jsonl
@@ -54,10 +54,11 @@ def main() -> int:
             for seed in range(args.seeds):
                 extra = [*SETTINGS, f"algorithm.search={search}", f"algorithm.num_simulations={sims}",
                          f"run.max_env_steps={args.budget}"]
-                run = run_zenzero(CONFIG, seed, out / name.replace(" ", "-"), extra, args.max_wall_s)
-                run_dir = max((d for d in (out / name.replace(" ", "-") / f"seed{seed}").iterdir() if d.is_dir()),
-                              key=lambda d: d.stat().st_mtime)
-                runs.append(dataclasses.replace(run, system=name, curve=win_rate_curve(run_dir)))
+                cell_out = out / name.replace(" ", "-")
+                run = run_zenzero(CONFIG, seed, cell_out, extra, args.max_wall_s)
+                run_dir = latest_run(cell_out / f"seed{seed}")
+                curve = win_rate_curve(run_dir) if run_dir is not None else run.curve
+                runs.append(dataclasses.replace(run, system=name, curve=curve))
                 if args.json:
                     write_json(runs, args.json)
     print(f"{'cell':<22} {'seeds':>5} {'final win rate against lookahead':<34}")
