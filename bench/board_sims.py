@@ -56,7 +56,7 @@ def main() -> int:
                          f"run.max_env_steps={args.budget}"]
                 cell_out = out / name.replace(" ", "-")
                 run = run_zenzero(CONFIG, seed, cell_out, extra, args.max_wall_s)
-                run_dir = latest_run(cell_out / f"seed{seed}")
+                run_dir = latest_run(cell_out / CONFIG.stem / f"seed{seed}")  # where run_zenzero launched it
                 curve = win_rate_curve(run_dir) if run_dir is not None else run.curve
                 runs.append(dataclasses.replace(run, system=name, curve=curve))
                 if args.json:
