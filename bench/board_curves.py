@@ -1,0 +1,60 @@
+"""A board-game run's evaluations as one PNG: win rates against the evaluator's opponent (overall, moving
+first, moving second) and the Elo-style ladder rating, against env steps.
+
+    python bench/board_curves.py RUN_DIR --out PNG [--title TEXT]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from zenzero.tools.plot import eval_curve
+from zenzero.tools.run_log import read_jsonl
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--title", default=None)
+    args = parser.parse_args()
+    from matplotlib.figure import Figure
+
+    rows = read_jsonl(args.run_dir / "metrics.jsonl")
+    fig = Figure(figsize=(12, 4.2), dpi=100, layout="constrained")
+    rates, elo = fig.subplots(1, 2)
+    for metric, label in (("eval_win_rate", "all games"), ("eval_first_win_rate", "moving first"),
+                          ("eval_second_win_rate", "moving second")):
+        x, y = eval_curve(rows, metric)
+        rates.plot(x, y, label=label, linewidth=2.0 if metric == "eval_win_rate" else 1.0)
+    rates.set_xlabel("env steps")
+    rates.set_ylabel("win rate against the evaluator's opponent")
+    rates.set_ylim(0, 1)
+    rates.grid(alpha=0.3)
+    rates.legend()
+    rates.set_title(args.title or args.run_dir.name)
+    x, y = eval_curve(rows, "eval_elo")
+    if len(x):
+        elo.plot(x, y, color="black", linewidth=2.0, label="agent")
+        log = (args.run_dir / "logs" / "evaluator.log")
+        ladder = next((line.split(": ", 1)[1] for line in log.read_text().splitlines()
+                       if "ladder rated from its round robin" in line), "") if log.exists() else ""
+        for entry in filter(None, (e.strip() for e in ladder.split(","))):
+            name, rating = entry.rsplit(" ", 1)
+            elo.axhline(float(rating), linestyle="--", linewidth=0.8, color="grey")
+            elo.text(x[0], float(rating), f" {name}", va="bottom", fontsize=8, color="grey")
+        elo.set_xlabel("env steps")
+        elo.set_ylabel("Elo-style rating (ladder's first member at 0)")
+        elo.grid(alpha=0.3)
+        elo.set_title("rating on the evaluator's ladder")
+    else:
+        elo.set_axis_off()
+    fig.savefig(args.out)
+    print(f"plot: {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
