@@ -20,7 +20,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from e2e import ROOT, Run, draw_curves, latest_run, run_zenzero, saved_runs, write_json
+from e2e import ROOT, Run, add_study_args, draw_curves, latest_run, run_zenzero, saved_runs, write_json
 
 from zenzero.tools.plot import eval_curve
 from zenzero.tools.run_log import read_jsonl
@@ -40,10 +40,7 @@ def main() -> int:
     parser.add_argument("--budget", type=int, default=100_000, help="env steps per run")
     parser.add_argument("--seeds", type=int, default=1)
     parser.add_argument("--max-wall-s", type=float, default=3 * 3600.0)
-    parser.add_argument("--out", type=Path, default=None)
-    parser.add_argument("--json", type=Path, default=None)
-    parser.add_argument("--from-json", nargs="*", type=Path, default=None, help="report runs saved with --json")
-    parser.add_argument("--plot", type=Path, default=None)
+    add_study_args(parser)
     args = parser.parse_args()
     if args.from_json:
         runs = saved_runs(args.from_json, None)

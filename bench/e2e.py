@@ -250,6 +250,14 @@ def main() -> int:
     return 0 if not ran or all(r.env_steps is not None for r in runs) else 1  # a report of saved runs: 0
 
 
+def add_study_args(parser: argparse.ArgumentParser) -> None:
+    """Adds the options every study of several runs takes: --out, --json, --from-json, --plot."""
+    parser.add_argument("--out", type=Path, default=None, help="where the runs go (default: a temp dir)")
+    parser.add_argument("--json", type=Path, default=None, help="also write every run's result and curve as JSON")
+    parser.add_argument("--from-json", nargs="*", type=Path, default=None, help="report runs saved with --json")
+    parser.add_argument("--plot", type=Path, default=None, metavar="PNG")
+
+
 def saved_runs(json_paths: list[Path], out: Path | None) -> list[Run]:
     """Returns the runs saved with --json, and those an earlier --out folder holds."""
     runs = []

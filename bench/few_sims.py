@@ -23,7 +23,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from e2e import ROOT, Run, draw_curves, run_zenzero, saved_runs, write_json
+from e2e import ROOT, Run, add_study_args, draw_curves, run_zenzero, saved_runs, write_json
 
 # config, env-step budget, wall-clock cap per run, settings: a replay ratio, so that both searches train as
 # much per env step (without one, collectors at 2 simulations outrun the learner and the budget buys few
@@ -75,10 +75,7 @@ def main() -> int:
     parser.add_argument("--envs", nargs="*", default=list(ENVS), choices=list(ENVS))
     parser.add_argument("--sims", nargs="*", type=int, default=[2, 5])
     parser.add_argument("--seeds", type=int, default=3)
-    parser.add_argument("--out", type=Path, default=None)
-    parser.add_argument("--json", type=Path, default=None)
-    parser.add_argument("--from-json", nargs="*", type=Path, default=None, help="report runs saved with --json")
-    parser.add_argument("--plot", type=Path, default=None)
+    add_study_args(parser)
     args = parser.parse_args()
     if args.from_json:
         runs = saved_runs(args.from_json, None)
