@@ -106,9 +106,7 @@ def play_match(env_config: EnvConfig, agent: Agent, opponent: Opponent, games: i
                 batch.step(np.array([opponent(game, rng)]), np.array([row]))
         results = []
         for player, env in zip(agent_player, batch.envs):
-            game = env.game()
-            outcome = game.terminal_value() if game.to_play() == player else -game.terminal_value()
-            results.append((int(player), float(outcome)))
+            results.append((int(player), float(env.game().outcome(int(player)))))
         return results
     finally:
         batch.close()

@@ -26,6 +26,7 @@ class Game(Protocol):
     def is_terminal(self) -> bool: ...
     def terminal_value(self) -> float: ...             # the outcome seen from the player to move at the end
     def to_play(self) -> int: ...                      # the player to move
+    def outcome(self, player: int) -> float: ...       # a finished game's outcome for `player` (1, 0, -1)
     def observation(self) -> np.ndarray: ...           # planes seen from the player to move, float32
     def key(self) -> Hashable: ...                     # the same for the same position
     def render(self) -> str: ...                       # the board as text

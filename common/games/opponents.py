@@ -139,7 +139,5 @@ def play_games(new_game: Callable[[], SpielGame], first: Opponent, second: Oppon
         players = (first, second) if i % 2 == 0 else (second, first)
         while not game.is_terminal():
             game.step(players[game.to_play()](game, rng))
-        first_player = i % 2
-        value = game.terminal_value()
-        outcomes.append(value if game.to_play() == first_player else -value)
+        outcomes.append(game.outcome(i % 2))
     return outcomes

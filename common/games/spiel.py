@@ -115,6 +115,11 @@ class SpielGame:
     def to_play(self) -> int:
         return self.player
 
+    def outcome(self, player: int) -> float:
+        """The outcome of a finished game for `player` (1 win, 0 draw, -1 loss)."""
+        value = self.terminal_value()
+        return value if player == self.player else -value
+
     def observation(self) -> np.ndarray:
         stones = self.stones()
         planes = [stones[self.player], stones[1 - self.player]]

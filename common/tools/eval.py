@@ -143,8 +143,7 @@ def _eval(args) -> int:
     record = _record_path(args.record)
     checkpoint = Path(args.checkpoint)
     config_path, config, spec, model = load_for_eval(checkpoint, args.config, args.overrides)
-    simulations = config.evaluator.num_simulations or config.algorithm.num_simulations
-    agent = make_agent(model, config, spec.action, np.random.default_rng(args.seed), num_simulations=simulations)
+    agent, simulations = evaluation_agent(config, spec, model, args.seed)
     episodes = f"{args.episodes} episode{'s' if args.episodes > 1 else ''}"
     print(f"checkpoint {checkpoint} (learner step {model.learner_step}, weights v{model.version}), config "
           f"{config_path}: {config.env.id}, {config.algorithm.search} search, {episodes}, {simulations} "
@@ -197,6 +196,13 @@ def _record_path(record: str | None) -> Path | None:
     if not path.resolve().parent.is_dir():
         raise EvalError(f"--record {path}: folder {path.resolve().parent} does not exist")
     return path
+
+
+def evaluation_agent(config, spec, model, seed: int, simulations: int = 0):
+    """Returns (the agent the evaluator would play with, its simulations): `simulations`, else the
+    evaluator's, else the algorithm's."""
+    simulations = simulations or config.evaluator.num_simulations or config.algorithm.num_simulations
+    return make_agent(model, config, spec.action, np.random.default_rng(seed), num_simulations=simulations), simulations
 
 
 def load_for_eval(checkpoint: Path, config: str | None, overrides: list[str]):

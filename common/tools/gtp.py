@@ -17,7 +17,7 @@ import numpy as np
 
 from zenzero.envs.adapters import make_env
 from zenzero.envs.batch import EnvBatch
-from zenzero.tools.eval import EvalError, load_for_eval
+from zenzero.tools.eval import EvalError, evaluation_agent, load_for_eval
 
 COMMANDS = ("protocol_version", "name", "version", "known_command", "list_commands", "boardsize", "clear_board",
             "komi", "play", "genmove", "showboard", "final_score", "quit")
@@ -151,7 +151,6 @@ def main(args) -> int:
     """`zenzero gtp`: returns 0 after quit or end of input, 2 for a checkpoint that cannot play Go."""
     from pathlib import Path
 
-    from zenzero.acting.agent import make_agent
     from zenzero.models.registry import configure_torch
 
     try:
@@ -162,7 +161,6 @@ def main(args) -> int:
         print(f"zenzero gtp: {exc}", file=sys.stderr)
         return 2
     configure_torch()
-    simulations = args.simulations or config.evaluator.num_simulations or config.algorithm.num_simulations
-    agent = make_agent(model, config, spec.action, np.random.default_rng(args.seed), num_simulations=simulations)
+    agent, simulations = evaluation_agent(config, spec, model, args.seed, args.simulations)
     serve(GtpEngine(config.env, agent), sys.stdin, sys.stdout)
     return 0

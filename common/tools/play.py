@@ -10,11 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from zenzero.acting.agent import make_agent
 from zenzero.envs.adapters import make_env
 from zenzero.envs.batch import EnvBatch
 from zenzero.games.spiel import MARKS
-from zenzero.tools.eval import EvalError, load_for_eval
+from zenzero.tools.eval import EvalError, evaluation_agent, load_for_eval
 
 
 def main(args) -> int:
@@ -41,8 +40,7 @@ def _play(args, input_fn) -> int:
         raise EvalError(f"{config_path}: env.id {config.env.id!r} is not a board game (games are played against, "
                         "environments are evaluated with zenzero eval)")
     configure_torch()
-    simulations = args.simulations or config.evaluator.num_simulations or config.algorithm.num_simulations
-    agent = make_agent(model, config, spec.action, np.random.default_rng(args.seed), num_simulations=simulations)
+    agent, simulations = evaluation_agent(config, spec, model, args.seed, args.simulations)
     person = 0 if args.side == "first" else 1
     batch = EnvBatch([make_env(config.env, training=False)], [args.seed], auto_reset=False)
     game = batch.envs[0].game()
@@ -63,8 +61,7 @@ def _play(args, input_fn) -> int:
         batch.step(np.array([action]))
         game = batch.envs[0].game()
     print(game.render())
-    outcome = game.terminal_value() if game.to_play() == person else -game.terminal_value()
-    print({1.0: "you win", 0.0: "draw", -1.0: "the agent wins"}[outcome])
+    print({1.0: "you win", 0.0: "draw", -1.0: "the agent wins"}[game.outcome(person)])
     return 0
 
 
