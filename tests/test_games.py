@@ -124,6 +124,36 @@ def test_go_captures_suicide_ko_and_scoring():
     assert game.state.returns() == [-1.0, 1.0]
 
 
+def seki(komi: float, to_play: int = 0):
+    """Two eyeless groups sharing the two liberties c4 and c5: whoever plays in one is captured at the other.
+    Black plays 13 stones, white 10 and passes in between (never two passes in a row)."""
+    game = make_game("go", board_size=5, komi=komi)
+    black = [f"{c}{r}" for c in "ab" for r in range(1, 6)] + ["c1", "c2", "c3"]
+    white = [f"{c}{r}" for c in "de" for r in range(1, 6)]
+    for i, point in enumerate(black):
+        game.step(game.parse_action(point))
+        if i < 12 or to_play == 0:
+            game.step(game.parse_action(white[i]) if i < len(white) else game.pass_action)
+    assert game.to_play() == to_play and game.stones().sum(axis=(1, 2)).tolist() == [13, 10]
+    return game
+
+
+@pytest.mark.parametrize("mover", [0, 1])
+def test_go_seki_the_first_to_fill_a_shared_liberty_is_captured(mover):
+    game = seki(komi=0.5, to_play=mover)
+    play(game, ["c5", "c4"])  # legal (not suicide), and the other side captures at once
+    captured = game.stones().sum(axis=(1, 2))
+    assert captured[mover] == 0 and captured[1 - mover] == [13, 10][1 - mover] + 1
+
+
+@pytest.mark.parametrize("komi, black_wins", [(0.5, True), (2.5, True), (3.5, False)])
+def test_go_seki_liberties_count_for_neither_side(komi, black_wins):
+    # area: black 13 stones, white 10; c4 and c5 reach both colours, so neither's (black +3 - komi)
+    game = play(seki(komi, to_play=1), ["pass", "pass"])
+    assert game.is_terminal() and game.area_score() == pytest.approx(3.0 - komi)
+    assert game.state.returns() == ([1.0, -1.0] if black_wins else [-1.0, 1.0])
+
+
 def test_observations_are_seen_from_the_player_to_move():
     game = play(TicTacToe(), ["a3"])  # X at the top left, O to move
     obs = game.observation()
