@@ -101,6 +101,17 @@ def check_run_config(config: Config) -> None:
         raise ConfigError(f"algorithm.value_prefix_horizon: network {algo.network!r} has no value prefix (its "
                           "recurrent takes no reset); mlp and resnet have one")
     plans_with_rules = algo.search in ("alphazero", "gumbel_alphazero", "sampled_alphazero")
+    if config.env.id not in GAMES and algo.search != "sampled":
+        from zenzero.envs.adapters import EnvError, env_spec
+
+        try:
+            action = env_spec(config.env).action
+        except EnvError as exc:
+            raise ConfigError(str(exc)) from None
+        if not action.is_discrete:
+            raise ConfigError(f"algorithm.search {algo.search!r} searches over every action, which {action.kind} "
+                              f"actions {action.shape} have too many of; use 'sampled' (Sampled MuZero: K actions "
+                              "sampled at each node)")
     if algo.unroll_steps == 0 and not plans_with_rules:
         raise ConfigError(f"algorithm.unroll_steps: 0 trains no dynamics, which search {algo.search!r} plans with; "
                           "only the *alphazero searches (the game's rules as the model) train without one")

@@ -199,3 +199,38 @@ def test_a_support_of_zero_is_a_scalar_head_regressed_by_squared_error():
     peaked = torch.tensor([[0.0, 1.0, 2.0]])
     log_p = torch.log_softmax(peaked, -1)[0]
     assert torch.allclose(scalar_loss(peaked, torch.tensor([1.0]), 1), -((1 - h) * log_p[1] + h * log_p[2]), atol=1e-6)
+
+
+@pytest.mark.parametrize("kind", ["continuous", "factored"])
+def test_the_sampled_policy_loss_reads_the_heads_log_probabilities_at_the_sampled_actions(kind):
+    """-sum_k target_k log pi(a_k) over the K sampled actions; trained on targets that put everything on one
+    sampled action, the policy comes to put its mass there."""
+    from zenzero.envs.spec import ActionSpec, EnvSpec
+    from zenzero.models.actions import action_head
+
+    action = (ActionSpec("continuous", (2,), 0, (-1.0, -2.0), (1.0, 2.0)) if kind == "continuous"
+              else ActionSpec("factored", (2,), 5))
+    spec = DataSpec(EnvSpec((3,), action), policy_size=4, num_sampled=4)
+    config = load_config(CARTPOLE, ["algorithm.search=sampled", "algorithm.num_sampled_actions=4",
+                                    "algorithm.unroll_steps=2", "algorithm.value_loss_weight=0",
+                                    "algorithm.reward_loss_weight=0", "algorithm.value_support_size=5",
+                                    "algorithm.reward_support_size=2"])
+    trainer = Trainer(spec, config)
+    assert [type(t) for t in trainer.terms] == [PolicyLoss]
+    policies = np.zeros((10, 4), np.float32)
+    policies[:, 0] = 1.0  # the search put every visit on the first sampled action
+    replay = Replay(spec, capacity=100, discount=0.9, unroll_steps=2, td_steps=2, rng=np.random.default_rng(0))
+    replay.insert(segment(spec, 10, policies=policies))
+    batch = replay.targets(np.arange(8), 0, "test")
+    tensors = BatchTensors.of(batch)
+    head = action_head(action)
+    with torch.no_grad():
+        steps = unroll(trainer.net, tensors.obs, tensors.actions)
+        by_hand = np.mean([sum(-(tensors.target_policies[i, k] * head.log_prob(
+            steps[k].policy_logits[i:i + 1], tensors.sampled_actions[i:i + 1, k])[0]).sum().item()
+            * tensors.policy_weights[i, k].item() * (1.0 if k == 0 else 0.5) for k in range(3)) for i in range(8)])
+    first = trainer.train_step(batch)[0]["policy_loss"]
+    assert first == pytest.approx(by_hand, rel=1e-4)
+    for _ in range(40):
+        last = trainer.train_step(batch)[0]["policy_loss"]
+    assert last < first - 1.0, (first, last)

@@ -116,8 +116,35 @@ def test_a_network_is_named_by_the_registry_or_as_module_class():
         make_model(spec, load_config(CARTPOLE, ["algorithm.network=transformer"]))
     with pytest.raises(ConfigError, match="resnet.*needs observations \\[C, H, W\\]"):
         make_model(spec, load_config(CARTPOLE, ["algorithm.network=resnet"]))
-    with pytest.raises(ConfigError, match="discrete actions only"):
-        make_model(EnvSpec((4,), ActionSpec("continuous", (2,), 0, (-1.0, -1.0), (1.0, 1.0))), load_config(CARTPOLE))
+
+
+CONTINUOUS = ActionSpec("continuous", (2,), 0, (-1.0, -2.0), (1.0, 2.0))
+
+
+@pytest.mark.parametrize("network, obs_shape", [("mlp", (4,)), ("resnet", (2, 5, 5))])
+@pytest.mark.parametrize("action, width", [(ActionSpec("discrete", (), 3), 3), (ActionSpec("factored", (2,), 5), 10),
+                                           (CONTINUOUS, 4)])
+def test_networks_take_every_kind_of_action_through_their_action_head(network, obs_shape, action, width):
+    config = load_config(CARTPOLE, [f"algorithm.network={network}", "algorithm.downsample=false",
+                                    "algorithm.channels=8"])
+    net = make_model(EnvSpec(obs_shape, action), config, seed=0)
+    out = net.initial(torch.rand(3, *obs_shape))
+    assert out.policy_logits.shape == (3, width)
+    actions = torch.from_numpy(action.random(np.random.default_rng(0), (3,)))
+    nxt = net.recurrent(out.latent, actions)
+    assert nxt.policy_logits.shape == (3, width) and torch.isfinite(nxt.reward_logits).all()
+    other = net.recurrent(out.latent, torch.from_numpy(action.random(np.random.default_rng(1), (3,))))
+    assert not torch.allclose(nxt.latent, other.latent)  # the action reaches the dynamics
+    if action.kind == "continuous":  # Gaussian parameters: log standard deviations inside their bounds
+        assert (out.policy_logits[:, 2:] >= -5).all() and (out.policy_logits[:, 2:] <= 2).all()
+
+
+def test_a_search_over_every_action_refuses_continuous_actions_before_the_run_starts():
+    from zenzero.cli import check_run_config
+
+    with pytest.raises(ConfigError, match="'muzero' searches over every action.*use 'sampled'"):
+        check_run_config(load_config(CARTPOLE, ["env.id=Pendulum-v1"]))
+    check_run_config(load_config(CARTPOLE, ["env.id=Pendulum-v1", "algorithm.search=sampled"]))
 
 
 def test_the_unroll_halves_the_gradient_only_of_hidden_states_passed_on_by_the_dynamics():

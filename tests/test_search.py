@@ -292,7 +292,7 @@ def test_sampled_search_finds_the_best_sampled_continuous_action(implementation)
         return RecurrentOutput(next_latent, reward, np.zeros((len(latent), 2 * dims)), np.zeros(len(latent)))
 
     root = RootOutput(_roots(batch), np.zeros((batch, 2 * dims)), np.zeros(batch, np.float32))
-    result, root_actions = sampled_search(root, recurrent, GaussianSampler(k=8, dims=dims),
+    result, root_actions = sampled_search(root, recurrent, GaussianSampler(k=8, low=[-1.0] * dims, high=[1.0] * dims),
                                           SearchParams(num_simulations=40, discount=1.0),
                                           rng, implementation=implementation)
     rewards = -((root_actions - target[:, None, :]) ** 2).sum(-1)

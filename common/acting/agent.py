@@ -108,12 +108,13 @@ class GumbelPolicy:
 
 def make_sampler(action: ActionSpec, k: int):
     """Returns the sampler of Sampled MuZero for an action space: categorical draws for discrete actions,
-    one categorical per dimension for factored ones, a diagonal Gaussian for continuous ones."""
+    one categorical per dimension for factored ones, a tanh-squashed diagonal Gaussian for continuous ones
+    (`zenzero.models.actions`, whose heads give the policy parameters)."""
     if action.kind == "discrete":
         return DiscreteSampler(k)
     if action.kind == "factored":
         return FactoredSampler(k, action.shape[0], action.num_actions)
-    return GaussianSampler(k, action.shape[0])
+    return GaussianSampler(k, action.low, action.high)
 
 
 @dataclass(frozen=True)

@@ -177,9 +177,9 @@ def _check_consistency(config: Config) -> None:
     unknown = [kind for kind in algo.augmentation if kind not in ("shift", "intensity")]
     if unknown:
         raise ConfigError(f"algorithm.augmentation: expected a list of shift and intensity, got {unknown[0]!r}")
-    if algo.value_prefix_horizon and algo.search not in ("muzero", "gumbel"):
+    if algo.value_prefix_horizon and algo.search not in ("muzero", "gumbel", "sampled"):
         raise ConfigError(f"algorithm.value_prefix_horizon: the {algo.search!r} search does not take a value prefix "
-                          "(muzero and gumbel do)")
+                          "(muzero, gumbel and sampled do)")
     if config.arranger.min_size > config.arranger.capacity:
         raise ConfigError(f"arranger.min_size: {config.arranger.min_size} is above arranger.capacity "
                           f"{config.arranger.capacity}; sampling would never start")

@@ -55,6 +55,8 @@ class EnvConfig:
 
     id: str = option("CartPole-v0", "gymnasium environment id, or module:Class of an env of your own")
     kwargs: dict = option({}, "keyword arguments passed to the environment's constructor")
+    action_bins: int = option(0, "Box actions: each dimension discretised into this many evenly spaced values from "
+                                 "low to high, a factored action space (0: continuous)", min=0)
     # images (zenzero.envs.images): Atari (ALE/<Game>-v5, <Game>NoFrameskip-v4) and MinAtar (MinAtar/<game>)
     frame_stack: int = option(4, "images: frames stacked along the channels into one observation", min=1)
     frame_skip: int = option(4, "Atari: frames each action repeats (the last two max-pooled)", min=1)

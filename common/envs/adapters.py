@@ -114,18 +114,33 @@ def action_spec_of(space: gym.Space, env_id: str) -> ActionSpec:
                    "MultiDiscrete with equal sizes)")
 
 
+def discretised(action: ActionSpec, bins: int, env_id: str) -> tuple[ActionSpec, np.ndarray]:
+    """Returns the factored spec of a continuous action space cut into `bins` values per dimension, and the
+    values [D, bins] (evenly spaced from low to high, both included)."""
+    if action.kind != "continuous":
+        raise EnvError(f"env.action_bins: env.id {env_id!r} has {action.kind} actions, not a Box to discretise")
+    if bins < 2:
+        raise EnvError(f"env.action_bins: expected 0 (continuous) or at least 2 values per dimension, got {bins}")
+    values = np.linspace(action.low, action.high, bins, axis=1).astype(np.float32)
+    return ActionSpec("factored", action.shape, bins), values
+
+
 class GymEnv:
     """A gymnasium environment behind `Env`. Legal actions come from `info["action_mask"]` where the env
-    gives one (gymnasium's convention), else every action is legal."""
+    gives one (gymnasium's convention), else every action is legal. With `action_bins` a Box action space
+    becomes a factored one (`discretised`): the env is stepped with each dimension's chosen value."""
 
-    def __init__(self, env: gym.Env, env_id: str):
+    def __init__(self, env: gym.Env, env_id: str, action_bins: int = 0):
         self.env = env
         self.env_id = env_id
         if not isinstance(env.observation_space, gym.spaces.Box):
             raise EnvError(f"env.id {env_id!r}: observation space {env.observation_space} is not a Box")
         dtype = "uint8" if env.observation_space.dtype == np.uint8 else "float32"
-        self.spec = EnvSpec(tuple(int(d) for d in env.observation_space.shape),
-                            action_spec_of(env.action_space, env_id), dtype)
+        action = action_spec_of(env.action_space, env_id)
+        self._bin_values = None
+        if action_bins:
+            action, self._bin_values = discretised(action, action_bins, env_id)
+        self.spec = EnvSpec(tuple(int(d) for d in env.observation_space.shape), action, dtype)
         self._all_legal = np.ones(legal_size(self.spec), bool)
 
     def _legal(self, info) -> np.ndarray:
@@ -147,6 +162,9 @@ class GymEnv:
         spec = self.spec.action
         if spec.kind == "discrete":
             return int(action)
+        if self._bin_values is not None:
+            values = self._bin_values[np.arange(spec.shape[0]), np.asarray(action, np.int64)]
+            return values.astype(self.env.action_space.dtype)
         if spec.kind == "continuous":
             return np.clip(np.asarray(action, np.float32), spec.low, spec.high).astype(self.env.action_space.dtype)
         return np.asarray(action, np.int64)
@@ -233,7 +251,7 @@ def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> Env:
             raise EnvError(f"env.id {config.id!r}: cannot make the environment: {type(exc).__name__}: {exc}") from exc
     if isinstance(getattr(env, "spec", None), EnvSpec):
         return env  # implements Env itself
-    return GymEnv(env, config.id)
+    return GymEnv(env, config.id, config.action_bins)
 
 
 def env_spec(config: EnvConfig) -> EnvSpec:

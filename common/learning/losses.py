@@ -29,6 +29,7 @@ import torch
 
 from zenzero.bus.messages import UNROLL_OBS, Batch, DataSpec
 from zenzero.config import Config
+from zenzero.models.actions import ActionHead, action_head
 from zenzero.models.protocol import Network, NetworkOutput
 from zenzero.models.support import scalar_to_support
 
@@ -125,10 +126,14 @@ class LossTerm(Protocol):
 
 @dataclass(frozen=True)
 class PolicyLoss:
-    """Cross-entropy between the search policy and the network's. For sampled search over discrete actions
-    the targets are over the K sampled actions, and the network's log-probabilities are read at them."""
+    """Cross-entropy between the search policy and the network's. For sampled search (Sampled MuZero) the
+    targets are the search's shares over the K sampled actions, and the network's log-probabilities are read
+    at those actions through its action head (`zenzero.models.actions`: categorical, factored or Gaussian):
+    -sum_k target_k log pi(a_k). The correction beta_hat / beta of the Sampled MuZero paper is in the trees'
+    priors (`zenzero.search.sampling`), so the visit shares already estimate the improved policy."""
 
     weight: float
+    head: ActionHead = field(compare=False, repr=False)
     sampled: bool = False
     name: str = "policy_loss"
     needs: tuple[str, ...] = ()
@@ -138,8 +143,7 @@ class PolicyLoss:
         for k, out in enumerate(steps):
             target = batch.target_policies[:, k]
             if self.sampled:
-                log_probs = torch.log_softmax(out.policy_logits, dim=-1).gather(-1, batch.sampled_actions[:, k])
-                loss = -(target * log_probs).sum(-1)
+                loss = -(target * self.head.log_prob(out.policy_logits, batch.sampled_actions[:, k])).sum(-1)
             else:
                 loss = cross_entropy(out.policy_logits, target)
             losses.append(loss * batch.policy_weights[:, k])
@@ -179,19 +183,17 @@ class RewardLoss:
 
 @dataclass(frozen=True)
 class EntropyBonus:
-    """Minus the entropy of the network's policy, so that minimising the loss keeps the policy wide
-    (exploration; the LightZero paper's study uses weights 0.05 and 0.005)."""
+    """Minus the entropy of the network's policy (through its action head), so that minimising the loss keeps
+    the policy wide (exploration; the LightZero paper's study uses weights 0.05 and 0.005)."""
 
     weight: float
+    head: ActionHead = field(compare=False, repr=False)
     name: str = "policy_entropy_loss"
     needs: tuple[str, ...] = ()
 
     def __call__(self, steps, batch):
-        losses = []
-        for k, out in enumerate(steps):
-            log_probs = torch.log_softmax(out.policy_logits, dim=-1)
-            losses.append((log_probs.exp() * log_probs).sum(-1) * batch.policy_weights[:, k])
-        return over_unroll(losses)
+        return over_unroll([-self.head.entropy(out.policy_logits) * batch.policy_weights[:, k]
+                            for k, out in enumerate(steps)])
 
 
 @dataclass(frozen=True)
@@ -223,15 +225,13 @@ def make_loss_terms(config: Config, spec: DataSpec, net: Network) -> list[LossTe
     """Returns the terms the config enables (weight > 0), with their weights; raises ValueError when the
     network lacks what an enabled term needs."""
     algo = config.algorithm
-    if algo.search == "sampled" and not spec.action.is_discrete:
-        raise ValueError(f"algorithm.search 'sampled': the policy loss over sampled {spec.action.kind} actions "
-                         "needs a Gaussian or factored policy head, which no network has yet")
-    terms = [PolicyLoss(algo.policy_loss_weight, sampled=spec.num_sampled > 0),
+    head = getattr(net, "action_head", None) or action_head(spec.action)
+    terms = [PolicyLoss(algo.policy_loss_weight, head, sampled=spec.num_sampled > 0),
              ValueLoss(algo.value_loss_weight, algo.value_support_size),
              RewardLoss(algo.reward_loss_weight if algo.unroll_steps else 0.0,  # AlphaZero's no unroll: no rewards
                         algo.reward_support_size,
                         name="value_prefix_loss" if algo.value_prefix_horizon else "reward_loss"),
-             EntropyBonus(algo.entropy_loss_weight)]
+             EntropyBonus(algo.entropy_loss_weight, head)]
     if algo.consistency_loss_weight > 0:
         if not callable(getattr(net, "project", None)):
             raise ValueError(f"algorithm.consistency_loss_weight: network {algo.network!r} has no projection heads "

@@ -22,7 +22,6 @@ import torch
 from torch import nn
 
 from zenzero.config import AlgorithmConfig
-from zenzero.envs.spec import EnvSpec
 
 
 def mlp(sizes: list[int]) -> nn.Sequential:
@@ -46,14 +45,6 @@ def scale_latent(latent: torch.Tensor) -> torch.Tensor:
 def as_float(obs: torch.Tensor) -> torch.Tensor:
     """Returns observations as float32; uint8 images are scaled to [0, 1]."""
     return obs.float() / 255.0 if obs.dtype == torch.uint8 else obs.float()
-
-
-def require_discrete(spec: EnvSpec, network: str) -> int:
-    """Returns the number of actions; raises ValueError for action spaces the network cannot take."""
-    if not spec.action.is_discrete:
-        raise ValueError(f"algorithm.network {network!r}: takes discrete actions only, the environment's are "
-                         f"{spec.action.kind} {spec.action.shape}")
-    return spec.num_actions
 
 
 class ProjectionHeads(nn.Module):

@@ -146,7 +146,9 @@ class NetworkOutput:
 
 class Network(Protocol):
     """A trainable network (a torch.nn.Module). `value_support` and `reward_support` are the n and m of its
-    categorical heads. Networks with chance nodes (Stochastic MuZero) add `afterstate(latent, action)` (a
+    categorical heads. `action_head` (`zenzero.models.actions`) says what its policy parameters mean and
+    how it takes actions; a network without one is taken to have categorical logits over discrete actions.
+    Networks with chance nodes (Stochastic MuZero) add `afterstate(latent, action)` (a
     NetworkOutput whose latent is the afterstate, policy_logits the chance logits and value_logits its
     value) and `chance(afterstate, outcome)` (a NetworkOutput like `recurrent`'s). Networks trained with the
     consistency loss add `project(latent, with_prediction)` -> [B, P] (`zenzero.models.parts.ProjectionHeads`).

@@ -4,7 +4,8 @@ EfficientZero Atari design, at EfficientZero's size by default).
 - representation: with `algorithm.downsample`, strided convs and average pooling cut the frame 16-fold
   (96x96 -> 6x6, 64x64 -> 4x4), with residual blocks between: conv s2 -> C/2, block, conv s2 -> C, block,
   pool s2, block, pool s2; without it (board games), one 3x3 conv to C; then `res_blocks` blocks;
-- dynamics: the latent and one plane per action (one-hot) through a 3x3 conv added to the latent, then
+- dynamics: the latent and one constant plane per feature of the action (one-hot for discrete actions;
+  `zenzero.models.actions`) through a 3x3 conv added to the latent, then
   `res_blocks` blocks; the reward head is a 1x1 conv to `head_channels` and an MLP;
 - prediction: `res_blocks` blocks, then policy and value heads like the reward head.
 Latents are min-max scaled to [0, 1] per sample, as in `zenzero.models.mlp`. With a value prefix
@@ -19,7 +20,8 @@ from torch import nn
 
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.spec import EnvSpec
-from zenzero.models.parts import Heads, ValuePrefix, as_float, mlp, projection_heads, require_discrete, scale_latent
+from zenzero.models.actions import action_head
+from zenzero.models.parts import Heads, ValuePrefix, as_float, mlp, projection_heads, scale_latent
 from zenzero.models.protocol import NetworkOutput
 
 
@@ -77,7 +79,7 @@ class ResNetNetwork(Heads, nn.Module):
 
     def __init__(self, spec: EnvSpec, algo: AlgorithmConfig):
         super().__init__()
-        self.num_actions = require_discrete(spec, "resnet")
+        self.action_head = action_head(spec.action)
         if len(spec.obs_shape) != 3:
             raise ValueError(f"algorithm.network 'resnet': needs observations [C, H, W], got {spec.obs_shape}")
         self.value_support = algo.value_support_size
@@ -91,7 +93,7 @@ class ResNetNetwork(Heads, nn.Module):
         area = self.latent_shape[1] * self.latent_shape[2]
         if area < 1:
             raise ValueError(f"algorithm.downsample: observations {spec.obs_shape} are too small to downsample")
-        self.action_conv = _conv_bn(channels + self.num_actions, channels)
+        self.action_conv = _conv_bn(channels + self.action_head.feature_size, channels)
         self.dynamics = _blocks(channels, algo.res_blocks)
         if algo.value_prefix_horizon > 0:  # the LSTM reads a 1x1 conv like the reward head's
             conv = nn.Sequential(_conv_bn(channels, algo.head_channels, kernel=1), nn.ReLU(), nn.Flatten())
@@ -101,13 +103,13 @@ class ResNetNetwork(Heads, nn.Module):
             self.reward_head = _Head(channels, algo.head_channels, area, algo.hidden_size,
                                      2 * algo.reward_support_size + 1)
         self.prediction = _blocks(channels, algo.res_blocks)
-        self.policy_head = _Head(channels, algo.head_channels, area, algo.hidden_size, self.num_actions)
+        self.policy_head = _Head(channels, algo.head_channels, area, algo.hidden_size, self.action_head.size)
         self.value_head = _Head(channels, algo.head_channels, area, algo.hidden_size, 2 * algo.value_support_size + 1)
         self.projection = projection_heads(channels * area, algo)
 
     def _predict(self, latent: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         trunk = self.prediction(latent)
-        return self.policy_head(trunk), self.value_head(trunk)
+        return self.action_head.params(self.policy_head(trunk)), self.value_head(trunk)
 
     def initial(self, obs: torch.Tensor) -> NetworkOutput:
         """obs [B, C, H, W] -> latent [B, channels, h, w] (flat with a value prefix), policy [B, A], value."""
@@ -118,7 +120,7 @@ class ResNetNetwork(Heads, nn.Module):
         """latent, action [B] int64 (and with a value prefix reset [B] bool) -> next latent, policy, value and
         reward (or value prefix) [B, 2m+1]."""
         state, memory = self.split(latent)
-        planes = nn.functional.one_hot(action, self.num_actions).to(state.dtype)[:, :, None, None]
+        planes = self.action_head.features(action).to(state.dtype)[:, :, None, None]
         planes = planes.expand(-1, -1, *state.shape[2:])
         hidden = torch.relu(state + self.action_conv(torch.cat([state, planes], dim=1)))
         next_state = scale_latent(self.dynamics(hidden))

@@ -4,7 +4,8 @@ Each variant is a loop over the same `SearchTrees`; they differ only in how a le
 the typed outputs of `zenzero.models.protocol`:
 - `muzero_search`: a learned model, `recurrent_fn(latent, action[, reset]) -> RecurrentOutput`; MuZero,
   EfficientZero (value prefix) and Gumbel MuZero by `SearchParams`;
-- `sampled_search`: K actions sampled per node from the policy (Sampled MuZero);
+- `sampled_search`: K actions sampled per node from the policy (Sampled MuZero; Sampled EfficientZero with a
+  value prefix);
 - `stochastic_search`: `afterstate_fn -> AfterstateOutput` and `chance_fn -> RecurrentOutput` (Stochastic
   MuZero);
 - `alphazero_search`: a real simulator, `game.clone()` and `game.step(action)`, and
@@ -105,15 +106,21 @@ def sampled_search(root: RootOutput, recurrent_fn: RecurrentFn, sampler: ActionS
     trees.reset(_f32(root_logits), _f32(root.value), root_legal, to_play)
     latents = _node_table(root.latent, params.num_simulations)
     actions = _node_table(root_actions, params.num_simulations)  # the K sampled actions of every node
-    # as in muzero_search, simulation s adds node s + 1 to every tree (each node has a legal slot)
+    horizon = params.value_prefix_horizon
+    # as in muzero_search, simulation s adds node s + 1 to every tree (each node has a legal slot), and
+    # with a value prefix the model's memory restarts below every node at a depth that is a multiple of it
     for s in range(params.num_simulations):
         trees.traverse()
         parents, slots = trees.leaf_parent_row, trees.leaf_slot
-        out = recurrent_fn(latents[parents], actions[parents, slots])
+        if horizon:
+            out = recurrent_fn(latents[parents], actions[parents, slots], (trees.depth - 1) % horizon == 0)
+        else:
+            out = recurrent_fn(latents[parents], actions[parents, slots])
         latents[(s + 1) * batch:(s + 2) * batch] = out.latent
         node_actions, logits, legal = sampler.sample(out.policy_logits, rng)
         actions[(s + 1) * batch:(s + 2) * batch] = node_actions
-        trees.expand(_f32(logits), _f32(out.value), _f32(out.reward), legal=legal)
+        trees.expand(_f32(logits), _f32(out.value), _f32(out.reward), legal=legal,
+                     reset=(trees.depth % horizon == 0) if horizon else None)
     return _result(trees), root_actions
 
 

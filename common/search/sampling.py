@@ -69,20 +69,25 @@ class FactoredSampler:
 
 
 class GaussianSampler:
-    """K draws from a diagonal Gaussian (policy: [N, 2 * D] = means then log standard deviations);
-    beta widens the standard deviation by sqrt(temperature)."""
+    """K draws from a diagonal Gaussian squashed by tanh into [low, high] (policy: [N, 2 * D] = means then
+    log standard deviations of u, the action being mid + half * tanh(u); `zenzero.models.actions.Gaussian`).
+    beta widens the standard deviation by sqrt(temperature); pi / beta is computed on u, where the tanh's
+    Jacobian, the same for both, cancels."""
 
-    def __init__(self, k: int, dims: int, temperature: float = 1.0):
-        self.k, self.dims, self.temperature = k, dims, temperature
+    def __init__(self, k: int, low, high, temperature: float = 1.0):
+        low, high = np.asarray(low, np.float64), np.asarray(high, np.float64)
+        self.k, self.dims, self.temperature = k, len(low), temperature
+        self.mid, self.half = (high + low) / 2, (high - low) / 2
 
     def sample(self, policy: np.ndarray, rng: np.random.Generator):
         policy = np.asarray(policy, np.float64)
         mean, log_std = policy[:, None, : self.dims], policy[:, None, self.dims:]
         std = np.exp(log_std)
         beta_std = std * np.sqrt(self.temperature)
-        actions = mean + beta_std * rng.standard_normal((len(policy), self.k, self.dims))
-        z_pi, z_beta = (actions - mean) / std, (actions - mean) / beta_std
+        u = mean + beta_std * rng.standard_normal((len(policy), self.k, self.dims))
+        z_pi, z_beta = (u - mean) / std, (u - mean) / beta_std
         log_pi = (-0.5 * z_pi**2 - np.log(std)).sum(-1)
         log_beta = (-0.5 * z_beta**2 - np.log(beta_std)).sum(-1)
         logits = (np.log(1.0 / self.k) + log_pi - log_beta).astype(np.float32)
-        return actions.astype(np.float32), logits, np.ones((len(policy), self.k), bool)
+        actions = (self.mid + self.half * np.tanh(u)).astype(np.float32)
+        return actions, logits, np.ones((len(policy), self.k), bool)
