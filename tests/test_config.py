@@ -39,8 +39,8 @@ def _write(tmp_path, text):
     ("base: 3\n", "base: expected the file name of the config this one builds on, got int 3"),
     ("base: nowhere.yaml\n", "cannot read config file"),
     ("base: c.yaml\n", "base: c.yaml leads back to"),
-    ("algorithm:\n  search: sampled\n  value_prefix_horizon: 5\n",
-     "algorithm.value_prefix_horizon: the 'sampled' search does not take a value prefix"),
+    ("algorithm:\n  search: stochastic\n  value_prefix_horizon: 5\n",
+     "algorithm.value_prefix_horizon: the 'stochastic' search does not take a value prefix"),
 ])
 def test_bad_config_names_the_key(tmp_path, text, message):
     with pytest.raises(ConfigError) as info:
@@ -76,7 +76,8 @@ def test_every_shipped_config_makes_its_environment_and_steps_it():
     for path in sorted(CARTPOLE.parent.rglob("*.yaml")):
         env = load_config(path).env
         envs.setdefault(repr(dataclasses.asdict(env)), (env, path))
-    assert len(envs) >= 2 + 5 + 6 + 1  # CartPole and LunarLander, the MinAtar and Atari games, board games
+    # CartPole and LunarLander, the MinAtar and Atari games, board games, Box2D and MuJoCo with continuous actions
+    assert len(envs) >= 2 + 5 + 6 + 1 + 6
     rng = np.random.default_rng(0)
     for env_config, path in envs.values():
         env = make_env(env_config)
@@ -84,7 +85,12 @@ def test_every_shipped_config_makes_its_environment_and_steps_it():
             step = env.reset(seed=0)
             assert step.obs.shape == env.spec.obs_shape, path
             for _ in range(3):  # a random legal action (board games refuse the others)
-                step = env.step(np.int64(rng.choice(np.flatnonzero(step.legal))))
+                if env.spec.action.is_discrete:
+                    action = np.int64(rng.choice(np.flatnonzero(step.legal)))
+                else:
+                    action = env.spec.action.random(rng, ())
+                    assert env.spec.action.contains(action), path
+                step = env.step(action)
                 assert step.obs.shape == env.spec.obs_shape and step.obs.dtype == env.spec.obs_dtype, path
         finally:
             env.close()

@@ -156,3 +156,24 @@ def test_alphazero_self_play_on_a_board_game_end_to_end(tmp_path, search):
     assert sum(first) == pytest.approx(1.0)
     assert {"eval_elo", "eval_score_vs_random", "eval_score_vs_lookahead"} <= evaluator.keys()
     assert "ladder rated from its round robin: random 0, lookahead" in (run_dir / "logs" / "evaluator.log").read_text()
+
+
+@pytest.mark.parametrize("bins", [0, 11])
+def test_sampled_efficientzero_on_continuous_actions_end_to_end(tmp_path, bins):
+    """Pendulum: the collectors search K sampled actions (Gaussian, or 11 bins), segments carry them, the
+    learner trains the policy on them with the value prefix and the consistency loss."""
+    endpoint = free_tcp_endpoint()
+    overrides = [f"bus.router={endpoint}", f"run.runs_dir={tmp_path / 'runs'}", f"env.action_bins={bins}",
+                 "algorithm.num_simulations=10", "algorithm.num_sampled_actions=5", "learner.max_steps=40",
+                 "learner.batch_size=32", "learner.publish_interval=20", "arranger.min_size=400",
+                 "evaluator.episodes=2", "run.max_wall_s=240", "run.progress_interval_s=2"]
+    config = "configs/pendulum_sampled_efficientzero.yaml"
+    result = subprocess.run([sys.executable, "-m", "zenzero.cli", "launch", config, *[f"--set={o}" for o in overrides]],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "stopping: learner finished" in result.stdout
+    last = last_metrics(next(tmp_path.glob("runs/*")))
+    learner = last["learner"]
+    assert learner["learner_step"] >= 40
+    assert {"policy_loss", "value_prefix_loss", "consistency_loss", "policy_entropy_loss"} <= learner.keys()
+    assert -2000 < last["evaluator"]["eval_return_mean"] <= 0  # Pendulum's rewards are in [-16.3, 0]

@@ -205,3 +205,40 @@ def test_the_value_prefix_lstm_restarts_every_horizon_in_the_unroll():
         assert torch.allclose(steps[2].reward_logits, second.reward_logits, atol=1e-6)
         # the projection heads and predictions read the state, not the memory
         assert torch.equal(net.state_of(steps[3].latent), steps[3].latent[:, :8])
+
+
+def test_running_observation_statistics_merge_batches_and_travel_with_the_weights():
+    from zenzero.bus.messages import DataSpec
+    from zenzero.learning.trainer import Trainer
+    from zenzero.models.parts import RunningNorm
+
+    rng = np.random.default_rng(0)
+    data = rng.normal([3.0, -100.0], [0.5, 20.0], size=(300, 2)).astype(np.float32)
+    norm = RunningNorm(2)
+    assert torch.equal(norm(torch.tensor([[1.0, -2.0]])), torch.tensor([[1.0, -2.0]]))  # identity before any data
+    for chunk in np.split(data, [10, 110]):
+        norm.update(torch.from_numpy(chunk))
+    assert np.allclose(norm.mean.numpy(), data.mean(0), atol=1e-3) and np.allclose(norm.var.numpy(), data.var(0),
+                                                                                   rtol=1e-3)
+    normalised = norm(torch.from_numpy(data)).numpy()
+    assert np.allclose(normalised.mean(0), 0, atol=1e-3) and np.allclose(normalised.std(0), 1, atol=1e-3)
+    assert norm(torch.tensor([[1e6, 0.0]]))[0, 0] == RunningNorm.CLIP
+    # the trainer updates them from each batch, and they are published and checkpointed with the weights
+    config = load_config(CARTPOLE, ["algorithm.normalize_obs=true", "algorithm.unroll_steps=2", "algorithm.td_steps=2"])
+    spec = DataSpec.discrete((4,), 2)
+    trainer = Trainer(spec, config)
+    from zenzero.replay.replay import Replay
+    from zenzero.testing.fakes import segment
+
+    replay = Replay(spec, capacity=100, discount=0.9, unroll_steps=2, td_steps=2, rng=rng)
+    replay.insert(segment(spec, 20, obs=(rng.random((21, 4)) * 50 + 7).astype(np.float32)))
+    trainer.train_step(replay.sample(16, 0, "test"))
+    assert trainer.net.obs_norm.count == 16 and (trainer.net.obs_norm.mean > 20).all()
+    params = export_params(trainer.net)
+    assert {"obs_norm.mean", "obs_norm.var", "obs_norm.count"} <= params.keys()
+    model = InferenceModel(make_model(spec.env, config))
+    model.load(params, version=1, learner_step=1)
+    assert torch.equal(model.net.obs_norm.mean, trainer.net.obs_norm.mean)
+    fresh = Trainer(spec, config)
+    fresh.load_state(trainer.state())
+    assert torch.equal(fresh.net.obs_norm.var, trainer.net.obs_norm.var)

@@ -78,6 +78,8 @@ class AlgorithmConfig:
                                  "module:Class of your own")
     hidden_size: int = option(128, "width of the hidden layers of the MLP networks and heads", min=1)
     latent_size: int = option(64, "mlp: size of the latent state", min=1)
+    normalize_obs: bool = option(False, "mlp: observations normalised by the running mean and variance of those "
+                                        "trained on (saved with the weights; MuJoCo)")
     channels: int = option(64, "resnet: channels of the residual blocks", min=1)
     res_blocks: int = option(1, "resnet: residual blocks in each of representation, dynamics and prediction", min=0)
     downsample: bool = option(True, "resnet: cut frames 16-fold in the representation (Atari); false for boards")

@@ -9,6 +9,7 @@ may be a gymnasium env or implement `Env` itself (it then has a `spec` attribute
 from __future__ import annotations
 
 import importlib
+import logging
 import warnings
 from dataclasses import dataclass
 from typing import Protocol
@@ -225,6 +226,19 @@ class GameEnv:
         pass
 
 
+def _log_mujoco_warnings(env_id: str) -> None:
+    """Sends MuJoCo's warnings to this process's log: by default MuJoCo appends them to MUJOCO_LOG.TXT in the
+    working directory (gymnasium's HalfCheetah-v5 model uses an attribute that MuJoCo 4 deprecates)."""
+    try:
+        entry = gym.spec(env_id).entry_point
+    except Exception:  # not a registered id
+        return
+    if isinstance(entry, str) and "mujoco" in entry:
+        import mujoco
+
+        mujoco.set_mju_user_warning(lambda text: logging.getLogger("zenzero.envs").warning("MuJoCo: %s", text))
+
+
 def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> Env:
     """Returns a new environment for `env.id` (see the module docstring); `kwargs` go to its constructor
     besides `env.kwargs`. `training` False (the evaluator's) plays whole, unclipped Atari games."""
@@ -244,6 +258,7 @@ def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> Env:
                 module_name, _, class_name = config.id.partition(":")
                 env = getattr(importlib.import_module(module_name), class_name)(**kwargs)
             else:
+                _log_mujoco_warnings(config.id)
                 env = gym.make(config.id, **kwargs)
         except EnvError:
             raise

@@ -72,6 +72,9 @@ class Trainer:
             data = dataclasses.replace(data, obs=augment(data.obs, self.augmentation, self.generator),
                                        unroll_obs=None if unroll_obs is None else
                                        augment(unroll_obs, self.augmentation, self.generator))
+        observe = getattr(self.net, "observe", None)
+        if observe is not None:  # networks that learn the observations' statistics (normalize_obs)
+            observe(data.obs)
         steps = unroll(self.net, data.obs, data.actions, self.value_prefix_horizon)
         with torch.no_grad():
             predicted = support_to_scalar(steps[0].value_logits, self.net.value_support)

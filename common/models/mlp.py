@@ -3,7 +3,8 @@
 Latent states are min-max scaled to [0, 1] per sample, as in the MuZero paper, so that the dynamics
 network's inputs stay in the same range however deep the unroll. Values and rewards are categorical
 over the supports of `zenzero.models.support`. Any action space: the policy head and the dynamics' action
-input come from its `zenzero.models.actions` head (categorical, factored or Gaussian). EfficientZero's
+input come from its `zenzero.models.actions` head (categorical, factored or Gaussian). Observations are
+normalised by running statistics with `algorithm.normalize_obs` (`RunningNorm`). EfficientZero's
 projection heads and value prefix are there when the config turns them on (`zenzero.models.parts`).
 """
 
@@ -17,7 +18,7 @@ from torch import nn
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.spec import EnvSpec
 from zenzero.models.actions import action_head
-from zenzero.models.parts import Heads, ValuePrefix, as_float, mlp, projection_heads, scale_latent
+from zenzero.models.parts import Heads, RunningNorm, ValuePrefix, as_float, mlp, projection_heads, scale_latent
 from zenzero.models.protocol import NetworkOutput
 
 
@@ -31,6 +32,7 @@ class MLPNetwork(Heads, nn.Module):
         self.reward_support = algo.reward_support_size
         obs_size = int(math.prod(spec.obs_shape))
         hidden, latent = algo.hidden_size, algo.latent_size
+        self.obs_norm = RunningNorm(obs_size) if algo.normalize_obs else None
         self.representation = mlp([obs_size, hidden, latent])
         self.dynamics = mlp([latent + self.action_head.feature_size, hidden, hidden, latent])
         self.prefix = ValuePrefix((latent,), nn.Identity(), latent, algo) if algo.value_prefix_horizon else None
@@ -46,8 +48,14 @@ class MLPNetwork(Heads, nn.Module):
 
     def initial(self, obs: torch.Tensor) -> NetworkOutput:
         """obs [B, *obs_shape] -> latent [B, D] (D + 2L with a value prefix), policy [B, P], value [B, 2n+1]."""
-        state = scale_latent(self.representation(as_float(obs).flatten(1)))
+        x = as_float(obs).flatten(1)
+        state = scale_latent(self.representation(x if self.obs_norm is None else self.obs_norm(x)))
         return NetworkOutput(self.latent_of(state), *self._predict(state))
+
+    def observe(self, obs: torch.Tensor) -> None:
+        """Updates the observation statistics with a training batch's observations (with normalize_obs)."""
+        if self.obs_norm is not None:
+            self.obs_norm.update(as_float(obs).flatten(1))
 
     def recurrent(self, latent: torch.Tensor, action: torch.Tensor, reset: torch.Tensor | None = None) -> NetworkOutput:
         """latent, action [B, *action_shape] (and with a value prefix reset [B] bool) -> next latent, policy,

@@ -1,4 +1,5 @@
-"""Parts every network is built from: MLPs, latent scaling, and the two optional heads of EfficientZero.
+"""Parts every network is built from: MLPs, latent scaling, observation normalisation (`RunningNorm`), and the
+two optional heads of EfficientZero.
 
 - `ProjectionHeads` (with `algorithm.consistency_loss_weight` above 0): the consistency loss's projection
   and prediction heads, read through `project`.
@@ -45,6 +46,38 @@ def scale_latent(latent: torch.Tensor) -> torch.Tensor:
 def as_float(obs: torch.Tensor) -> torch.Tensor:
     """Returns observations as float32; uint8 images are scaled to [0, 1]."""
     return obs.float() / 255.0 if obs.dtype == torch.uint8 else obs.float()
+
+
+class RunningNorm(nn.Module):
+    """Observation normalisation (`algorithm.normalize_obs`): (x - mean) / std per feature, clipped to
+    +-CLIP, with the mean and variance of the observations the learner has trained on (`update`, once a
+    batch, by Chan's parallel merge; the count stops at MAX_COUNT so that later data keeps a weight). They are
+    buffers: published with the weights, so collectors, the evaluator and reanalyzers normalise as the
+    learner does, and saved in checkpoints. Before the first update it is the identity (mean 0, variance 1)."""
+
+    CLIP = 10.0
+    MAX_COUNT = 1e6
+
+    def __init__(self, size: int):
+        super().__init__()
+        self.register_buffer("mean", torch.zeros(size))
+        self.register_buffer("var", torch.ones(size))
+        self.register_buffer("count", torch.zeros(()))
+
+    @torch.no_grad()
+    def update(self, x: torch.Tensor) -> None:
+        """Merges the statistics of a batch x [N, size] into the running ones."""
+        n = x.shape[0]
+        batch_mean, batch_var = x.mean(0), x.var(0, unbiased=False)
+        total = self.count + n
+        delta = batch_mean - self.mean
+        m2 = self.var * self.count + batch_var * n + delta**2 * self.count * n / total
+        self.mean += delta * n / total
+        self.var.copy_(m2 / total)
+        self.count.fill_(min(float(total), self.MAX_COUNT))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return ((x - self.mean) / torch.sqrt(self.var + 1e-8)).clamp(-self.CLIP, self.CLIP)
 
 
 class ProjectionHeads(nn.Module):

@@ -152,7 +152,9 @@ class Network(Protocol):
     NetworkOutput whose latent is the afterstate, policy_logits the chance logits and value_logits its
     value) and `chance(afterstate, outcome)` (a NetworkOutput like `recurrent`'s). Networks trained with the
     consistency loss add `project(latent, with_prediction)` -> [B, P] (`zenzero.models.parts.ProjectionHeads`).
-    Networks with a value prefix take `reset` [B] bool in `recurrent` (see the module's doc)."""
+    Networks with a value prefix take `reset` [B] bool in `recurrent` (see the module's doc). A network that
+    keeps statistics of the observations (`zenzero.models.parts.RunningNorm`) has `observe(obs)`, which the
+    trainer calls with each batch's observations before the unroll."""
 
     value_support: int
     reward_support: int
