@@ -1,9 +1,9 @@
 """Environments behind one interface (`Env`): gymnasium envs (Discrete, Box or MultiDiscrete actions, Box
 observations) and the two-player games of `zenzero.games`, with every output validated.
 
-`make_env(config)` picks the adapter from `env.id`: a game name of `zenzero.games.GAMES`, an Atari or
-MinAtar id (`zenzero.envs.images`), a `module:Class` of your own, or any gymnasium id. A `module:Class`
-may be a gymnasium env or implement `Env` itself (it then has a `spec` attribute).
+`make_env(config)` picks the adapter from `env.id`: a game name of `zenzero.games.GAMES`, `2048`
+(`zenzero.envs.game2048`), an Atari or MinAtar id (`zenzero.envs.images`), a `module:Class` of your own, or
+any gymnasium id. A `module:Class` may be a gymnasium env or implement `Env` itself (it then has a `spec` attribute).
 """
 
 from __future__ import annotations
@@ -247,6 +247,13 @@ def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> Env:
     kwargs = {**config.kwargs, **kwargs}
     if config.id in GAMES:
         return GameEnv(config.id, **kwargs)
+    if config.id == "2048":
+        from zenzero.envs.game2048 import Game2048
+
+        try:
+            return Game2048(**kwargs)
+        except (TypeError, ValueError) as exc:
+            raise EnvError(f"env.id '2048': {exc}") from None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", DeprecationWarning)  # gymnasium warns about old versions such as -v0
         try:
