@@ -105,9 +105,15 @@ def check_run_config(config: Config) -> None:
         from zenzero.envs.adapters import EnvError, env_spec
 
         try:
-            action = env_spec(config.env).action
+            spec = env_spec(config.env)
         except EnvError as exc:
             raise ConfigError(str(exc)) from None
+        action = spec.action
+        codes_are_the_envs = algo.search == "stochastic" and algo.true_chance_codes
+        if codes_are_the_envs and algo.num_chance_outcomes != spec.num_chance_outcomes:
+            raise ConfigError(f"algorithm.true_chance_codes: the codes are the env's chance outcomes, of which "
+                              f"{config.env.id!r} has {spec.num_chance_outcomes}; set algorithm.num_chance_outcomes "
+                              f"to that (it is {algo.num_chance_outcomes})")
         if not action.is_discrete:
             raise ConfigError(f"algorithm.search {algo.search!r} searches over every action, which {action.kind} "
                               f"actions {action.shape} have too many of; use 'sampled' (Sampled MuZero: K actions "

@@ -177,3 +177,22 @@ def test_sampled_efficientzero_on_continuous_actions_end_to_end(tmp_path, bins):
     assert learner["learner_step"] >= 40
     assert {"policy_loss", "value_prefix_loss", "consistency_loss", "policy_entropy_loss"} <= learner.keys()
     assert -2000 < last["evaluator"]["eval_return_mean"] <= 0  # Pendulum's rewards are in [-16.3, 0]
+
+
+def test_stochastic_muzero_on_2048_end_to_end(tmp_path):
+    """The collectors search with afterstates and chance nodes, segments carry 2048's chance outcomes, the
+    learner trains the chance encoder, the afterstates and the commitment."""
+    endpoint = free_tcp_endpoint()
+    overrides = [f"bus.router={endpoint}", f"run.runs_dir={tmp_path / 'runs'}", "algorithm.num_simulations=10",
+                 "algorithm.hidden_size=64", "algorithm.latent_size=32", "learner.max_steps=40",
+                 "learner.batch_size=32", "learner.publish_interval=20", "arranger.min_size=400",
+                 "evaluator.episodes=2", "run.max_wall_s=240", "run.progress_interval_s=2"]
+    config = "configs/game2048_stochastic_muzero.yaml"
+    result = subprocess.run([sys.executable, "-m", "zenzero.cli", "launch", config, *[f"--set={o}" for o in overrides]],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "stopping: learner finished" in result.stdout
+    last = last_metrics(next(tmp_path.glob("runs/*")))
+    assert last["learner"]["learner_step"] >= 40
+    assert {"chance_loss", "afterstate_value_loss", "commitment_loss", "reward_loss"} <= last["learner"].keys()
+    assert last["evaluator"]["eval_return_mean"] > 0  # 2048's score: the merged tiles

@@ -127,7 +127,8 @@ def _convert(value: Any, hint: Any, path: str):
         return float(value)
     if hint is str:
         if not isinstance(value, str):
-            raise ConfigError(f"{path}: expected a string, got {_describe(value)}")
+            quote = f" (quote it: '{value}')" if isinstance(value, (int, float)) and not isinstance(value, bool) else ""
+            raise ConfigError(f"{path}: expected a string, got {_describe(value)}{quote}")
         return value
     if hint is dict or origin is dict:
         if not isinstance(value, dict):

@@ -122,7 +122,10 @@ class AlgorithmConfig:
     max_considered_actions: int = option(16, "gumbel: actions considered at the root", min=1)
     gumbel_scale: float = option(1.0, "gumbel: scale of the Gumbel noise when collecting (0 in evaluation)", min=0.0)
     num_sampled_actions: int = option(20, "sampled, sampled_alphazero: actions sampled at each node (K)", min=1)
-    num_chance_outcomes: int = option(32, "stochastic: size of the chance outcomes' codebook", min=1)
+    num_chance_outcomes: int = option(32, "stochastic: size of the chance outcomes' codebook (the LightZero paper's "
+                                           "2048: 16 x the chance tiles)", min=1)
+    true_chance_codes: bool = option(False, "stochastic: the env's own chance outcomes as codes (num_chance_outcomes "
+                                            "must be the env's) instead of the learned chance encoder's")
     # exploration: [learner step, temperature] pairs; the last pair whose step is reached applies
     temperature_schedule: list = option([[0, 1.0], [500000, 0.5], [750000, 0.25]],
                                         "visit-count softmax temperature by learner step: [[step, temperature], ...]")
@@ -131,6 +134,10 @@ class AlgorithmConfig:
     reward_loss_weight: float = option(1.0, "weight of the reward loss", min=0.0)
     policy_loss_weight: float = option(1.0, "weight of the policy loss", min=0.0)
     entropy_loss_weight: float = option(0.0, "weight of the policy entropy bonus", min=0.0)
+    chance_loss_weight: float = option(1.0, "stochastic: weight of the afterstates' chance prediction loss (their "
+                                            "value Q's loss weighs as the value's)", min=0.0)
+    commitment_loss_weight: float = option(1.0, "stochastic: weight of the chance encoder's commitment loss (its "
+                                                "softmax towards the one-hot code)", min=0.0)
     consistency_loss_weight: float = option(0.0, "weight of EfficientZero's self-supervised consistency loss between "
                                                  "the dynamics' latents and the next observations' (MuZero w/ SSL: 2)",
                                             min=0.0)

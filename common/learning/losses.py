@@ -14,13 +14,14 @@ unscaled, as in the pseudocode).
 
 Terms here: policy, value, reward (or EfficientZero's value prefix: the same term on the arranger's prefix
 targets), policy entropy, and EfficientZero's consistency (MuZero w/ SSL). A term that needs the network
-itself (not only its unroll) holds it. Where the coming ones plug in: Stochastic MuZero's chance
-and commitment losses read the network's afterstate outputs and `batch.chance_outcomes`; RND's predictor
-loss reads `batch.obs`.
+itself (not only its unroll) holds it. Stochastic MuZero's chance and commitment terms read the
+`ChanceStep` of each step of its unroll (`stochastic_unroll`). Where the coming ones plug in: RND's
+predictor loss reads `batch.obs`.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -30,7 +31,7 @@ import torch
 from zenzero.bus.messages import UNROLL_OBS, Batch, DataSpec
 from zenzero.config import Config
 from zenzero.models.actions import ActionHead, action_head
-from zenzero.models.protocol import Network, NetworkOutput
+from zenzero.models.protocol import ChanceStep, Network, NetworkOutput
 from zenzero.models.support import scalar_to_support
 
 
@@ -55,6 +56,7 @@ class BatchTensors:
     importance_weights: torch.Tensor
     sampled_actions: torch.Tensor | None = None
     unroll_obs: torch.Tensor | None = None
+    chance_outcomes: torch.Tensor | None = None
 
     @classmethod
     def of(cls, batch: Batch, target_values: np.ndarray | None = None) -> "BatchTensors":
@@ -65,7 +67,8 @@ class BatchTensors:
             target_values=tensor(batch.target_values if target_values is None else target_values),
             value_weights=tensor(batch.value_weights), importance_weights=tensor(batch.importance_weights),
             sampled_actions=None if batch.sampled_actions is None else tensor(batch.sampled_actions),
-            unroll_obs=None if batch.unroll_obs is None else tensor(batch.unroll_obs))
+            unroll_obs=None if batch.unroll_obs is None else tensor(batch.unroll_obs),
+            chance_outcomes=None if batch.chance_outcomes is None else tensor(batch.chance_outcomes))
 
 
 def scale_gradient(x: torch.Tensor, scale: float) -> torch.Tensor:
@@ -88,6 +91,36 @@ def unroll(net: Network, obs: torch.Tensor, actions: torch.Tensor,
         else:
             out = net.recurrent(latent, actions[:, k])
         steps.append(out)
+        latent = scale_gradient(out.latent, 0.5)
+    return steps
+
+
+def straight_through(logits: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Returns (code, soft): the one-hot code of the largest logit [B, C], whose gradient is the softmax's
+    (the straight-through estimator), and the softmax itself."""
+    soft = torch.softmax(logits, dim=-1)
+    hard = torch.nn.functional.one_hot(soft.argmax(-1), soft.shape[-1]).to(soft.dtype)
+    return hard + (soft - soft.detach()), soft  # exactly one-hot forward
+
+
+def stochastic_unroll(net: Network, obs: torch.Tensor, actions: torch.Tensor, unroll_obs: torch.Tensor | None,
+                      true_codes: torch.Tensor | None = None) -> list[NetworkOutput]:
+    """Stochastic MuZero's unroll: after each action the afterstate, then the chance code of the observation
+    reached (the encoder's of unroll_obs [B, K, ...], straight-through; or the env's own outcomes true_codes
+    [B, K]), then the dynamics from both. Step k >= 1 carries its `ChanceStep`; hidden states passed on are
+    gradient-halved as in `unroll`."""
+    out = net.initial(obs)
+    steps = [out]
+    latent = out.latent
+    for k in range(actions.shape[1]):
+        after = net.afterstate(latent, actions[:, k])
+        if true_codes is not None:
+            code = torch.nn.functional.one_hot(true_codes[:, k], after.policy_logits.shape[-1]).float()
+            soft = code
+        else:
+            code, soft = straight_through(net.encode(unroll_obs[:, k]))
+        out = net.chance(after.latent, code)
+        steps.append(dataclasses.replace(out, chance=ChanceStep(after.policy_logits, after.value_logits, code, soft)))
         latent = scale_gradient(out.latent, 0.5)
     return steps
 
@@ -221,6 +254,50 @@ class ConsistencyLoss:
         return over_unroll(losses, first_is_initial=False)
 
 
+@dataclass(frozen=True)
+class ChanceLoss:
+    """Stochastic MuZero's chance prediction: at each recurrent step, cross-entropy of the afterstate's chance
+    logits against the code that followed it (no gradient into the code: the encoder learns from the
+    dynamics and the commitment term)."""
+
+    weight: float
+    name: str = "chance_loss"
+    needs: tuple[str, ...] = (UNROLL_OBS,)
+
+    def __call__(self, steps, batch):
+        return over_unroll([cross_entropy(out.chance.chance_logits, out.chance.code.detach())
+                            * batch.reward_weights[:, k] for k, out in enumerate(steps[1:])], first_is_initial=False)
+
+
+@dataclass(frozen=True)
+class AfterstateValueLoss:
+    """Stochastic MuZero's afterstate value: Q of the action taken at each unroll step against the value
+    target of the position it was taken in (the target of that position's value), as `ValueLoss`."""
+
+    weight: float
+    support: int
+    name: str = "afterstate_value_loss"
+    needs: tuple[str, ...] = ()
+
+    def __call__(self, steps, batch):
+        return over_unroll([scalar_loss(out.chance.q_logits, batch.target_values[:, k], self.support)
+                            * batch.value_weights[:, k] for k, out in enumerate(steps[1:])], first_is_initial=False)
+
+
+@dataclass(frozen=True)
+class CommitmentLoss:
+    """Stochastic MuZero's commitment: the squared distance between the chance encoder's softmax and the
+    one-hot code taken from it, so that the encoder commits to one code per transition."""
+
+    weight: float
+    name: str = "commitment_loss"
+    needs: tuple[str, ...] = (UNROLL_OBS,)
+
+    def __call__(self, steps, batch):
+        return over_unroll([((out.chance.code.detach() - out.chance.soft_code) ** 2).sum(-1)
+                            * batch.reward_weights[:, k] for k, out in enumerate(steps[1:])], first_is_initial=False)
+
+
 def make_loss_terms(config: Config, spec: DataSpec, net: Network) -> list[LossTerm]:
     """Returns the terms the config enables (weight > 0), with their weights; raises ValueError when the
     network lacks what an enabled term needs."""
@@ -232,6 +309,11 @@ def make_loss_terms(config: Config, spec: DataSpec, net: Network) -> list[LossTe
                         algo.reward_support_size,
                         name="value_prefix_loss" if algo.value_prefix_horizon else "reward_loss"),
              EntropyBonus(algo.entropy_loss_weight, head)]
+    if algo.search == "stochastic":
+        terms += [ChanceLoss(algo.chance_loss_weight),
+                  AfterstateValueLoss(algo.value_loss_weight, algo.value_support_size)]
+        if not algo.true_chance_codes:
+            terms.append(CommitmentLoss(algo.commitment_loss_weight))
     if algo.consistency_loss_weight > 0:
         if not callable(getattr(net, "project", None)):
             raise ValueError(f"algorithm.consistency_loss_weight: network {algo.network!r} has no projection heads "

@@ -18,7 +18,7 @@ import torch
 from zenzero.bus.messages import BOOTSTRAPS, Batch, DataSpec
 from zenzero.config import Config, ConfigError
 from zenzero.learning.augment import augment
-from zenzero.learning.losses import BatchTensors, make_loss_terms, tensor, unroll
+from zenzero.learning.losses import BatchTensors, make_loss_terms, stochastic_unroll, tensor, unroll
 from zenzero.models.params import ParamsError, check_params
 from zenzero.models.registry import make_model
 from zenzero.models.support import support_to_scalar
@@ -31,6 +31,8 @@ class Trainer:
     def __init__(self, spec: DataSpec, config: Config, seed: int = 0):
         self.config = config.learner
         self.value_prefix_horizon = config.algorithm.value_prefix_horizon
+        self.stochastic = config.algorithm.search == "stochastic"
+        self.true_chance_codes = config.algorithm.true_chance_codes
         self.net = make_model(spec.env, config, seed=seed)
         try:
             self.terms = make_loss_terms(config, spec, self.net)
@@ -75,7 +77,11 @@ class Trainer:
         observe = getattr(self.net, "observe", None)
         if observe is not None:  # networks that learn the observations' statistics (normalize_obs)
             observe(data.obs)
-        steps = unroll(self.net, data.obs, data.actions, self.value_prefix_horizon)
+        if self.stochastic:
+            steps = stochastic_unroll(self.net, data.obs, data.actions, data.unroll_obs,
+                                      data.chance_outcomes if self.true_chance_codes else None)
+        else:
+            steps = unroll(self.net, data.obs, data.actions, self.value_prefix_horizon)
         with torch.no_grad():
             predicted = support_to_scalar(steps[0].value_logits, self.net.value_support)
             priorities = (predicted - data.target_values[:, 0]).abs().numpy().astype(np.float32)

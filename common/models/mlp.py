@@ -4,7 +4,10 @@ Latent states are min-max scaled to [0, 1] per sample, as in the MuZero paper, s
 network's inputs stay in the same range however deep the unroll. Values and rewards are categorical
 over the supports of `zenzero.models.support`. Any action space: the policy head and the dynamics' action
 input come from its `zenzero.models.actions` head (categorical, factored or Gaussian). Observations are
-normalised by running statistics with `algorithm.normalize_obs` (`RunningNorm`). EfficientZero's
+normalised by running statistics with `algorithm.normalize_obs` (`RunningNorm`). With `algorithm.search`
+stochastic, Stochastic MuZero's parts: afterstate dynamics and prediction (chance logits and Q), a chance
+encoder (a two-layer MLP of the observation, the LightZero paper's), and dynamics from (afterstate, code).
+EfficientZero's
 projection heads and value prefix are there when the config turns them on (`zenzero.models.parts`).
 """
 
@@ -41,6 +44,15 @@ class MLPNetwork(Heads, nn.Module):
         self.policy_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, self.action_head.size))
         self.value_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, 2 * algo.value_support_size + 1))
         self.projection = projection_heads(latent, algo)
+        self.num_codes = algo.num_chance_outcomes if algo.search == "stochastic" else 0
+        if self.num_codes:  # Stochastic MuZero: the dynamics go from an afterstate and a chance code
+            features = self.action_head.feature_size
+            self.dynamics = mlp([latent + self.num_codes, hidden, hidden, latent])
+            self.afterstate_dynamics = mlp([latent + features, hidden, hidden, latent])
+            self.afterstate_trunk = mlp([latent, hidden])
+            self.chance_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, self.num_codes))
+            self.q_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, 2 * algo.value_support_size + 1))
+            self.encoder = mlp([obs_size, hidden, self.num_codes])  # the paper's two-layer MLP
 
     def _predict(self, state: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         trunk = self.prediction_trunk(state)
@@ -57,9 +69,40 @@ class MLPNetwork(Heads, nn.Module):
         if self.obs_norm is not None:
             self.obs_norm.update(as_float(obs).flatten(1))
 
+    def afterstate(self, latent: torch.Tensor, action: torch.Tensor) -> NetworkOutput:
+        """Stochastic MuZero: latent, action [B, *action_shape] -> the afterstate [B, D], its chance logits
+        [B, C] (as policy_logits) and its value Q (as value_logits)."""
+        self._require_chance()
+        features = self.action_head.features(action).to(latent.dtype)
+        after = scale_latent(self.afterstate_dynamics(torch.cat([latent, features], dim=-1)))
+        trunk = self.afterstate_trunk(after)
+        return NetworkOutput(after, self.chance_head(trunk), self.q_head(trunk))
+
+    def chance(self, afterstate: torch.Tensor, code: torch.Tensor) -> NetworkOutput:
+        """Stochastic MuZero: afterstate, code ([B] int64, or [B, C] one-hot floats) -> next latent, policy,
+        value and reward."""
+        self._require_chance()
+        if code.dtype == torch.int64:
+            code = nn.functional.one_hot(code, self.num_codes)
+        next_state = scale_latent(self.dynamics(torch.cat([afterstate, code.to(afterstate.dtype)], dim=-1)))
+        reward, next_latent = self.reward(next_state, None, None)
+        return NetworkOutput(next_latent, *self._predict(next_state), reward_logits=reward)
+
+    def encode(self, obs: torch.Tensor) -> torch.Tensor:
+        """Stochastic MuZero's chance encoder: obs [B, *obs_shape] -> code logits [B, C]."""
+        self._require_chance()
+        x = as_float(obs).flatten(1)
+        return self.encoder(x if self.obs_norm is None else self.obs_norm(x))
+
+    def _require_chance(self) -> None:
+        if not self.num_codes:
+            raise TypeError("this network has no chance nodes (algorithm.search is not 'stochastic')")
+
     def recurrent(self, latent: torch.Tensor, action: torch.Tensor, reset: torch.Tensor | None = None) -> NetworkOutput:
         """latent, action [B, *action_shape] (and with a value prefix reset [B] bool) -> next latent, policy,
         value and reward (or value prefix) [B, 2m+1]."""
+        if self.num_codes:
+            raise TypeError("a Stochastic MuZero network steps through afterstate and chance, not recurrent")
         state, memory = self.split(latent)
         features = self.action_head.features(action).to(state.dtype)
         next_state = scale_latent(self.dynamics(torch.cat([state, features], dim=-1)))

@@ -128,6 +128,23 @@ class SimulatorModel:
 
 
 @dataclass(frozen=True)
+class ChanceStep:
+    """What Stochastic MuZero's unroll adds to each recurrent step (`zenzero.learning.losses.stochastic_unroll`):
+    the afterstate of the step's action, and the chance code that led on from it.
+
+    chance_logits  [B, C]: the afterstate prediction's distribution over the C codes (sigma)
+    q_logits       [B, 2n+1]: the afterstate's value (Q of the action), categorical like value_logits
+    code           [B, C]: the one-hot code the dynamics took (straight-through: the encoder's gradient)
+    soft_code      [B, C]: the encoder's softmax, which the commitment loss pulls towards the one-hot code
+    """
+
+    chance_logits: "torch.Tensor"
+    q_logits: "torch.Tensor"
+    code: "torch.Tensor"
+    soft_code: "torch.Tensor"
+
+
+@dataclass(frozen=True)
 class NetworkOutput:
     """One step of a network's unroll, as torch tensors that carry gradients.
 
@@ -136,21 +153,25 @@ class NetworkOutput:
     value_logits    [B, 2n+1]: categorical value over the value support (`zenzero.models.support`)
     reward_logits   [B, 2m+1]: categorical reward (or value prefix) of the step that led here; None at the
                     initial step
+    chance          Stochastic MuZero's afterstate and chance code of the step that led here, else None
     """
 
     latent: "torch.Tensor"
     policy_logits: "torch.Tensor"
     value_logits: "torch.Tensor"
     reward_logits: "torch.Tensor | None" = None
+    chance: ChanceStep | None = None
 
 
 class Network(Protocol):
     """A trainable network (a torch.nn.Module). `value_support` and `reward_support` are the n and m of its
     categorical heads. `action_head` (`zenzero.models.actions`) says what its policy parameters mean and
     how it takes actions; a network without one is taken to have categorical logits over discrete actions.
-    Networks with chance nodes (Stochastic MuZero) add `afterstate(latent, action)` (a
-    NetworkOutput whose latent is the afterstate, policy_logits the chance logits and value_logits its
-    value) and `chance(afterstate, outcome)` (a NetworkOutput like `recurrent`'s). Networks trained with the
+    Networks with chance nodes (Stochastic MuZero) add `afterstate(latent, action)` (a NetworkOutput whose
+    latent is the afterstate, policy_logits the chance logits and value_logits its value), `chance(afterstate,
+    code)` (a NetworkOutput like `recurrent`'s; code [B] int64 indices, or [B, C] one-hot floats that carry
+    a gradient) and `encode(obs)` -> [B, C], the chance encoder's logits of the observation an action and
+    chance led to. Networks trained with the
     consistency loss add `project(latent, with_prediction)` -> [B, P] (`zenzero.models.parts.ProjectionHeads`).
     Networks with a value prefix take `reset` [B] bool in `recurrent` (see the module's doc). A network that
     keeps statistics of the observations (`zenzero.models.parts.RunningNorm`) has `observe(obs)`, which the

@@ -1,0 +1,47 @@
+# Stochastic MuZero on 2048 (our own env, env.id "2048": a 4x4 board, tiles 2 and 4 from chance with
+# num_chances 2, 16 one-hot planes of the exponents, 4 moves). Values, and where they come from:
+# - the LightZero paper's 2048 table for Stochastic MuZero: a chance space of 16 x 2 = 32 codes
+#   (algorithm.num_chance_outcomes), a two-layer MLP chance encoder, discount 0.999, batch 512, segments of
+#   200, TD 10, 100 simulations, no augmentation;
+# - an MLP of 256 hidden and 128 latent over the flattened planes (256 inputs);
+# - supports of 300 (value) and 100 (reward): after the value transform, discounted returns to about 70,000
+#   and single rewards (the merged tiles of one move) to about 10,000;
+# - a replay ratio of 16 and value targets from a target network;
+# - the chance and commitment losses at weight 1 (our choice; the table gives none);
+# - the goal is out of reach: a run trains until run.max_wall_s; the evaluator's return is the game's score.
+# configs/game2048_muzero.yaml is the same with MuZero's deterministic dynamics: the paper's observation O8.
+run:
+  name: game2048-stochastic-muzero
+  goal_return: 1000000.0
+  max_wall_s: 14400
+  collectors: 1
+env:
+  id: "2048"
+  kwargs: {num_chances: 2}
+algorithm:
+  network: mlp
+  hidden_size: 256
+  latent_size: 128
+  value_support_size: 300
+  reward_support_size: 100
+  discount: 0.999
+  unroll_steps: 5
+  td_steps: 10
+  value_bootstrap: target
+  search: stochastic
+  num_chance_outcomes: 32
+  num_simulations: 100
+  temperature_schedule: [[0, 1.0], [50000, 0.5], [100000, 0.25]]
+collector:
+  num_envs: 8
+  segment_length: 200
+arranger:
+  capacity: 1000000
+  min_size: 2000
+  replay_ratio: 16
+learner:
+  batch_size: 512
+  learning_rate: 0.003
+  publish_interval: 100
+evaluator:
+  episodes: 8
