@@ -51,6 +51,7 @@ def test_the_gaussian_head_is_a_tanh_squashed_normal_within_the_bounds():
     params = head.params(torch.randn(6, 4) * 2)
     mean, log_std = params[:, :2], params[:, 2:]
     assert (log_std >= LOG_STD_MIN).all() and (log_std <= LOG_STD_MAX).all()
+    assert head.params(torch.zeros(1, 4))[0].tolist() == pytest.approx([0, 0, 0, 0], abs=1e-6)  # new: std 1
     reference = squashed_gaussian(params, low, high)
     actions = reference.sample((3,)).transpose(0, 1)  # [B, K, D]
     assert (actions[..., 0].abs() <= 2).all() and (actions[..., 1] >= 0).all() and (actions[..., 1] <= 1).all()

@@ -26,6 +26,7 @@ import torch
 from zenzero.envs.spec import ActionSpec
 
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
+_LOG_STD_SHIFT = math.log(-LOG_STD_MIN / LOG_STD_MAX)  # sigmoid(shift) * (max - min) + min = 0
 _EDGE = 1.0 - 1e-6  # actions on the bounds are read just inside them (atanh is infinite at +-1)
 
 
@@ -100,8 +101,11 @@ class Gaussian:
         self.mid, self.half = (high_t + low_t) / 2, (high_t - low_t) / 2
 
     def params(self, raw):
+        """Returns (mean, log std) of raw outputs, the log std squashed into [LOG_STD_MIN, LOG_STD_MAX] with a
+        raw 0 at log std 0: a new network's policy is wide (std 1 before the tanh), so that its samples
+        reach the bounds of the action space."""
         mean, log_std = raw.split(self.dims, dim=-1)
-        log_std = LOG_STD_MIN + (LOG_STD_MAX - LOG_STD_MIN) * torch.sigmoid(log_std)
+        log_std = LOG_STD_MIN + (LOG_STD_MAX - LOG_STD_MIN) * torch.sigmoid(log_std + _LOG_STD_SHIFT)
         return torch.cat([mean, log_std], dim=-1)
 
     def scaled(self, actions):
