@@ -158,3 +158,16 @@ def test_final_values_are_searched_where_an_episode_was_truncated():
     assert values[0] == 0 and values[2] == 0 and values[1] == pytest.approx(agent.values(final.select([1]))[0])
     assert final_values(agent, StepResult(np.arange(3), final, np.zeros(3, np.float32), np.zeros(3, bool),
                                           np.zeros(3, bool), np.full(3, -1), [])) is None
+
+
+def test_evaluation_plays_the_most_visited_action_and_among_equals_the_one_of_highest_q():
+    from zenzero.acting.agent import _choose
+    from zenzero.search import SearchResult
+
+    visits = np.array([[1, 1, 1, 0, 1], [3, 1, 0, 0, 0]])
+    q = np.array([[0.1, 0.5, 0.2, 0.9, 0.4], [-0.5, 0.8, 0.0, 0.0, 0.0]])
+    result = SearchResult(visit_counts=visits, root_values=np.zeros(2), q_values=q, policy=visits / 4,
+                          action=np.zeros(2, np.int64))
+    legal = np.array([[True, True, True, True, False], [True] * 5])
+    # row 0: four slots of one visit (the fifth is illegal); the first of them would be slot 0
+    assert _choose(np.random.default_rng(0), result, legal, None).tolist() == [1, 0]

@@ -66,11 +66,14 @@ class SearchPolicy(Protocol):
 
 
 def _choose(rng: np.random.Generator, result: SearchResult, legal: np.ndarray, temperature: float | None) -> np.ndarray:
-    """Returns the visit-count choice per row: sampled at the temperature, or the most visited legal slot."""
+    """Returns the visit-count choice per row: sampled at the temperature, or the most visited legal slot, the
+    one of highest Q among equally visited ones (with fewer simulations than actions many slots end with one
+    visit each; taking the first of them would play the lowest-numbered action, a1 in Go)."""
     if temperature is not None:
         return sample_actions(rng, result.visit_counts, temperature)
     counts = np.where(legal, result.visit_counts, -1)
-    return counts.argmax(axis=1).astype(np.int64)
+    most = counts == counts.max(axis=1, keepdims=True)
+    return np.where(most, result.q_values, -np.inf).argmax(axis=1).astype(np.int64)
 
 
 def _decision(actions: np.ndarray, result: SearchResult, sampled: np.ndarray | None = None) -> Decision:
