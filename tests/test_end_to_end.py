@@ -158,21 +158,25 @@ def test_alphazero_self_play_on_a_board_game_end_to_end(tmp_path, search):
     assert "ladder rated from its round robin: random 0, lookahead" in (run_dir / "logs" / "evaluator.log").read_text()
 
 
+def short_run(tmp_path, config: str, *overrides: str) -> dict:
+    """Launches `config` for a short run (a few learner steps of small batches) to the learner's end; returns
+    the last metrics of every service."""
+    settings = [f"bus.router={free_tcp_endpoint()}", f"run.runs_dir={tmp_path / 'runs'}", "learner.max_steps=40",
+                "learner.batch_size=32", "learner.publish_interval=20", "arranger.min_size=400",
+                "evaluator.episodes=2", "run.max_wall_s=240", "run.progress_interval_s=2", *overrides]
+    result = subprocess.run([sys.executable, "-m", "zenzero.cli", "launch", config, *[f"--set={o}" for o in settings]],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "stopping: learner finished" in result.stdout
+    return last_metrics(next(tmp_path.glob("runs/*")))
+
+
 @pytest.mark.parametrize("bins", [0, 11])
 def test_sampled_efficientzero_on_continuous_actions_end_to_end(tmp_path, bins):
     """Pendulum: the collectors search K sampled actions (Gaussian, or 11 bins), segments carry them, the
     learner trains the policy on them with the value prefix and the consistency loss."""
-    endpoint = free_tcp_endpoint()
-    overrides = [f"bus.router={endpoint}", f"run.runs_dir={tmp_path / 'runs'}", f"env.action_bins={bins}",
-                 "algorithm.num_simulations=10", "algorithm.num_sampled_actions=5", "learner.max_steps=40",
-                 "learner.batch_size=32", "learner.publish_interval=20", "arranger.min_size=400",
-                 "evaluator.episodes=2", "run.max_wall_s=240", "run.progress_interval_s=2"]
-    config = "configs/pendulum_sampled_efficientzero.yaml"
-    result = subprocess.run([sys.executable, "-m", "zenzero.cli", "launch", config, *[f"--set={o}" for o in overrides]],
-                            capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert "stopping: learner finished" in result.stdout
-    last = last_metrics(next(tmp_path.glob("runs/*")))
+    last = short_run(tmp_path, "configs/pendulum_sampled_efficientzero.yaml", f"env.action_bins={bins}",
+                     "algorithm.num_simulations=10", "algorithm.num_sampled_actions=5")
     learner = last["learner"]
     assert learner["learner_step"] >= 40
     assert {"policy_loss", "value_prefix_loss", "consistency_loss", "policy_entropy_loss"} <= learner.keys()
@@ -182,17 +186,8 @@ def test_sampled_efficientzero_on_continuous_actions_end_to_end(tmp_path, bins):
 def test_stochastic_muzero_on_2048_end_to_end(tmp_path):
     """The collectors search with afterstates and chance nodes, segments carry 2048's chance outcomes, the
     learner trains the chance encoder, the afterstates and the commitment."""
-    endpoint = free_tcp_endpoint()
-    overrides = [f"bus.router={endpoint}", f"run.runs_dir={tmp_path / 'runs'}", "algorithm.num_simulations=10",
-                 "algorithm.hidden_size=64", "algorithm.latent_size=32", "learner.max_steps=40",
-                 "learner.batch_size=32", "learner.publish_interval=20", "arranger.min_size=400",
-                 "evaluator.episodes=2", "run.max_wall_s=240", "run.progress_interval_s=2"]
-    config = "configs/game2048_stochastic_muzero.yaml"
-    result = subprocess.run([sys.executable, "-m", "zenzero.cli", "launch", config, *[f"--set={o}" for o in overrides]],
-                            capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert "stopping: learner finished" in result.stdout
-    last = last_metrics(next(tmp_path.glob("runs/*")))
+    last = short_run(tmp_path, "configs/game2048_stochastic_muzero.yaml", "algorithm.num_simulations=10",
+                     "algorithm.hidden_size=64", "algorithm.latent_size=32")
     assert last["learner"]["learner_step"] >= 40
     assert {"chance_loss", "afterstate_value_loss", "commitment_loss", "reward_loss"} <= last["learner"].keys()
     assert last["evaluator"]["eval_return_mean"] > 0  # 2048's score: the merged tiles
