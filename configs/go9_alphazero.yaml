@@ -5,7 +5,7 @@
 # - Dirichlet alpha 0.1 (AlphaZero's 0.03 was for 362 moves; it scales inversely with the legal moves, 82
 #   here), td_steps 324 (the longest game);
 # - 50 simulations, three residual blocks of 32 channels: what two CPU cores can train in a few hours;
-# - evaluation: 20 games against random moves; `zenzero gtp` and bench/gnugo_match.py play GNU Go.
+# - evaluation: 20 games against random moves every 10 minutes; `zenzero gtp` and bench/gnugo_match.py play GNU Go.
 run:
   name: go9-alphazero
   goal_return: 2.0       # out of reach: the run goes on to max_wall_s
@@ -48,3 +48,4 @@ learner:
 evaluator:
   episodes: 20
   opponent: random
+  min_interval_s: 600    # a round of 20 games takes a core for minutes: on two cores, every 10 minutes
