@@ -129,7 +129,9 @@ def test_temperature_schedule():
 
 
 @pytest.mark.parametrize("overrides, message", [
-    (["algorithm.search=stochastic"], "network 'mlp' has no afterstate and chance steps"),
+    (["algorithm.search=stochastic", "algorithm.network=zenzero.testing.fakes:FakeNetwork"],
+     "network 'zenzero.testing.fakes:FakeNetwork' has no afterstate and chance steps"),
+    (["env.id=Pendulum-v1"], "algorithm.search 'muzero' searches over every action"),
     (["algorithm.search=alphazero"], "env.id must be one of tictactoe, connect_four, gomoku, go, got 'CartPole-v0'"),
     (["algorithm.unroll_steps=0"], "unroll_steps: 0 trains no dynamics, which search 'muzero' plans with"),
     (["algorithm.search=alphazero", "env.id=connect_four", "evaluator.opponent=perfect"],
