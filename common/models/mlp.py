@@ -96,7 +96,7 @@ class MLPNetwork(Heads, nn.Module):
 
     def _require_chance(self) -> None:
         if not self.num_codes:
-            raise TypeError("this network has no chance nodes (algorithm.search is not 'stochastic')")
+            raise TypeError("this network has no afterstate and chance steps (algorithm.search is not 'stochastic')")
 
     def recurrent(self, latent: torch.Tensor, action: torch.Tensor, reset: torch.Tensor | None = None) -> NetworkOutput:
         """latent, action [B, *action_shape] (and with a value prefix reset [B] bool) -> next latent, policy,
