@@ -37,18 +37,17 @@ class MLPNetwork(Heads, nn.Module):
         hidden, latent = algo.hidden_size, algo.latent_size
         self.obs_norm = RunningNorm(obs_size) if algo.normalize_obs else None
         self.representation = mlp([obs_size, hidden, latent])
-        self.dynamics = mlp([latent + self.action_head.feature_size, hidden, hidden, latent])
+        self.num_codes = algo.num_chance_outcomes if algo.search == "stochastic" else 0
+        # the dynamics step from (state, action), or for Stochastic MuZero from (afterstate, chance code)
+        self.dynamics = mlp([latent + (self.num_codes or self.action_head.feature_size), hidden, hidden, latent])
         self.prefix = ValuePrefix((latent,), nn.Identity(), latent, algo) if algo.value_prefix_horizon else None
         self.reward_head = mlp([latent, hidden, 2 * algo.reward_support_size + 1]) if self.prefix is None else None
         self.prediction_trunk = mlp([latent, hidden])
         self.policy_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, self.action_head.size))
         self.value_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, 2 * algo.value_support_size + 1))
         self.projection = projection_heads(latent, algo)
-        self.num_codes = algo.num_chance_outcomes if algo.search == "stochastic" else 0
-        if self.num_codes:  # Stochastic MuZero: the dynamics go from an afterstate and a chance code
-            features = self.action_head.feature_size
-            self.dynamics = mlp([latent + self.num_codes, hidden, hidden, latent])
-            self.afterstate_dynamics = mlp([latent + features, hidden, hidden, latent])
+        if self.num_codes:  # Stochastic MuZero's afterstates and chance encoder
+            self.afterstate_dynamics = mlp([latent + self.action_head.feature_size, hidden, hidden, latent])
             self.afterstate_trunk = mlp([latent, hidden])
             self.chance_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, self.num_codes))
             self.q_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, 2 * algo.value_support_size + 1))
