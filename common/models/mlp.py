@@ -59,9 +59,14 @@ class MLPNetwork(Heads, nn.Module):
 
     def initial(self, obs: torch.Tensor) -> NetworkOutput:
         """obs [B, *obs_shape] -> latent [B, D] (D + 2L with a value prefix), policy [B, P], value [B, 2n+1]."""
-        x = as_float(obs).flatten(1)
-        state = scale_latent(self.representation(x if self.obs_norm is None else self.obs_norm(x)))
+        state = scale_latent(self.representation(self._inputs(obs)))
         return NetworkOutput(self.latent_of(state), *self._predict(state))
+
+    def _inputs(self, obs: torch.Tensor) -> torch.Tensor:
+        """Returns observations as the flat float inputs of the representation and the chance encoder
+        (normalised with normalize_obs)."""
+        x = as_float(obs).flatten(1)
+        return x if self.obs_norm is None else self.obs_norm(x)
 
     def observe(self, obs: torch.Tensor) -> None:
         """Updates the observation statistics with a training batch's observations (with normalize_obs)."""
@@ -90,8 +95,7 @@ class MLPNetwork(Heads, nn.Module):
     def encode(self, obs: torch.Tensor) -> torch.Tensor:
         """Stochastic MuZero's chance encoder: obs [B, *obs_shape] -> code logits [B, C]."""
         self._require_chance()
-        x = as_float(obs).flatten(1)
-        return self.encoder(x if self.obs_norm is None else self.obs_norm(x))
+        return self.encoder(self._inputs(obs))
 
     def _require_chance(self) -> None:
         if not self.num_codes:
