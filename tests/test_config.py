@@ -4,7 +4,8 @@ import sys
 import pytest
 from conftest import CARTPOLE
 
-from zenzero.config import ConfigError, load_config, temperature_at
+from zenzero.acting.exploration import temperature_at
+from zenzero.config import ConfigError, load_config
 
 
 def test_shipped_cartpole_config_holds_the_paper_defaults():

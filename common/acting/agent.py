@@ -16,11 +16,13 @@ reanalyzers and `zenzero eval` all act through `Agent.act`, never through a loop
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
+from zenzero.acting.exploration import epsilon_greedy
 from zenzero.config import Config
 from zenzero.envs.batch import Observations
 from zenzero.envs.spec import ActionSpec
@@ -185,15 +187,21 @@ class AlphaZeroPolicy:
 class Agent:
     """Acts for N observations with a model and one search policy."""
 
-    def __init__(self, model: Model, policy: SearchPolicy, rng: np.random.Generator):
+    def __init__(self, model: Model, policy: SearchPolicy, rng: np.random.Generator, action: ActionSpec):
         self.model = model
         self.policy = policy
         self.rng = rng
+        self.action = action
 
-    def act(self, obs: Observations, *, temperature: float | None) -> Decision:
+    def act(self, obs: Observations, *, temperature: float | None, epsilon: float = 0.0) -> Decision:
         """Searches from each observation and returns the actions to play with their training targets;
-        `temperature` None evaluates (no noise, the most visited action)."""
-        return self.policy(self.model, obs, self.rng, temperature)
+        `temperature` None evaluates (no noise, the most visited action). When exploring, `epsilon` is the
+        probability of playing a uniformly random legal action instead (`zenzero.acting.exploration`)."""
+        decision = self.policy(self.model, obs, self.rng, temperature)
+        if temperature is None or epsilon <= 0.0:
+            return decision
+        return dataclasses.replace(decision, actions=epsilon_greedy(self.rng, decision.actions, obs.legal,
+                                                                    self.action, epsilon))
 
     def values(self, obs: Observations) -> np.ndarray:
         """Returns the search values [N] of observations, searched without noise."""
@@ -218,4 +226,4 @@ def search_policy(config: Config, action: ActionSpec, *, num_simulations: int | 
 def make_agent(model: Model, config: Config, action: ActionSpec, rng: np.random.Generator, *,
                num_simulations: int | None = None) -> Agent:
     """Returns the agent of a config: its model with the search policy of `algorithm.search`."""
-    return Agent(model, search_policy(config, action, num_simulations=num_simulations), rng)
+    return Agent(model, search_policy(config, action, num_simulations=num_simulations), rng, action)

@@ -29,7 +29,8 @@ SCHEMA_VERSION = 3
 # what a batch can carry besides its targets, when the learner's loss terms ask for it
 UNROLL_OBS = "unroll_obs"      # Batch.unroll_obs: the observations of unroll steps 1..K (consistency loss)
 BOOTSTRAPS = "bootstraps"      # Batch.bootstrap_obs, value_partials, bootstrap_discounts (target network)
-BATCH_EXTRAS = (UNROLL_OBS, BOOTSTRAPS)
+NEXT_OBS = "next_obs"          # Batch.next_obs, next_weights and the intrinsic coefficients (RND)
+BATCH_EXTRAS = (UNROLL_OBS, BOOTSTRAPS, NEXT_OBS)
 
 
 class MessageError(ValueError):
@@ -311,6 +312,15 @@ class Batch(Message):
     bootstrap_obs        [B, K+1, *obs_shape]: the observation each value target bootstraps from
     value_partials       [B, K+1] float32 and bootstrap_discounts [B, K+1] float32: the target is
                          value_partials + bootstrap_discounts * value(bootstrap_obs)
+    With the extra NEXT_OBS (rewards of the learner's own added to the targets: RND's intrinsic reward):
+    next_obs             [B, M, *obs_shape], M = K + n: the observation after the action at t+j, for the
+                         j < M actions that the reward and n-step value targets of the unroll count
+    next_weights         [B, M] float32: 1 where that action was taken inside the episode, else 0
+    reward_coefficients  [B, K, M] float32 and value_coefficients [B, K+1, M] float32: the targets are linear
+                         in the rewards r_j of those actions; a reward r'_j of the learner's own adds
+                         sum_j reward_coefficients[:, k, j] r'_j to target_rewards[:, k] (with a value prefix,
+                         the sums since its reset) and sum_j value_coefficients[:, k, j] r'_j to
+                         target_values[:, k] (discounted and signed as the n-step returns)
     """
 
     KIND: ClassVar[str] = "batch"
@@ -333,12 +343,16 @@ class Batch(Message):
     bootstrap_obs: np.ndarray | None = None
     value_partials: np.ndarray | None = None
     bootstrap_discounts: np.ndarray | None = None
+    next_obs: np.ndarray | None = None
+    next_weights: np.ndarray | None = None
+    reward_coefficients: np.ndarray | None = None
+    value_coefficients: np.ndarray | None = None
 
     @property
     def extras(self) -> tuple[str, ...]:
         """Returns the extras (of BATCH_EXTRAS) this batch carries."""
-        return tuple(name for name, field in ((UNROLL_OBS, self.unroll_obs), (BOOTSTRAPS, self.bootstrap_obs))
-                     if field is not None)
+        return tuple(name for name, field in ((UNROLL_OBS, self.unroll_obs), (BOOTSTRAPS, self.bootstrap_obs),
+                                              (NEXT_OBS, self.next_obs)) if field is not None)
 
     def validate(self, spec: DataSpec | None = None) -> None:
         super().validate(spec)
@@ -382,6 +396,17 @@ class Batch(Message):
             _check_array("bootstrap_discounts", self.bootstrap_discounts, "float32", (b, k + 1), finite=True)
             _require(bool((np.abs(self.bootstrap_discounts) <= 1.0).all()),
                      "bootstrap_discounts: must be in [-1, 1]")
+        nexts = (self.next_obs, self.next_weights, self.reward_coefficients, self.value_coefficients)
+        _require(all(x is None for x in nexts) or all(x is not None for x in nexts),
+                 "next_obs, next_weights, reward_coefficients and value_coefficients: give all four or none")
+        if self.next_obs is not None:
+            _require(isinstance(self.next_weights, np.ndarray) and self.next_weights.ndim == 2,
+                     "next_weights: expected an array [B, M]")
+            m = self.next_weights.shape[1]
+            _check_obs("next_obs", self.next_obs, spec, (b, m))
+            _check_array("next_weights", self.next_weights, "float32", (b, m), finite=True)
+            _check_array("reward_coefficients", self.reward_coefficients, "float32", (b, k, m), finite=True)
+            _check_array("value_coefficients", self.value_coefficients, "float32", (b, k + 1, m), finite=True)
 
 
 @dataclass(frozen=True)
@@ -582,6 +607,6 @@ def decode_message(payload: bytes, expected: type[Message], spec: DataSpec | Non
     return message
 
 
-__all__ = ["SCHEMA_VERSION", "BATCH_EXTRAS", "UNROLL_OBS", "BOOTSTRAPS", "MessageError", "DataSpec", "Segment",
-           "SegmentAck", "Weights", "BatchRequest", "Batch", "Priorities", "LimiterState", "ReanalyzeJob",
+__all__ = ["SCHEMA_VERSION", "BATCH_EXTRAS", "UNROLL_OBS", "BOOTSTRAPS", "NEXT_OBS", "MessageError", "DataSpec",
+           "Segment", "SegmentAck", "Weights", "BatchRequest", "Batch", "Priorities", "LimiterState", "ReanalyzeJob",
            "ReanalyzeResult", "Metrics", "Control", "decode_message"]

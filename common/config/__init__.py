@@ -1,6 +1,6 @@
 """The typed, documented, frozen configuration of a run, loaded from YAML (see `schema` and `loader`)."""
 
-from zenzero.config.loader import ConfigError, apply_override, load_config, temperature_at
+from zenzero.config.loader import ConfigError, apply_override, load_config
 from zenzero.config.schema import (
     AlgorithmConfig,
     ArrangerConfig,
@@ -15,4 +15,4 @@ from zenzero.config.schema import (
 )
 
 __all__ = ["AlgorithmConfig", "ArrangerConfig", "BusConfig", "CollectorConfig", "Config", "ConfigError", "EnvConfig",
-           "EvaluatorConfig", "LearnerConfig", "RunConfig", "apply_override", "load_config", "option", "temperature_at"]
+           "EvaluatorConfig", "LearnerConfig", "RunConfig", "apply_override", "load_config", "option"]

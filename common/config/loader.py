@@ -11,7 +11,7 @@ from typing import Any
 
 import yaml
 
-from zenzero.config.schema import Config
+from zenzero.config.schema import AlgorithmConfig, Config
 
 
 class ConfigError(ValueError):
@@ -175,6 +175,10 @@ def _check_consistency(config: Config) -> None:
     if schedule[0][0] != 0:
         raise ConfigError(f"{path}[0]: the first pair must start at step 0, got {schedule[0][0]}")
     algo = config.algorithm
+    default_schedule = AlgorithmConfig.__dataclass_fields__["temperature_schedule"].default_factory()
+    if algo.temperature_decay_steps and schedule != default_schedule:
+        raise ConfigError("algorithm.temperature_decay_steps: gives the temperature schedule itself; set it or "
+                          "algorithm.temperature_schedule, not both")
     unknown = [kind for kind in algo.augmentation if kind not in ("shift", "intensity")]
     if unknown:
         raise ConfigError(f"algorithm.augmentation: expected a list of shift and intensity, got {unknown[0]!r}")
@@ -184,15 +188,6 @@ def _check_consistency(config: Config) -> None:
     if config.arranger.min_size > config.arranger.capacity:
         raise ConfigError(f"arranger.min_size: {config.arranger.min_size} is above arranger.capacity "
                           f"{config.arranger.capacity}; sampling would never start")
-
-
-def temperature_at(schedule: list, step: int) -> float:
-    """Returns the visit-count temperature that the schedule gives at a learner step."""
-    temperature = schedule[0][1]
-    for start, value in schedule:
-        if step >= start:
-            temperature = value
-    return float(temperature)
 
 
 def _join(path: str, key: str) -> str:

@@ -67,6 +67,10 @@ class EnvConfig:
     clip_rewards: bool = option(True, "Atari: training rewards clipped to their sign (the evaluator reports raw "
                                       "scores)")
     episode_life: bool = option(True, "Atari: a lost life ends the training episode (the evaluator plays whole games)")
+    # MiniGrid (zenzero.envs.minigrid): MiniGrid-... and BabyAI-... ids
+    minigrid_obs: str = option("symbolic", "MiniGrid: the agent's view one-hot encoded as planes [24, 7, 7] (symbolic) "
+                                           "or rendered as RGB pixels [3, 56, 56] (image)",
+                               choices=("symbolic", "image"))
 
 
 @dataclass(frozen=True)
@@ -126,9 +130,26 @@ class AlgorithmConfig:
                                            "2048: 16 x the chance tiles)", min=1)
     true_chance_codes: bool = option(False, "stochastic: the env's own chance outcomes as codes (num_chance_outcomes "
                                             "must be the env's) instead of the learned chance encoder's")
-    # exploration: [learner step, temperature] pairs; the last pair whose step is reached applies
+    # exploration (see zenzero.acting.exploration): [learner step, temperature] pairs; the last pair whose step is
+    # reached applies
     temperature_schedule: list = option([[0, 1.0], [500000, 0.5], [750000, 0.25]],
-                                        "visit-count softmax temperature by learner step: [[step, temperature], ...]")
+                                        "visit-count softmax temperature by learner step: [[step, temperature], ...]; "
+                                        "one pair is a fixed temperature")
+    temperature_decay_steps: int = option(0, "the paper's temperature schedule over this many learner steps: 1, then "
+                                             "0.5 from 50% and 0.25 from 75% of them (0: temperature_schedule "
+                                             "applies; set one of the two)", min=0)
+    epsilon: float = option(0.0, "epsilon-greedy: collectors play a uniformly random legal action instead of the "
+                                 "search's with this probability (after the decay; 0: never)", min=0.0, max=1.0)
+    epsilon_decay_steps: int = option(0, "epsilon-greedy: a collector's probability falls linearly from 1 to epsilon "
+                                         "over its first this many env steps (0: epsilon from the start)", min=0)
+    rnd: bool = option(False, "RND curiosity: an intrinsic reward, the min-max normalised error of a trained "
+                              "predictor of a fixed random network of the next observation, added to the extrinsic "
+                              "reward in the learner's targets (zenzero.learning.rnd)")
+    rnd_weight: float = option(1 / 300, "RND: beta, the weight of the intrinsic reward (1/300: an episode of 300 "
+                                        "steps gains at most 1, the largest extrinsic return of MiniGrid)", min=0.0)
+    rnd_hidden_size: int = option(128, "RND: width of the hidden layers of the target and predictor networks", min=1)
+    rnd_output_size: int = option(64, "RND: size of the target and predictor networks' outputs", min=1)
+    rnd_learning_rate: float = option(1e-3, "RND: Adam learning rate of the predictor", min=0.0, min_exclusive=True)
     # loss (see zenzero.learning.losses): the terms with a weight above 0 are summed
     value_loss_weight: float = option(0.25, "weight of the value loss", min=0.0)
     reward_loss_weight: float = option(1.0, "weight of the reward loss", min=0.0)

@@ -2,7 +2,8 @@
 observations) and the two-player games of `zenzero.games`, with every output validated.
 
 `make_env(config)` picks the adapter from `env.id`: a game name of `zenzero.games.GAMES`, `2048`
-(`zenzero.envs.game2048`), an Atari or MinAtar id (`zenzero.envs.images`), a `module:Class` of your own, or
+(`zenzero.envs.game2048`), an Atari or MinAtar id (`zenzero.envs.images`), a MiniGrid id
+(`zenzero.envs.minigrid`), a `module:Class` of your own, or
 any gymnasium id. A `module:Class` may be a gymnasium env or implement `Env` itself (it then has a `spec` attribute).
 """
 
@@ -239,6 +240,10 @@ def _log_mujoco_warnings(env_id: str) -> None:
         mujoco.set_mju_user_warning(lambda text: logging.getLogger("zenzero.envs").warning("MuJoCo: %s", text))
 
 
+def is_minigrid(env_id: str) -> bool:
+    return env_id.startswith(("MiniGrid-", "BabyAI-"))
+
+
 def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> Env:
     """Returns a new environment for `env.id` (see the module docstring); `kwargs` go to its constructor
     besides `env.kwargs`. `training` False (the evaluator's) plays whole, unclipped Atari games."""
@@ -259,6 +264,10 @@ def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> Env:
         try:
             if images.is_minatar(config.id):
                 return images.MinAtarEnv(config, **kwargs)
+            if is_minigrid(config.id):
+                from zenzero.envs.minigrid import MiniGridEnv
+
+                return MiniGridEnv(config, **kwargs)
             if images.is_atari(config.id):
                 env = images.make_atari(config, training, **kwargs)
             elif ":" in config.id and "/" not in config.id.split(":")[0]:

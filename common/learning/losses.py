@@ -15,8 +15,8 @@ unscaled, as in the pseudocode).
 Terms here: policy, value, reward (or EfficientZero's value prefix: the same term on the arranger's prefix
 targets), policy entropy, and EfficientZero's consistency (MuZero w/ SSL). A term that needs the network
 itself (not only its unroll) holds it. Stochastic MuZero's chance and commitment terms read the
-`ChanceStep` of each step of its unroll (`stochastic_unroll`). Where the coming ones plug in: RND's
-predictor loss reads `batch.obs`.
+`ChanceStep` of each step of its unroll (`stochastic_unroll`). RND is not a term of this loss: it changes
+the targets and trains a predictor of its own (`zenzero.learning.rnd`, applied by the trainer).
 """
 
 from __future__ import annotations

@@ -3,7 +3,8 @@
 Value targets come ready in the batch (bootstrapped from stored search values or a reanalyzer's fresh
 ones), or, with `algorithm.value_bootstrap: target`, are recomputed here from the batch's bootstrap
 observations by a target network, a copy of the network refreshed every `learner.target_update_interval`
-steps (LightZero's choice). With `algorithm.augmentation`, image observations are shifted and scaled at
+steps (LightZero's choice). With `algorithm.rnd`, RND's intrinsic rewards are added to the reward and value
+targets (`zenzero.learning.rnd`). With `algorithm.augmentation`, image observations are shifted and scaled at
 random first (`zenzero.learning.augment`).
 """
 
@@ -15,10 +16,11 @@ import dataclasses
 import numpy as np
 import torch
 
-from zenzero.bus.messages import BOOTSTRAPS, Batch, DataSpec
+from zenzero.bus.messages import BOOTSTRAPS, NEXT_OBS, Batch, DataSpec
 from zenzero.config import Config, ConfigError
 from zenzero.learning.augment import augment
 from zenzero.learning.losses import BatchTensors, make_loss_terms, stochastic_unroll, tensor, unroll
+from zenzero.learning.rnd import IntrinsicReward, add_to_targets
 from zenzero.models.params import ParamsError, check_params
 from zenzero.models.registry import make_model
 from zenzero.models.support import support_to_scalar
@@ -43,9 +45,12 @@ class Trainer:
         self.target_net = None
         if config.algorithm.value_bootstrap == "target":
             self.target_net = copy.deepcopy(self.net).eval()
+        self.intrinsic = IntrinsicReward(spec.env.obs_shape, config.algorithm) if config.algorithm.rnd else None
         needs = {need for term in self.terms for need in term.needs}
         if self.target_net is not None:
             needs.add(BOOTSTRAPS)
+        if self.intrinsic is not None:
+            needs.add(NEXT_OBS)
         self.extras = tuple(sorted(needs))  # what the learner asks batches to carry
         self.augmentation = tuple(config.algorithm.augmentation)
         if self.augmentation and len(spec.env.obs_shape) != 3:
@@ -69,6 +74,9 @@ class Trainer:
         self.net.train()
         target_values = self.bootstrapped_values(batch) if self.target_net is not None else None
         data = BatchTensors.of(batch, target_values)
+        intrinsic_metrics = {}
+        if self.intrinsic is not None:
+            data, intrinsic_metrics = self._add_intrinsic(batch, data)
         if self.augmentation:  # EfficientZero's: the observations and the consistency loss's targets alike
             unroll_obs = data.unroll_obs
             data = dataclasses.replace(data, obs=augment(data.obs, self.augmentation, self.generator),
@@ -101,13 +109,32 @@ class Trainer:
             **{name: value.mean().item() for name, value in per_term.items()},
             "grad_norm": float(grad_norm),
             "value_target_mean": float(data.target_values[:, 0].mean()),
+            **intrinsic_metrics,
         }, priorities
 
+    def _add_intrinsic(self, batch: Batch, data: BatchTensors) -> tuple[BatchTensors, dict[str, float]]:
+        """Returns the batch's tensors with RND's intrinsic rewards in the targets (having trained the
+        predictor on them), and the intrinsic metrics."""
+        if batch.next_obs is None:
+            raise ValueError("algorithm.rnd: the batch lacks next_obs (the arranger did not send the NEXT_OBS extra)")
+        weights = tensor(batch.next_weights)
+        rewards, rnd_loss = self.intrinsic.step(tensor(batch.next_obs), weights)
+        target_rewards, target_values, added = add_to_targets(
+            data.target_rewards, data.target_values, rewards, tensor(batch.reward_coefficients),
+            tensor(batch.value_coefficients))
+        metrics = {"rnd_loss": rnd_loss,
+                   "intrinsic_reward_mean": float((rewards * weights).sum() / weights.sum().clamp(min=1.0)),
+                   "intrinsic_return": float(added[:, 0].mean())}
+        return dataclasses.replace(data, target_rewards=target_rewards, target_values=target_values), metrics
+
     def state(self) -> dict:
-        """Returns what a checkpoint holds: weights, optimiser state, step (and the target network's weights)."""
+        """Returns what a checkpoint holds: weights, optimiser state, step (and the target network's weights,
+        RND's networks and optimiser)."""
         state = {"net": self.net.state_dict(), "optimizer": self.optimizer.state_dict(), "step": self.step}
         if self.target_net is not None:
             state["target_net"] = self.target_net.state_dict()
+        if self.intrinsic is not None:
+            state.update(self.intrinsic.state())
         return state
 
     def load_state(self, state) -> None:
@@ -125,6 +152,8 @@ class Trainer:
             self.optimizer.load_state_dict(state["optimizer"])
         except (ValueError, KeyError, TypeError) as exc:
             raise ValueError(f"its optimizer state does not fit this config: {exc}") from None
+        if self.intrinsic is not None:
+            self.intrinsic.load_state(state)
         if self.target_net is not None:
             self.target_net.load_state_dict(state.get("target_net", state["net"]))
         self.step = state["step"]

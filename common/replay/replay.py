@@ -11,7 +11,9 @@ Value targets are n-step returns bootstrapped from the search value stored with 
 with the position's age); the arranger replaces the bootstraps of reanalyzed positions with a
 reanalyzer's fresh values (`value_parts`), and a learner with a target network asks for the bootstrap
 observations (`BOOTSTRAPS`) to recompute them. So a batch carries one observation per sampled position
-unless a loss term asks for more. Reward targets are the rewards, or EfficientZero's value prefixes.
+unless a loss term asks for more. Reward targets are the rewards, or EfficientZero's value prefixes. Both
+targets are linear in the rewards: a learner that adds rewards of its own (RND's intrinsic reward) asks for
+the observations after the actions they count and the coefficients (`NEXT_OBS`, `intrinsic_parts`).
 
 Each sampleable position has a priority; sampling is proportional to priority^alpha through a sum tree
 (uniform when priorities are off), with importance weights (N P(i))^-beta normalised by the batch's
@@ -26,7 +28,7 @@ from collections import deque
 
 import numpy as np
 
-from zenzero.bus.messages import BOOTSTRAPS, UNROLL_OBS, Batch, DataSpec, Segment
+from zenzero.bus.messages import BOOTSTRAPS, NEXT_OBS, UNROLL_OBS, Batch, DataSpec, Segment
 from zenzero.config import ConfigError
 from zenzero.replay.sumtree import MaxTree, SumTree
 
@@ -205,6 +207,33 @@ class Replay:
         discount = np.where(inside & (boot == end) & self.terminated[start][:, None], 0.0, discount)
         return partial, discount, boot
 
+    def intrinsic_parts(self, start: np.ndarray) -> dict[str, np.ndarray]:
+        """Returns what a learner needs to add rewards of its own to the targets of positions at rows `start`
+        [B] (the fields of `Batch` under NEXT_OBS): the observations after the M = K + n actions from t on,
+        whether each was taken in the episode, and the coefficients of the reward and value targets in the
+        rewards of those actions (the same discounts, horizons, signs and value-prefix sums as the targets')."""
+        k_steps, n, batch = self.unroll_steps, self.td_steps, len(start)
+        m = k_steps + n
+        end, pos, inside = self._unroll(start)
+        taken = start[:, None] + np.arange(m) < end                           # [B, M]
+        next_rows = np.minimum(start[:, None] + np.arange(m) + 1, end)
+        # value: the target at step k counts the reward of action k + i with discount^i and the mover's sign
+        at = np.minimum(pos, end)
+        horizon = self.td_horizons(at)
+        window = pos[..., None] + np.arange(n)                               # [B, K+1, n]
+        window_rows = np.minimum(window, end[..., None])
+        sign = np.where(self.to_play[window_rows] == self.to_play[at][..., None], 1.0, -1.0)
+        counted = (window < end[..., None]) & (np.arange(n) < horizon[..., None])
+        value = np.zeros((batch, k_steps + 1, m))
+        rows, steps = np.arange(batch)[:, None, None], np.arange(k_steps + 1)[None, :, None]
+        value[rows, steps, steps + np.arange(n)] = counted * sign * self.discount ** np.arange(n)
+        # reward: the target at step k is the reward of action k, or its value prefix (linear in the rewards)
+        prefix = self.reward_targets(np.eye(k_steps)).T if k_steps else np.zeros((0, 0))  # [K, K]
+        reward = np.zeros((batch, k_steps, m))
+        reward[:, :, :k_steps] = prefix[None] * inside[:, None, :k_steps]
+        return {"next_obs": self.obs[next_rows], "next_weights": taken.astype(np.float32),
+                "reward_coefficients": reward.astype(np.float32), "value_coefficients": value.astype(np.float32)}
+
     def td_horizons(self, rows: np.ndarray) -> np.ndarray:
         """Returns the TD horizon of the positions at `rows`: td_steps, or with the off-policy correction
         td_steps - age // off_policy_age (at least 1), age being the replay rows written since (EfficientZero
@@ -248,6 +277,8 @@ class Replay:
         if BOOTSTRAPS in extras:
             fields.update(bootstrap_obs=self.obs[boot], value_partials=partial.astype(np.float32),
                           bootstrap_discounts=discount.astype(np.float32))
+        if NEXT_OBS in extras:
+            fields.update(self.intrinsic_parts(start))
         return Batch(
             sender=sender, batch_id=batch_id,
             obs=self.obs[start],

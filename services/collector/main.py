@@ -9,11 +9,11 @@ import zlib
 import numpy as np
 
 from zenzero.acting.agent import make_agent
+from zenzero.acting.exploration import epsilon_at, temperature_at, temperature_schedule
 from zenzero.acting.segments import SegmentBuilder, final_values
 from zenzero.bus.delivery import SegmentSender
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
-from zenzero.config import temperature_at
 from zenzero.envs.batch import EnvBatch
 from zenzero.models.registry import configure_torch, make_inference_model
 from zenzero.search import default_implementation
@@ -38,6 +38,7 @@ def run(runtime: ServiceRuntime) -> int:
             return 0
         runtime.log.info("weights version %d loaded; collecting", model.version)
         counts = {"env_steps": 0, "episodes": 0}
+        schedule, exploring = temperature_schedule(config.algorithm), {}
         recent_returns: list[float] = []
         metrics, pause_logged = runtime.every(ccfg.metrics_interval_s), None
 
@@ -45,7 +46,7 @@ def run(runtime: ServiceRuntime) -> int:
             out = {**counts, "segments_sent": sender.sent, "segments_resent": sender.resent,
                    "segments_unacked": len(sender.unacked), "positions_sent": sender.positions,
                    "segment_bytes_sent": sender.bytes_sent,
-                   "model_version": model.version, "paused": float(sender.paused is not None)}
+                   "model_version": model.version, "paused": float(sender.paused is not None), **exploring}
             if recent_returns:
                 out["train_return_mean"] = float(np.mean(recent_returns))
             return out
@@ -64,8 +65,9 @@ def run(runtime: ServiceRuntime) -> int:
                 continue
             pause_logged = None
             observed = envs.observe()
-            decision = agent.act(observed, temperature=temperature_at(config.algorithm.temperature_schedule,
-                                                                      model.learner_step))
+            exploring = {"temperature": temperature_at(schedule, model.learner_step),
+                         "epsilon": epsilon_at(config.algorithm, counts["env_steps"])}
+            decision = agent.act(observed, **exploring)
             step = envs.step(decision.actions)
             for segment in builder.add(observed, decision, step, model.version, final_values(agent, step)):
                 sender.send(segment)

@@ -57,6 +57,10 @@ def run(runtime: ServiceRuntime) -> int:
             else:
                 error = reply.err.payload.to_bytes().decode(errors="replace")
         pending = runtime.bus.get(topics.BATCH, payload=request, timeout=lcfg.batch_timeout_s)  # one request ahead
+        if batch is not None and not set(trainer.extras) <= set(batch.extras):
+            runtime.log.warning("dropped batch %d: it lacks %s, which the loss needs", batch.batch_id,
+                                ", ".join(sorted(set(trainer.extras) - set(batch.extras))))
+            batch = None
         if batch is not None:
             losses, new_priorities = trainer.train_step(batch)
             priorities.put(Priorities(sender=runtime.ident, batch_id=batch.batch_id, positions=batch.positions,

@@ -1,0 +1,15 @@
+# MuZero with RND curiosity (IntrinsicExploration) on MiniGrid-DoorKey-8x8: pick up the key, open the locked
+# door, reach the goal (a wall, the key and the door placed at random each episode). As
+# empty8x8_intrinsic.yaml (base), with episodes of 300 steps (DoorKey-8x8's own limit is 640), 10 evaluation
+# episodes and a 500,000-step budget (run.max_env_steps).
+base: empty8x8_intrinsic.yaml
+run:
+  name: minigrid-doorkey8x8-intrinsic
+  max_wall_s: 14400
+  max_env_steps: 500000
+env:
+  id: MiniGrid-DoorKey-8x8-v0
+algorithm:
+  temperature_decay_steps: 30000
+evaluator:
+  episodes: 10

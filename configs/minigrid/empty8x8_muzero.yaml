@@ -1,0 +1,52 @@
+# MuZero on MiniGrid-Empty-8x8: the "Naive" strategy of the LightZero paper's exploration study (visit-count
+# temperature on the paper's schedule and root Dirichlet noise, nothing else). The other strategies of the
+# study are this config with one switch changed (base: this file):
+#   empty8x8_naive_double_simulation.yaml   100 simulations instead of 50
+#   empty8x8_fixed_temperature.yaml         temperature 1 throughout
+#   empty8x8_entropy_0.05.yaml, _0.005      a policy entropy bonus of that weight
+#   empty8x8_eps_greedy.yaml                epsilon-greedy over the search's action
+#   empty8x8_intrinsic.yaml                 RND curiosity (IntrinsicExploration)
+# Values, and where they come from:
+# - the agent's 7x7 view one-hot encoded (env.minigrid_obs symbolic, [24, 7, 7]) into the MLP; episodes of at
+#   most 300 steps (the paper's); the reward is MiniGrid's, 1 - 0.9 * steps / 300 on reaching the goal;
+# - the paper's MiniGrid settings where they fit two cores: 50 simulations, discount 0.997, unroll 5, TD 5,
+#   batch 256, Adam at 0.003; supports of 5 (a return of 1 is 0.41 after the value transform);
+# - value targets bootstrapped from a target network (value_bootstrap: target): stored search values of the
+#   untrained network (about -2) would otherwise stay in the replay as targets long after it has learned;
+# - a replay ratio of 16 (one learner step per 16 env steps), so that strategies compare at equal env steps;
+#   the temperature schedule over the 3,000 learner steps of the study's budget (50,000 env steps);
+# - goal: a mean eval return of 0.9 (the issue's bar; the shortest path scores 0.967).
+run:
+  name: minigrid-empty8x8-muzero
+  goal_return: 0.9
+  max_wall_s: 3600
+  collectors: 1
+env:
+  id: MiniGrid-Empty-8x8-v0
+  kwargs: {max_steps: 300}
+  minigrid_obs: symbolic
+algorithm:
+  network: mlp
+  hidden_size: 128
+  latent_size: 64
+  value_support_size: 5
+  reward_support_size: 5
+  discount: 0.997
+  unroll_steps: 5
+  td_steps: 5
+  value_bootstrap: target
+  num_simulations: 50
+  temperature_decay_steps: 3000
+collector:
+  num_envs: 8
+  segment_length: 100
+arranger:
+  capacity: 100000
+  min_size: 1000
+  replay_ratio: 16
+learner:
+  batch_size: 256
+  learning_rate: 0.003
+  publish_interval: 50
+evaluator:
+  episodes: 4

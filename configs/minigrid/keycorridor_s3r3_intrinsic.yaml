@@ -1,0 +1,15 @@
+# MuZero with RND curiosity (IntrinsicExploration) on MiniGrid-KeyCorridorS3R3: find the key in one of the
+# rooms off a corridor, unlock the door of another and pick up the ball behind it (the LightZero paper's
+# hardest MiniGrid world). As empty8x8_intrinsic.yaml (base), with episodes of 300 steps (its own limit is
+# 270), 10 evaluation episodes and a 1,000,000-step budget (run.max_env_steps).
+base: empty8x8_intrinsic.yaml
+run:
+  name: minigrid-keycorridor-s3r3-intrinsic
+  max_wall_s: 28800
+  max_env_steps: 1000000
+env:
+  id: MiniGrid-KeyCorridorS3R3-v0
+algorithm:
+  temperature_decay_steps: 60000
+evaluator:
+  episodes: 10
