@@ -81,6 +81,21 @@ def eval_curve(records: list[dict], metric: str = "eval_return_mean") -> tuple[n
     return np.asarray(steps, dtype=float), np.asarray(returns, dtype=float)
 
 
+def collection_curve(records: list[dict], metric: str = "train_return_mean") -> tuple[np.ndarray, np.ndarray]:
+    """Returns (total env steps [C], the collectors' `metric` [C], by default their mean return over each one's
+    last 20 episodes) at each collector record that carries it: the mean of every collector's latest value."""
+    env_steps = EnvSteps()
+    latest: dict[str, float] = {}
+    steps, values = [], []
+    for r in records:
+        env_steps.update(r)
+        if r["service"] == "collector" and metric in r:
+            latest[r["id"]] = float(r[metric])
+            steps.append(env_steps.total)
+            values.append(float(np.mean(list(latest.values()))))
+    return np.asarray(steps, dtype=float), np.asarray(values, dtype=float)
+
+
 def loss_curve(records: list[dict]) -> tuple[np.ndarray, np.ndarray]:
     """Returns (learner step [L], loss [L]) of the learner's records that carry a loss."""
     pairs = [(float(r["learner_step"]), float(r["loss"])) for r in records
