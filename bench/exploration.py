@@ -3,6 +3,7 @@ each, as collection-return curves in one PNG (the paper's exploration figure) an
 
     python bench/exploration.py [--seeds 2] [--budget 50000] [--max-wall-s 1500] [--out DIR]
                                 [--collect DIR] [--plot PNG] [--json FILE]
+    python bench/exploration.py --worlds RUN_DIR [RUN_DIR ...] --plot PNG
 
 Every strategy is a config of `configs/minigrid/` (`STRATEGIES`), launched as `zenzero launch CONFIG --set
 run.seed=SEED --set run.max_env_steps=BUDGET --set run.goal_return=2` (no early stop at the goal, so that
@@ -11,7 +12,8 @@ earlier `--out DIR` (or of `bench/study.py --out DIR` with the same cell names) 
 The curves: the collectors' mean return over their last 20 episodes (`train_return_mean`, extrinsic only)
 against the run's env steps, mean over seeds with a +-1 std band. The table: per run the final collection
 return, the evaluator's final and best mean return and the env steps at which its return first reached 0.9.
-Compare strategies by env steps, not wall-clock, when anything else shares the machine.
+Compare strategies by env steps, not wall-clock, when anything else shares the machine. `--worlds` draws the
+collection and eval returns of any runs (DoorKey, KeyCorridor) side by side and prints their final returns.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import numpy as np
 from e2e import ROOT, latest_run, run_zenzero
 
 from zenzero.tools.plot import collection_curve, eval_curve, monotone
-from zenzero.tools.run_log import read_jsonl
+from zenzero.tools.run_log import EnvSteps, read_jsonl
 
 CONFIGS = ROOT / "configs" / "minigrid"
 STRATEGIES = {
@@ -103,6 +105,42 @@ def plot(runs: list[dict], path: Path, budget: int) -> None:
     fig.savefig(path)
 
 
+def intrinsic_curve(records: list[dict]) -> tuple[list[int], list[float]]:
+    """Returns (total env steps, the learner's intrinsic_reward_mean) at each learner record that has it."""
+    env_steps, steps, values = EnvSteps(), [], []
+    for r in records:
+        env_steps.update(r)
+        if r["service"] == "learner" and "intrinsic_reward_mean" in r:
+            steps.append(env_steps.total)
+            values.append(float(r["intrinsic_reward_mean"]))
+    return steps, values
+
+
+def plot_worlds(run_dirs: list[Path], path: Path) -> str:
+    """Draws each run's collection return and eval return against env steps; returns a table of finals."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(15, 4.5), dpi=100, layout="constrained")
+    collect_ax, eval_ax, intrinsic_ax = fig.subplots(1, 3)
+    lines = [f"{'run':<56} {'env steps':>10} {'collect':>8} {'eval':>6} {'best eval':>9}"]
+    for i, run_dir in enumerate(run_dirs):
+        r = read(run_dir.name, 0, run_dir)
+        (cx, cy), (ex, ey) = r["collection"], r["eval"]
+        collect_ax.plot(cx, cy, color=f"C{i}", label=run_dir.name)
+        eval_ax.plot(ex, ey, color=f"C{i}", marker="o", markersize=3, label=run_dir.name)
+        intrinsic_ax.plot(*intrinsic_curve(read_jsonl(run_dir / "metrics.jsonl")), color=f"C{i}", label=run_dir.name)
+        lines.append(f"{run_dir.name:<56} {int(cx[-1]) if cx else 0:>10,} {cy[-1] if cy else float('nan'):>8.3f} "
+                     f"{ey[-1] if ey else float('nan'):>6.3f} {max(ey) if ey else float('nan'):>9.3f}")
+    for ax, label in ((collect_ax, "collection return (mean of the last 20 episodes)"),
+                      (eval_ax, "eval return (mean)"), (intrinsic_ax, "intrinsic reward per step (learner's batches)")):
+        ax.set_xlabel("env steps")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+    fig.savefig(path)
+    return "\n".join(lines)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=2)
@@ -113,7 +151,14 @@ def main() -> int:
     parser.add_argument("--collect", type=Path, default=None, metavar="DIR", help="read an earlier --out's runs")
     parser.add_argument("--plot", type=Path, default=None, metavar="PNG")
     parser.add_argument("--json", type=Path, default=None, help="also write every run's curves as JSON")
+    parser.add_argument("--worlds", type=Path, nargs="+", default=None, metavar="RUN_DIR",
+                        help="plot these runs' curves instead (needs --plot)")
     args = parser.parse_args()
+    if args.worlds:
+        if not args.plot:
+            parser.error("--worlds needs --plot PNG")
+        print(plot_worlds(args.worlds, args.plot))
+        return 0
     if args.collect is not None:
         runs = collect(args.collect)
     else:
