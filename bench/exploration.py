@@ -23,6 +23,7 @@ import json
 import statistics
 import sys
 import tempfile
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -94,7 +95,9 @@ def plot(runs: list[dict], path: Path, budget: int) -> None:
         if not curves:
             continue
         values = np.stack([np.interp(grid, x, y, left=np.nan, right=y[-1]) for x, y in curves])
-        mean, std = np.nanmean(values, 0), np.nanstd(values, 0)
+        with warnings.catch_warnings():  # before a run's first episode its curve is NaN: the others' mean counts
+            warnings.simplefilter("ignore", RuntimeWarning)
+            mean, std = np.nanmean(values, 0), np.nanstd(values, 0)
         ax.plot(grid, mean, color=f"C{i}", linewidth=2.0, label=f"{strategy} ({len(curves)} seeds)")
         ax.fill_between(grid, mean - std, mean + std, color=f"C{i}", alpha=0.15, linewidth=0)
     ax.set_xlabel("env steps")
