@@ -255,3 +255,21 @@ def test_minigrid_configs_make_their_envs(config):
     env = make_env(loaded.env)
     assert env.spec.obs_shape == (24, 7, 7)
     env.close()
+
+
+@pytest.mark.parametrize("network", ["mlp", "resnet"])
+def test_zero_init_heads_start_with_a_uniform_policy_and_zero_values_and_rewards(network):
+    from zenzero.models.registry import make_model
+    from zenzero.models.support import support_to_scalar
+
+    overrides = [f"algorithm.network={network}", "algorithm.zero_init_heads=true", "algorithm.channels=8",
+                 "algorithm.downsample=false", "algorithm.value_prefix_horizon=0"]
+    config = load_config(EMPTY, overrides)
+    net = make_model(env_spec(config.env), config, seed=1)
+    obs = torch.from_numpy(make_env(config.env).reset(seed=0).obs[None])
+    with torch.no_grad():
+        out = net.initial(obs)
+        step = net.recurrent(out.latent, torch.tensor([0]))
+    assert torch.allclose(torch.softmax(out.policy_logits, -1), torch.full((1, 7), 1 / 7))
+    assert support_to_scalar(out.value_logits, net.value_support).abs().item() < 1e-4
+    assert support_to_scalar(step.reward_logits, net.reward_support).abs().item() < 1e-4

@@ -35,6 +35,24 @@ def mlp(sizes: list[int]) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
+HEADS = ("policy_head", "value_head", "reward_head", "prefix")
+
+
+@torch.no_grad()
+def zero_last_layers(net: nn.Module, heads: tuple[str, ...] = HEADS) -> None:
+    """Zeroes the weights and bias of the last Linear layer of each of the network's `heads` it has
+    (`algorithm.zero_init_heads`, LightZero's default): an untrained network then predicts a uniform policy
+    and zero values and rewards, so that its first searches spread their visits instead of following
+    arbitrary initial predictions (on MiniGrid one initialisation predicted a reward of 1.4 for turning left
+    and 1.1-1.2 for the rest, and its collectors turned on the spot for 50,000 env steps)."""
+    for name in heads:
+        head = getattr(net, name, None)
+        linears = [m for m in head.modules() if isinstance(m, nn.Linear)] if isinstance(head, nn.Module) else []
+        if linears:
+            linears[-1].weight.zero_()
+            linears[-1].bias.zero_()
+
+
 def scale_latent(latent: torch.Tensor) -> torch.Tensor:
     """Returns each sample's latent min-max scaled to [0, 1] over all its features."""
     flat = latent.flatten(1)

@@ -15,6 +15,7 @@ from zenzero.config import Config, ConfigError
 from zenzero.envs.spec import EnvSpec
 from zenzero.models.inference import InferenceModel
 from zenzero.models.mlp import MLPNetwork
+from zenzero.models.parts import zero_last_layers
 from zenzero.models.resnet import ResNetNetwork
 
 NETWORKS: dict[str, type] = {
@@ -53,9 +54,12 @@ def make_model(spec: EnvSpec, config: Config, *, seed: int | None = None) -> tor
     if seed is not None:
         torch.manual_seed(seed)
     try:
-        return cls(spec, config.algorithm)
+        net = cls(spec, config.algorithm)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
+    if config.algorithm.zero_init_heads:
+        zero_last_layers(net)
+    return net
 
 
 def make_inference_model(spec: EnvSpec, config: Config) -> InferenceModel:
