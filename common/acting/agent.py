@@ -187,7 +187,7 @@ class AlphaZeroPolicy:
 class Agent:
     """Acts for N observations with a model and one search policy."""
 
-    def __init__(self, model: Model, policy: SearchPolicy, rng: np.random.Generator, action: ActionSpec):
+    def __init__(self, model: Model, policy: SearchPolicy, rng: np.random.Generator, action: ActionSpec | None = None):
         self.model = model
         self.policy = policy
         self.rng = rng
@@ -200,8 +200,14 @@ class Agent:
         decision = self.policy(self.model, obs, self.rng, temperature)
         if temperature is None or epsilon <= 0.0:
             return decision
+        action = self.action
+        if action is None:  # an agent made without its action spec: discrete actions, from the legal masks
+            if obs.legal.shape[1] == 0:
+                raise ValueError("epsilon-greedy over continuous actions needs the agent's action spec "
+                                 "(Agent(model, policy, rng, action))")
+            action = ActionSpec("discrete", (), obs.legal.shape[1])
         return dataclasses.replace(decision, actions=epsilon_greedy(self.rng, decision.actions, obs.legal,
-                                                                    self.action, epsilon))
+                                                                    action, epsilon))
 
     def values(self, obs: Observations) -> np.ndarray:
         """Returns the search values [N] of observations, searched without noise."""
