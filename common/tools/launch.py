@@ -264,8 +264,8 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
 
 def _final_evaluation(children: list[Child], control, progress: Progress, drain_metrics, timeout_s: float,
                       stop_requested: list) -> None:
-    """Stops the learner (it saves and publishes its final weights), then waits until the evaluator has
-    evaluated them, so that the run's last eval return is that of its checkpoint (what a resumed run
+    """Stops the learner (it saves and publishes its final weights) and the collectors, then waits until the
+    evaluator has evaluated them, so that the run's last eval return is that of its checkpoint (what a resumed run
     starts from). Gives up after `timeout_s`, on another Ctrl-C, or when a service needed has exited."""
     learner = next((c for c in children if c.service == "learner"), None)
     evaluator = next((c for c in children if c.service == "evaluator"), None)
@@ -276,6 +276,9 @@ def _final_evaluation(children: list[Child], control, progress: Progress, drain_
     print(f"stopping the learner, then evaluating its final weights (up to {timeout_s:.0f} s; "
           "Ctrl-C again to skip)", flush=True)
     control.put(Control(sender="launcher", command="stop", service="learner").to_bytes())
+    # the collectors stop too (their segments are acknowledged first): collecting on would only compete with
+    # the evaluation for the cores, for data no learner step will use
+    control.put(Control(sender="launcher", command="stop", service="collector").to_bytes())
     deadline = time.monotonic() + timeout_s
     while learner.process.poll() is None and time.monotonic() < deadline and len(stop_requested) == signals:
         drain_metrics()
