@@ -53,6 +53,7 @@ class MiniGridEnv:
         shape = (3, view[0], view[1]) if self.image else (sum(self.sizes) + 4, view[0], view[1])
         self.spec = EnvSpec(shape, action_spec_of(env.action_space, config.id), "uint8")
         self.legal = np.ones(self.spec.num_actions, bool)
+        self._rows, self._cols = np.indices(view[:2])  # the cells of the view, for the one-hot planes
 
     def _obs(self, raw: dict) -> np.ndarray:
         image = np.asarray(raw["image"])
@@ -65,8 +66,7 @@ class MiniGridEnv:
             if index.min() < 0 or index.max() >= size:
                 raise EnvError(f"env.id {self.env_id!r}: symbolic observation channel {channel} holds {index.max()}, "
                                f"outside its {size} values")
-            rows, cols = np.indices(index.shape)
-            planes[offset + index, rows, cols] = 255
+            planes[offset + index, self._rows, self._cols] = 255
             offset += size
         direction = int(raw["direction"])
         if not 0 <= direction < 4:

@@ -189,23 +189,31 @@ class Replay:
         parts: (partial [B, K+1]: the discounted rewards inside the window, seen from the player to move;
         discount [B, K+1]: the signed discount of the bootstrap value, 0 where there is none; boot [B, K+1]:
         the row whose value closes the window). The target is partial + discount * value[boot]."""
-        n = self.td_steps
         end, pos, inside = self._unroll(start)
-        at = np.minimum(pos, end)                                    # [B, K+1]: rows of the unroll's positions
-        horizon = self.td_horizons(at)                               # n, or shorter for older data
-        player = self.to_play[at]
-        # rewards and the bootstrap of the other player's positions count with the opposite sign
-        window = pos[..., None] + np.arange(n)                       # [B, K+1, n]
-        window_rows = np.minimum(window, end[..., None])
-        sign = np.where(self.to_play[window_rows] == player[..., None], 1.0, -1.0)
-        counted = (window < end[..., None]) & (np.arange(n) < horizon[..., None])
-        gathered = self.rewards[window_rows] * counted * sign
-        partial = (gathered * self.discount ** np.arange(n)).sum(-1)
+        window_rows, coefficients, horizon = self._window(end, pos)
+        player = self.to_play[np.minimum(pos, end)]
+        gathered = self.rewards[window_rows] * coefficients
+        partial = gathered.sum(-1)
         boot = np.minimum(pos + horizon, end)
         boot_sign = np.where(self.to_play[boot] == player, 1.0, -1.0)
         discount = np.where(inside, boot_sign * self.discount ** (boot - pos).astype(np.float64), 0.0)
         discount = np.where(inside & (boot == end) & self.terminated[start][:, None], 0.0, discount)
         return partial, discount, boot
+
+    def _window(self, end: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Returns, for the unroll's positions `pos` [B, K+1] (segment ends `end` [B, 1]), the rows of the n
+        rewards each value target counts [B, K+1, n], each reward's coefficient in the target [B, K+1, n]
+        (discount^i, 0 past the episode's end or the TD horizon, negative for the other player's rewards)
+        and the TD horizons [B, K+1]."""
+        n = self.td_steps
+        at = np.minimum(pos, end)                                    # [B, K+1]: rows of the unroll's positions
+        horizon = self.td_horizons(at)                               # n, or shorter for older data
+        window = pos[..., None] + np.arange(n)                       # [B, K+1, n]
+        window_rows = np.minimum(window, end[..., None])
+        # rewards of the other player's positions count with the opposite sign
+        sign = np.where(self.to_play[window_rows] == self.to_play[at][..., None], 1.0, -1.0)
+        counted = (window < end[..., None]) & (np.arange(n) < horizon[..., None])
+        return window_rows, counted * sign * self.discount ** np.arange(n), horizon
 
     def intrinsic_parts(self, start: np.ndarray) -> dict[str, np.ndarray]:
         """Returns what a learner needs to add rewards of its own to the targets of positions at rows `start`
@@ -217,16 +225,11 @@ class Replay:
         end, pos, inside = self._unroll(start)
         taken = start[:, None] + np.arange(m) < end                           # [B, M]
         next_rows = np.minimum(start[:, None] + np.arange(m) + 1, end)
-        # value: the target at step k counts the reward of action k + i with discount^i and the mover's sign
-        at = np.minimum(pos, end)
-        horizon = self.td_horizons(at)
-        window = pos[..., None] + np.arange(n)                               # [B, K+1, n]
-        window_rows = np.minimum(window, end[..., None])
-        sign = np.where(self.to_play[window_rows] == self.to_play[at][..., None], 1.0, -1.0)
-        counted = (window < end[..., None]) & (np.arange(n) < horizon[..., None])
+        # value: the target at step k counts the reward of action k + i with the window's coefficient
+        _, coefficients, _ = self._window(end, pos)
         value = np.zeros((batch, k_steps + 1, m))
         rows, steps = np.arange(batch)[:, None, None], np.arange(k_steps + 1)[None, :, None]
-        value[rows, steps, steps + np.arange(n)] = counted * sign * self.discount ** np.arange(n)
+        value[rows, steps, steps + np.arange(n)] = coefficients
         # reward: the target at step k is the reward of action k, or its value prefix (linear in the rewards)
         prefix = self.reward_targets(np.eye(k_steps)).T if k_steps else np.zeros((0, 0))  # [K, K]
         reward = np.zeros((batch, k_steps, m))
