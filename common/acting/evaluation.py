@@ -7,6 +7,7 @@ fixed opponent of `zenzero.games.opponents`, half the games as each side) serve 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
@@ -16,6 +17,7 @@ from zenzero.acting.rating import ladder_ratings, rate
 from zenzero.config import Config, EnvConfig
 from zenzero.envs.adapters import Env, make_env
 from zenzero.envs.batch import EnvBatch
+from zenzero.envs.multiagent import team_of
 from zenzero.games import make_game
 from zenzero.games.opponents import Opponent, make_opponent, play_games
 
@@ -57,12 +59,38 @@ class Recorder:
         self.env.close()
 
 
-def evaluate(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
-             should_continue: Callable[[], bool] = lambda: True, first_env: Env | None = None) -> list[float] | None:
-    """Returns the returns of `episodes` episodes played together (seeds seed, seed + 1, ...), or None if
-    stopped first. `first_env` (a Recorder, say) plays the first episode instead of a new env.
+@dataclass(frozen=True)
+class EpisodeReturns:
+    """The returns of evaluation episodes, per agent.
 
-    Only the episodes still running are searched, so the batch shrinks as episodes end.
+    per_agent    [E, S]: the return of each agent slot in each episode (NaN where no agent took part); S is 1
+                 for one-agent environments
+    agent_names  the S slots' agents (`zenzero.envs.multiagent`)
+    """
+
+    per_agent: np.ndarray
+    agent_names: tuple[str, ...]
+
+    @property
+    def totals(self) -> list[float]:
+        """Returns each episode's return: the sum over its agents (the team's return for many agents)."""
+        return [float(x) for x in np.nansum(self.per_agent, axis=1)]
+
+    def teams(self) -> dict[str, list[float]]:
+        """Returns per team (`team_of`), each episode's sum over the team's agents."""
+        teams: dict[str, list[int]] = {}
+        for slot, name in enumerate(self.agent_names):
+            teams.setdefault(team_of(name), []).append(slot)
+        return {team: [float(x) for x in np.nansum(self.per_agent[:, slots], axis=1)] for team, slots in teams.items()}
+
+
+def evaluate(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
+             should_continue: Callable[[], bool] = lambda: True, first_env: Env | None = None) -> EpisodeReturns | None:
+    """Returns the returns of `episodes` episodes played together (seeds seed, seed + 1, ...), or None if
+    stopped first. `first_env` (a Recorder, say) plays the first episode instead of a new env. Every agent
+    of a multi-agent env plays by `agent`; all of them are searched in one batch.
+
+    Only the episodes (and agents) still running are searched, so the batch shrinks as they end.
     """
     envs = [first_env if first_env is not None and i == 0 else make_env(env_config, training=False)
             for i in range(episodes)]
@@ -73,15 +101,28 @@ def evaluate(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
                 return None
             decision = agent.act(batch.observe(active), temperature=None)
             batch.step(decision.actions, active)
-        return [float(r) for r in batch.returns]
+        return EpisodeReturns(batch.episode_returns(), batch.agent_names)
     finally:
         batch.close()
 
 
-def return_metrics(returns: list[float]) -> dict[str, float]:
-    """Returns the metrics of one evaluation round's returns (what the evaluator publishes)."""
-    return {"eval_return_mean": float(np.mean(returns)), "eval_return_std": float(np.std(returns)),
-            "eval_episodes": len(returns)}
+def return_metrics(returns: EpisodeReturns, prefix: str = "eval_") -> dict[str, float]:
+    """Returns the metrics of one evaluation round's returns (what the evaluator publishes): the mean and
+    std of the episodes' returns, and for many agents each agent's mean return
+    (`eval_agent_return_<agent>`) and, where the agents form several teams, each team's
+    (`eval_team_return_<team>`). `prefix` names another source (a baseline's)."""
+    totals = returns.totals
+    metrics = {f"{prefix}return_mean": float(np.mean(totals)), f"{prefix}return_std": float(np.std(totals)),
+               f"{prefix}episodes": len(totals)}
+    if len(returns.agent_names) > 1:
+        for slot, name in enumerate(returns.agent_names):
+            column = returns.per_agent[:, slot]
+            if np.isfinite(column).any():
+                metrics[f"{prefix}agent_return_{name}"] = float(np.nanmean(column))
+        teams = returns.teams()
+        if len(teams) > 1:
+            metrics.update({f"{prefix}team_return_{team}": float(np.mean(v)) for team, v in teams.items()})
+    return metrics
 
 
 def play_match(env_config: EnvConfig, agent: Agent, opponent: Opponent, games: int, seed: int,

@@ -36,7 +36,7 @@ class _Pending:
 
 
 class SegmentBuilder:
-    """Collects the steps of N envs and emits segments of `segment_length` positions.
+    """Collects the steps of N rows (envs, or agents of envs) and emits segments of `segment_length` positions.
 
     A segment is sent once `tail` more steps are known (enough for the unroll and n-step targets of its
     last position), or when its episode ends; the tail steps are the start of the next segment.
@@ -54,15 +54,16 @@ class SegmentBuilder:
 
     def add(self, observed: Observations, decision: Decision, step: StepResult, model_version: int,
             final_values: np.ndarray | None = None) -> list[Segment]:
-        """Records one step of every env (`observed` what the agent acted on, `step` what followed);
-        returns the segments that became complete. `final_values` [N]: the search values of
-        `step.final` where an episode was truncated (its last targets bootstrap from them); None when no
-        episode was."""
+        """Records one step of the rows `step.rows` (`observed` what the agent acted on, `step` what
+        followed; the rows of `zenzero.envs.batch.EnvBatch`, one per env or per agent); returns the segments
+        that became complete. `final_values` [M]: the search values of `step.final` where an episode was
+        truncated (its last targets bootstrap from them); None when no episode was."""
         if final_values is None and np.any(step.truncated):
             raise ValueError("final_values: the search values of the final observations are needed where an "
                              "episode was truncated")
         out = []
-        for i, p in enumerate(self.pending):
+        for i, row in enumerate(step.rows):
+            p = self.pending[row]
             p.obs.append(observed.obs[i])
             p.actions.append(decision.actions[i])
             p.rewards.append(step.rewards[i])

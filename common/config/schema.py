@@ -51,9 +51,10 @@ class BusConfig:
 
 @dataclass(frozen=True)
 class EnvConfig:
-    """The environment: a gymnasium id or a `module:Class` of your own (Discrete actions, Box observations)."""
+    """The environment: a gymnasium id, a game of zenzero.games, a PettingZoo module or a `module:Class` of yours."""
 
-    id: str = option("CartPole-v0", "gymnasium environment id, or module:Class of an env of your own")
+    id: str = option("CartPole-v0", "gymnasium environment id, a board game, 2048, a PettingZoo module "
+                                    "(mpe2.simple_spread_v4), or module:Class of an env of your own")
     kwargs: dict = option({}, "keyword arguments passed to the environment's constructor")
     action_bins: int = option(0, "Box actions: each dimension discretised into this many evenly spaced values from "
                                  "low to high, a factored action space (0: continuous)", min=0)
@@ -71,6 +72,9 @@ class EnvConfig:
     minigrid_obs: str = option("symbolic", "MiniGrid: the agent's view one-hot encoded as planes [24, 7, 7] (symbolic) "
                                            "or rendered as RGB pixels [3, 56, 56] (image)",
                                choices=("symbolic", "image"))
+    # many agents (zenzero.envs.multiagent): PettingZoo parallel envs, e.g. mpe2.simple_spread_v4
+    agent_id: bool = option(False, "many agents: a one-hot of the agent's slot appended to its observation (one shared "
+                                   "network for agents of different roles)")
 
 
 @dataclass(frozen=True)
@@ -251,6 +255,9 @@ class EvaluatorConfig:
                               "mcts1000]; empty: none")
     ladder_games: int = option(20, "board games: games against each ladder member per round (and per pair in the "
                                    "ladder's own round robin at start)", min=2)
+    baselines: list = option([], "fixed policies played once on the same episodes, their returns published beside "
+                                 "the agent's (baseline_<name>_return_mean) and drawn by zenzero plot: random, "
+                                 "spread_heuristic (MPE simple_spread); empty: none")
     min_interval_s: float = option(0.0, "seconds to wait between two evaluations", min=0.0)
     metrics_interval_s: float = option(2.0, "seconds between metrics messages (besides one after each evaluation)",
                                        min=0.1)

@@ -3,8 +3,9 @@ observations) and the two-player games of `zenzero.games`, with every output val
 
 `make_env(config)` picks the adapter from `env.id`: a game name of `zenzero.games.GAMES`, `2048`
 (`zenzero.envs.game2048`), an Atari or MinAtar id (`zenzero.envs.images`), a MiniGrid id
-(`zenzero.envs.minigrid`), a `module:Class` of your own, or
-any gymnasium id. A `module:Class` may be a gymnasium env or implement `Env` itself (it then has a `spec` attribute).
+(`zenzero.envs.minigrid`), a PettingZoo module such as `mpe2.simple_spread_v4` (`zenzero.envs.multiagent`:
+many agents), a `module:Class` of your own, or any gymnasium id. A `module:Class` may be a gymnasium env,
+a PettingZoo parallel env, or implement `Env` (or `MultiAgentEnv`) itself (it then has a `spec` attribute).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import importlib
 import logging
 import warnings
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import gymnasium as gym
 import numpy as np
@@ -21,6 +22,9 @@ import numpy as np
 from zenzero.config import EnvConfig
 from zenzero.envs.spec import ONE_PLAYER, ActionSpec, EnvSpec
 from zenzero.games import GAMES, Game, make_game
+
+if TYPE_CHECKING:
+    from zenzero.envs.multiagent import MultiAgentEnv
 
 
 class EnvError(RuntimeError):
@@ -127,6 +131,19 @@ def discretised(action: ActionSpec, bins: int, env_id: str) -> tuple[ActionSpec,
     return ActionSpec("factored", action.shape, bins), values
 
 
+def native_action(spec: ActionSpec, action: np.ndarray, dtype, bin_values: np.ndarray | None = None):
+    """Returns an action as a gymnasium space of `dtype` takes it: an int for discrete actions, each
+    dimension's value for a discretised Box (`bin_values` [D, bins] of `discretised`), continuous ones
+    clipped to the bounds."""
+    if spec.kind == "discrete":
+        return int(action)
+    if bin_values is not None:
+        return bin_values[np.arange(spec.shape[0]), np.asarray(action, np.int64)].astype(dtype)
+    if spec.kind == "continuous":
+        return np.clip(np.asarray(action, np.float32), spec.low, spec.high).astype(dtype)
+    return np.asarray(action, np.int64)
+
+
 class GymEnv:
     """A gymnasium environment behind `Env`. Legal actions come from `info["action_mask"]` where the env
     gives one (gymnasium's convention), else every action is legal. With `action_bins` a Box action space
@@ -160,16 +177,7 @@ class GymEnv:
                         truncated=bool(truncated))
 
     def _native(self, action: np.ndarray):
-        """Returns the action as the gymnasium space takes it (continuous ones clipped to the bounds)."""
-        spec = self.spec.action
-        if spec.kind == "discrete":
-            return int(action)
-        if self._bin_values is not None:
-            values = self._bin_values[np.arange(spec.shape[0]), np.asarray(action, np.int64)]
-            return values.astype(self.env.action_space.dtype)
-        if spec.kind == "continuous":
-            return np.clip(np.asarray(action, np.float32), spec.low, spec.high).astype(self.env.action_space.dtype)
-        return np.asarray(action, np.int64)
+        return native_action(self.spec.action, action, self.env.action_space.dtype, self._bin_values)
 
     def game(self) -> None:
         return None
@@ -244,10 +252,10 @@ def is_minigrid(env_id: str) -> bool:
     return env_id.startswith(("MiniGrid-", "BabyAI-"))
 
 
-def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> Env:
+def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> "Env | MultiAgentEnv":
     """Returns a new environment for `env.id` (see the module docstring); `kwargs` go to its constructor
     besides `env.kwargs`. `training` False (the evaluator's) plays whole, unclipped Atari games."""
-    from zenzero.envs import images  # imports this module
+    from zenzero.envs import images, multiagent  # import this module
 
     kwargs = {**config.kwargs, **kwargs}
     if config.id in GAMES:
@@ -270,6 +278,8 @@ def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> Env:
                 return MiniGridEnv(config, **kwargs)
             if images.is_atari(config.id):
                 env = images.make_atari(config, training, **kwargs)
+            elif multiagent.is_pettingzoo_id(config.id):
+                return multiagent.make_parallel_env(config, **kwargs)
             elif ":" in config.id and "/" not in config.id.split(":")[0]:
                 module_name, _, class_name = config.id.partition(":")
                 env = getattr(importlib.import_module(module_name), class_name)(**kwargs)
@@ -281,7 +291,9 @@ def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> Env:
         except Exception as exc:  # whatever the env's own code raises
             raise EnvError(f"env.id {config.id!r}: cannot make the environment: {type(exc).__name__}: {exc}") from exc
     if isinstance(getattr(env, "spec", None), EnvSpec):
-        return env  # implements Env itself
+        return env  # implements Env (or MultiAgentEnv) itself
+    if multiagent.is_parallel_env(env):
+        return multiagent.PettingZooEnv(env, config.id, agent_id=config.agent_id)
     return GymEnv(env, config.id, config.action_bins)
 
 

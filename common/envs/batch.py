@@ -1,5 +1,6 @@
 """The env-stepping loop, written once: N environments stepped together, for the collectors (an episode
-that ends starts the next at once) and for evaluation (each env plays one episode, then waits)."""
+that ends starts the next at once) and for evaluation (each env plays one episode, then waits); one row
+per agent where an env has many (`zenzero.envs.multiagent`)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from zenzero.config import EnvConfig
-from zenzero.envs.adapters import Env, EnvError, TimeStep, make_env
+from zenzero.envs.adapters import EnvError, TimeStep, make_env
+from zenzero.envs.multiagent import as_multi_agent
 from zenzero.envs.spec import EnvSpec
 from zenzero.games import Game
 
@@ -39,14 +41,15 @@ class Observations:
 
 @dataclass(frozen=True)
 class StepResult:
-    """The outcome of one step of the environments at `rows`.
+    """The outcome of one step at `rows`.
 
-    rows        [M] int64: the envs that were stepped
+    rows        [M] int64: the rows (agents) that acted
     final       what each action led to (before any reset): observations, legal masks, player to move
-    rewards     [M] float32: the reward of the player who acted
-    terminated  [M] bool; truncated: [M] bool
+    rewards     [M] float32: the reward of the agent (or player) who acted
+    terminated  [M] bool; truncated: [M] bool: the row's episode ended (for many agents: the agent left)
     chance      [M] int64: the outcome of chance after each action (-1 where the env exposes none)
-    returns     returns of the episodes that ended, in the order of `rows`
+    returns     returns of the rows' episodes that ended, in the order of `rows`
+    env_steps   the number of environments stepped
     """
 
     rows: np.ndarray
@@ -56,6 +59,7 @@ class StepResult:
     truncated: np.ndarray
     chance: np.ndarray
     returns: list[float]
+    env_steps: int = 0
 
 
 def _observations(steps: list[TimeStep], games: list[Game] | None = None) -> Observations:
@@ -64,21 +68,35 @@ def _observations(steps: list[TimeStep], games: list[Game] | None = None) -> Obs
 
 
 class EnvBatch:
-    """N environments stepped together.
+    """N environments stepped together, one row per agent slot (`zenzero.envs.multiagent`: one slot for
+    a one-agent env, so that rows are envs): row r is slot r % S of env r // S.
 
-    With `auto_reset` (collectors) an env whose episode ends is reset at once and goes on; without it
-    (evaluation) it stays done, and `active` lists the envs whose episode still runs.
+    A row is *live* while its agent takes part in its env's episode; `active` lists the live rows, the ones
+    to act for. A step takes actions for rows, and for every env it touches an action for each of its live
+    rows. With `auto_reset` (collectors) an env whose episode ends is reset at once and goes on; without it
+    (evaluation) its rows stay done. `returns[r]` is the return of row r's agent in its current (or last)
+    episode; `appeared[r]` whether an agent took part in row r in that episode of its env.
     """
 
-    def __init__(self, envs: list[Env], seeds: list[int], *, auto_reset: bool = True):
+    def __init__(self, envs: list, seeds: list[int], *, auto_reset: bool = True):
         if not envs:
             raise ValueError("an EnvBatch needs at least one environment")
         self.envs = envs
-        self.spec: EnvSpec = envs[0].spec
+        self.worlds = [as_multi_agent(env) for env in envs]
+        self.spec: EnvSpec = self.worlds[0].spec
+        self.agent_names: tuple[str, ...] = self.worlds[0].agent_names
+        self.slots = len(self.agent_names)
+        if any(w.agent_names != self.agent_names for w in self.worlds):
+            raise ValueError("the environments of an EnvBatch need the same agents")
         self.auto_reset = auto_reset
-        self.returns = np.zeros(len(envs))           # of the episode under way (the last one when done)
-        self.done = np.zeros(len(envs), bool)
-        self._last = [env.reset(seed=seed) for env, seed in zip(envs, seeds)]
+        rows = len(envs) * self.slots
+        self.returns = np.zeros(rows)
+        self.done = np.zeros(rows, bool)
+        self.live = np.zeros(rows, bool)
+        self.appeared = np.zeros(rows, bool)
+        self._last: list[TimeStep | None] = [None] * rows
+        for i, (world, seed) in enumerate(zip(self.worlds, seeds)):
+            self._start(i, world.reset(seed=seed))
 
     @classmethod
     def make(cls, config: EnvConfig, num_envs: int, seed: int, *, auto_reset: bool = True) -> "EnvBatch":
@@ -87,46 +105,81 @@ class EnvBatch:
                    auto_reset=auto_reset)
 
     def __len__(self) -> int:
-        return len(self.envs)
+        """Returns the number of rows (environments times agent slots)."""
+        return len(self._last)
+
+    def _start(self, env: int, first: dict[int, TimeStep]) -> None:
+        """Begins env's episode with the first time steps of its agents."""
+        if not first:
+            raise EnvError(f"environment {env}: its reset left no agent")
+        rows = slice(env * self.slots, (env + 1) * self.slots)
+        self.returns[rows], self.live[rows], self.appeared[rows] = 0.0, False, False
+        for slot, step in first.items():
+            self._join(env * self.slots + slot, step)
+
+    def _join(self, row: int, step: TimeStep) -> None:
+        self._last[row], self.live[row], self.appeared[row], self.returns[row] = step, True, True, 0.0
 
     @property
     def active(self) -> np.ndarray:
-        """Returns the rows [M] of the envs whose episode runs (every row with auto_reset)."""
-        return np.flatnonzero(~self.done)
+        """Returns the rows [M] whose agents are to act: live, in an episode that runs."""
+        return np.flatnonzero(self.live & ~self.done)
 
     def observe(self, rows: np.ndarray | None = None) -> Observations:
-        """Returns the current observations of the envs at `rows` (default: all)."""
-        rows = np.arange(len(self.envs)) if rows is None else rows
-        games = [self.envs[i].game() for i in rows]
+        """Returns the current observations of the rows (default: `active`)."""
+        rows = self.active if rows is None else rows
+        games = [self.worlds[i // self.slots].game() for i in rows]
         return _observations([self._last[i] for i in rows], None if any(g is None for g in games) else games)
 
     def step(self, actions: np.ndarray, rows: np.ndarray | None = None) -> StepResult:
-        """Steps the envs at `rows` (default: all) with `actions` [M, *action_shape]."""
-        rows = np.arange(len(self.envs)) if rows is None else np.asarray(rows, np.int64)
+        """Steps the rows (default: `active`) with `actions` [M, *action_shape]: each env they belong to once,
+        with the actions of all its live agents."""
+        rows = self.active if rows is None else np.asarray(rows, np.int64)
         if len(actions) != len(rows):
-            raise ValueError(f"actions: {len(actions)} for {len(rows)} environments")
-        if self.done[rows].any():
-            raise EnvError(f"rows {rows[self.done[rows]].tolist()}: their episode has ended (auto_reset is off)")
-        results: list[TimeStep] = []
+            raise ValueError(f"actions: {len(actions)} for {len(rows)} rows")
+        idle = ~self.live[rows] | self.done[rows]
+        if idle.any():
+            raise EnvError(f"rows {rows[idle].tolist()}: no agent acts there (its episode has ended"
+                           + (", or it left)" if self.slots > 1 else " and auto_reset is off)"))
+        envs = rows // self.slots
+        results: dict[int, TimeStep] = {}
         returns = []
-        for i, action in zip(rows, actions):
-            step = self.envs[i].step(action)
-            results.append(step)
-            self.returns[i] += step.reward
-            if step.terminated or step.truncated:
-                returns.append(float(self.returns[i]))
+        for env in dict.fromkeys(envs.tolist()):  # in the order of rows
+            at = np.flatnonzero(envs == env)
+            base = env * self.slots
+            if len(at) != int(self.live[base:base + self.slots].sum()):
+                raise EnvError(f"environment {env}: a step needs an action for each of its live rows "
+                               f"{(np.flatnonzero(self.live[base:base + self.slots]) + base).tolist()}, got "
+                               f"{rows[at].tolist()}")
+            out = self.worlds[env].step({int(rows[k]) - base: actions[k] for k in at})
+            for slot, step in out.acted.items():
+                row = base + slot
+                results[row] = self._last[row] = step
+                self.returns[row] += step.reward
+                if step.terminated or step.truncated:
+                    self.live[row] = False
+                    returns.append(float(self.returns[row]))
+            for slot, step in out.joined.items():
+                self._join(base + slot, step)
+            if not self.live[base:base + self.slots].any():  # the env's episode is over
                 if self.auto_reset:
-                    self.returns[i] = 0.0
-                    self._last[i] = self.envs[i].reset()
-                    continue
-                self.done[i] = True
-            self._last[i] = step
-        return StepResult(rows=rows, final=_observations(results),
-                          rewards=np.array([s.reward for s in results], np.float32),
-                          terminated=np.array([s.terminated for s in results], bool),
-                          truncated=np.array([s.truncated for s in results], bool),
-                          chance=np.array([s.chance for s in results], np.int64), returns=returns)
+                    self._start(env, self.worlds[env].reset())
+                else:
+                    self.done[base:base + self.slots] = True
+        steps = [results[int(r)] for r in rows]
+        return StepResult(rows=rows, final=_observations(steps),
+                          rewards=np.array([s.reward for s in steps], np.float32),
+                          terminated=np.array([s.terminated for s in steps], bool),
+                          truncated=np.array([s.truncated for s in steps], bool),
+                          chance=np.array([s.chance for s in steps], np.int64), returns=returns,
+                          env_steps=len(dict.fromkeys(envs.tolist())))
+
+    def episode_returns(self) -> np.ndarray:
+        """Returns the returns [N, S] of each env's current (or last) episode per agent slot, NaN for the
+        slots where no agent took part."""
+        shape = (len(self.envs), self.slots)
+        return np.where(self.appeared, self.returns, np.nan).reshape(shape)
 
     def close(self) -> None:
-        for env in self.envs:
-            env.close()
+        for world in self.worlds:
+            world.close()

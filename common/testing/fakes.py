@@ -71,6 +71,63 @@ class FakeEnv:
         pass
 
 
+class Arrivals:
+    """A PettingZoo parallel environment (duck-typed: no pettingzoo import) whose agents come and go on a fixed
+    schedule, for `zenzero.envs.multiagent`. Agents scout_0 and scout_1 start; guard_0 joins at step
+    `join_at`; scout_0 terminates at step 3; guard_0 leaves at step 4 without a flag; scout_1 is truncated at
+    step `limit`, which ends the episode. Every agent has actions 0, 1, 2 and is rewarded action * (slot + 1)
+    (its slot: its index in possible_agents); scouts observe [slot, step], the guard [slot, step, 1]."""
+
+    metadata = {"name": "arrivals"}
+
+    def __init__(self, join_at: int = 2, limit: int = 5, nan_at: int = -1):
+        import gymnasium as gym
+
+        self.join_at, self.limit, self.nan_at = join_at, limit, nan_at
+        self.possible_agents = ["scout_0", "scout_1", "guard_0"]
+        self._spaces = {n: gym.spaces.Box(-np.inf, np.inf, (3 if n == "guard_0" else 2,), np.float32)
+                        for n in self.possible_agents}
+        self._actions = gym.spaces.Discrete(3)
+        self.agents: list[str] = []
+        self.t = 0
+
+    def observation_space(self, agent):
+        return self._spaces[agent]
+
+    def action_space(self, agent):
+        return self._actions
+
+    def _obs(self, agent):
+        slot = self.possible_agents.index(agent)
+        values = [slot, self.t] + ([1.0] if agent == "guard_0" else [])
+        return np.array(values, np.float32) * (np.nan if self.t == self.nan_at else 1.0)
+
+    def reset(self, seed=None, options=None):
+        self.t = 0
+        self.agents = ["scout_0", "scout_1"]
+        return {a: self._obs(a) for a in self.agents}, {a: {} for a in self.agents}
+
+    def step(self, actions):
+        missing = set(self.agents) - set(actions)
+        if missing:
+            raise KeyError(f"no action for {sorted(missing)}")
+        self.t += 1
+        acting = list(self.agents)
+        rewards = {a: float(actions[a]) * (self.possible_agents.index(a) + 1) for a in acting}
+        terminations = {a: a == "scout_0" and self.t == 3 for a in acting}
+        truncations = {a: a == "scout_1" and self.t >= self.limit for a in acting}
+        left = {a for a in acting if terminations[a] or truncations[a] or (a == "guard_0" and self.t == 4)}
+        self.agents = [a for a in acting if a not in left] + (["guard_0"] if self.t == self.join_at else [])
+        observations = {a: self._obs(a) for a in set(acting) | set(self.agents)}
+        return observations, rewards, terminations, truncations, {a: {} for a in observations}
+
+    def render(self):
+        return None
+
+    def close(self):
+        pass
+
+
 class FakeNetwork(nn.Module):
     """Implements `zenzero.models.protocol.Network` with one linear layer per function (discrete actions)."""
 

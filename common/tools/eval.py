@@ -152,9 +152,15 @@ def _eval(args) -> int:
     if spec.num_players == 2:
         return _match(config, agent, args)
     recorder = Recorder(make_render_env(config.env), frame_of) if record is not None else None
-    returns = evaluate(config.env, agent, args.episodes, args.seed, first_env=recorder)
+    played = evaluate(config.env, agent, args.episodes, args.seed, first_env=recorder)
+    returns = played.totals
     stats = return_statistics(returns)
     print("returns: " + " ".join(f"{r:g}" for r in returns))
+    if len(played.agent_names) > 1:
+        teams = played.teams()
+        means = teams if len(teams) > 1 else dict(zip(played.agent_names, played.per_agent.T))
+        print("mean return per " + ("team" if len(teams) > 1 else "agent") + ": "
+              + "  ".join(f"{name} {np.nanmean(v):.2f}" for name, v in means.items()))
     print(f"mean {stats['mean']:.2f}  std {stats['std']:.2f}  median {stats['median']:.2f}  "
           f"IQM {stats['iqm']:.2f}  CVaR {CVAR_LEVEL:.0%} {stats['cvar']:.2f}  "
           f"min {stats['min']:.2f}  max {stats['max']:.2f}")

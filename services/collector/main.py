@@ -32,8 +32,8 @@ def run(runtime: ServiceRuntime) -> int:
         builder = SegmentBuilder(runtime.ident, spec, len(envs), ccfg.segment_length,
                                  tail=config.algorithm.unroll_steps + config.algorithm.td_steps,
                                  incarnation=sender.incarnation)
-        runtime.log.info("search: %s (%s), %d envs of %s", config.algorithm.search, default_implementation(),
-                         len(envs), config.env.id)
+        runtime.log.info("search: %s (%s), %d envs of %s%s", config.algorithm.search, default_implementation(),
+                         len(envs.envs), config.env.id, f", {envs.slots} agents each" if envs.slots > 1 else "")
         if not runtime.wait_for_member("arranger", "the arranger") or not follower.wait_initial():
             return 0
         runtime.log.info("weights version %d loaded; collecting", model.version)
@@ -64,14 +64,15 @@ def run(runtime: ServiceRuntime) -> int:
                 time.sleep(0.01)
                 continue
             pause_logged = None
-            observed = envs.observe()
+            rows = envs.active  # every agent of every env: one search
+            observed = envs.observe(rows)
             exploring = {"temperature": temperature_at(schedule, model.learner_step),
                          "epsilon": epsilon_at(config.algorithm, counts["env_steps"])}
             decision = agent.act(observed, **exploring)
-            step = envs.step(decision.actions)
+            step = envs.step(decision.actions, rows)
             for segment in builder.add(observed, decision, step, model.version, final_values(agent, step)):
                 sender.send(segment)
-            counts["env_steps"] += len(envs)
+            counts["env_steps"] += step.env_steps
             counts["episodes"] += len(step.returns)
             recent_returns = (recent_returns + step.returns)[-20:]
         left = sender.flush(timeout_s=5.0)

@@ -1,4 +1,5 @@
-"""Evaluator: plays episodes with the newest weights and no exploration noise, publishes the returns."""
+"""Evaluator: plays episodes with the newest weights and no exploration noise, publishes the returns (and
+once, on the same episodes, those of the fixed policies of `evaluator.baselines`)."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ import time
 import numpy as np
 
 from zenzero.acting.agent import make_agent
-from zenzero.acting.evaluation import Ladder, evaluation_round
+from zenzero.acting.baselines import make_baseline
+from zenzero.acting.evaluation import Ladder, evaluate, evaluation_round, return_metrics
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
 from zenzero.models.registry import configure_torch, make_inference_model
@@ -37,6 +39,16 @@ def run(runtime: ServiceRuntime) -> int:
             f"{name} {rating:.0f}" for name, rating in zip(ladder.names, ladder.ratings)))
     if not follower.wait_initial():
         return 0
+    baselines = {}
+    for name in ecfg.baselines:  # once: their returns do not change
+        played = evaluate(config.env, make_baseline(name, runtime.spec.action, config.env.kwargs,
+                                                    np.random.default_rng(seed)),
+                          ecfg.episodes, seed, should_continue=lambda: runtime.running)
+        if played is None:
+            return 0
+        baselines.update(return_metrics(played, prefix=f"baseline_{name}_"))
+        runtime.log.info("baseline %s: mean return %.2f over %d episodes", name, np.mean(played.totals),
+                         len(played.totals))
     evaluated_version, rounds = -1, 0
     heartbeat = {"eval_rounds": 0}
     beat = runtime.every(ecfg.metrics_interval_s)
@@ -66,7 +78,8 @@ def run(runtime: ServiceRuntime) -> int:
         runtime.log.info("weights v%d (learner step %d): mean return %.2f over %d episodes in %.1f s%s",
                          version, step, metrics["eval_return_mean"], metrics["eval_episodes"],
                          time.monotonic() - started, _rates(metrics))
-        runtime.publish_metrics({**metrics, "model_version": version, "learner_step": step, "eval_rounds": rounds})
+        runtime.publish_metrics({**metrics, **baselines, "model_version": version, "learner_step": step,
+                                 "eval_rounds": rounds})
         heartbeat = {"eval_rounds": rounds, "last_eval_return_mean": metrics["eval_return_mean"],
                      "last_eval_version": version}
         if ecfg.min_interval_s:

@@ -1,0 +1,47 @@
+# MuZero on MPE simple_spread (mpe2.simple_spread_v4; `multiagent` extra): 3 cooperative agents cover 3
+# landmarks, episodes of 25 steps (truncated). Independent learning as in the LightZero paper: every
+# agent treats the others as part of its environment, all three share one network, and each searches on its
+# own (one row per agent in the collectors' and the evaluator's batched searches; one segment per agent).
+# Values, and why:
+# - observations: the 18 numbers of each agent (velocity, position, landmarks and the others relative to
+#   it, their messages); no agent id: the three agents play the same role;
+# - supports of 10 (value) and 5 (reward): a step costs each agent about -1 (the team's distance to the
+#   landmarks, shared, and its own collisions), so returns of about -30 fit after the value transform;
+# - discount 0.97: the episode is cut after 25 steps and nothing in the observation says when, so the
+#   value bootstraps across the cut as in an endless task, and a short horizon keeps that honest;
+# - 25 simulations, 2 collectors of 8 envs (48 agents searched together), segments of one episode;
+# - the evaluator measures the random policy and the heuristic (each agent heads for the landmark that
+#   the fewest other agents are nearest to) once on its 20 episodes: the issue's bar is half the gap.
+run:
+  name: mpe-simple-spread-muzero
+  max_wall_s: 3600
+  collectors: 2
+env:
+  id: mpe2.simple_spread_v4
+  kwargs: {N: 3, max_cycles: 25, continuous_actions: false}
+algorithm:
+  network: mlp
+  hidden_size: 128
+  latent_size: 64
+  value_support_size: 10
+  reward_support_size: 5
+  discount: 0.97
+  unroll_steps: 5
+  td_steps: 5
+  value_bootstrap: target
+  num_simulations: 25
+  temperature_decay_steps: 6000
+collector:
+  num_envs: 8
+  segment_length: 25
+arranger:
+  capacity: 200000
+  min_size: 2000
+  replay_ratio: 8
+learner:
+  batch_size: 256
+  learning_rate: 0.003
+  publish_interval: 50
+evaluator:
+  episodes: 20
+  baselines: [random, spread_heuristic]
