@@ -23,6 +23,8 @@ from zenzero.envs.batch import EnvBatch
 from zenzero.envs.multiagent import PettingZooEnv, team_of
 from zenzero.models.registry import configure_torch, make_inference_model
 from zenzero.testing.fakes import Arrivals
+from zenzero.tools.monitor import eval_sides
+from zenzero.tools.plot import learning_curves_figure, read_run
 
 ARRIVALS = EnvConfig(id="zenzero.testing.fakes:Arrivals")
 
@@ -210,11 +212,21 @@ def test_an_mpe_world_trains_end_to_end(tmp_path, config):
                             capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stdout + result.stderr
     assert "stopping: learner finished" in result.stdout
-    record = last_evaluator_record(next(tmp_path.glob("runs/*")))
+    run_dir = next(tmp_path.glob("runs/*"))
+    record = last_evaluator_record(run_dir)
     agents = [k for k in record if k.startswith("eval_agent_return_")]
+    curves = read_run(run_dir)
+    figure = learning_curves_figure([run_dir])
+    assert len(figure.axes) == 3  # the return of each side between the return and the loss
     if "spread" in config:
         assert len(agents) == 3 and "baseline_spread_heuristic_return_mean" in record
         assert record["baseline_random_return_mean"] < record["baseline_spread_heuristic_return_mean"]
+        assert sorted(curves.sides) == ["agent_0", "agent_1", "agent_2"]  # one team: each agent
+        assert sorted(curves.baselines) == ["random", "spread_heuristic"]
+        assert [name for name, _ in eval_sides(record)] == ["agent_0", "agent_1", "agent_2"]
     else:
         assert len(agents) == 4
         assert {"eval_team_return_adversary", "eval_team_return_agent"} <= record.keys()
+        assert sorted(curves.sides) == ["adversary", "agent"] and curves.baselines.keys() == {"random"}
+        assert dict(eval_sides(record)) == {"adversary": record["eval_team_return_adversary"],
+                                            "agent": record["eval_team_return_agent"]}

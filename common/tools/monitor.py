@@ -139,6 +139,17 @@ class EvalView:
     model_version: int | None
     learner_step: int | None
     age_s: float
+    sides: tuple[tuple[str, float], ...] = ()   # many agents: (team, or agent where one team, its mean return)
+
+
+def eval_sides(values: dict) -> tuple[tuple[str, float], ...]:
+    """Returns each team's mean eval return from an evaluator's metrics, or each agent's where the agents form
+    one team (`zenzero.acting.evaluation.return_metrics`); () for one agent."""
+    for prefix in ("eval_team_return_", "eval_agent_return_"):
+        sides = tuple((k[len(prefix):], float(v)) for k, v in sorted(values.items()) if k.startswith(prefix))
+        if sides:
+            return sides
+    return ()
 
 
 @dataclass(frozen=True)
@@ -434,7 +445,7 @@ class Monitor:
             v = s.values
             return EvalView(s.ident, float(v["eval_return_mean"]), _float_or_none(v.get("eval_return_std")),
                             _int_or_none(v.get("eval_episodes")), _int_or_none(v.get("model_version")),
-                            _int_or_none(v.get("learner_step")), now - s.received)
+                            _int_or_none(v.get("learner_step")), now - s.received, eval_sides(v))
         s = self._latest("evaluator", "last_eval_return_mean")  # no round ended while listening: its heartbeat
         if s is None:
             return None
@@ -584,7 +595,8 @@ def _training_table(snap: Snapshot):
     table.add_row("eval", "-" if ev is None else
                   f"return {ev.return_mean:.1f} ± {_num(ev.return_std)} over {_num(ev.episodes, 'd')} episodes · "
                   f"weights v{_num(ev.model_version, 'd')} (learner step {_num(ev.learner_step, ',d')}) · "
-                  f"{_duration(ev.age_s)} ago")
+                  f"{_duration(ev.age_s)} ago"
+                  + "".join(f" · {side} {value:.1f}" for side, value in ev.sides))
     return table
 
 

@@ -1,9 +1,12 @@
 """`zenzero plot RUN_DIR [RUN_DIR ...]`: learning and loss curves of runs, as one PNG.
 
-Left panel: env steps -> evaluation return (`eval_return_mean` of the evaluator), the env steps of an
+Left panel: env steps -> evaluation return (`eval_return_mean` of the evaluator; the returns of the
+evaluator's baselines as dashed lines), the env steps of an
 evaluation being the run's total env steps when the learner first reported the weights it evaluated
 (the evaluator runs behind the learner), from `metrics.jsonl` (`zenzero.tools.run_log.EnvSteps`: the
-collectors' cumulative counts, continued across resumed launches). Right panel: learner step -> `loss` of the learner.
+collectors' cumulative counts, continued across resumed launches). Right panel: learner step -> `loss` of the
+learner. For many agents a middle panel: env steps -> each team's return (`eval_team_return_<team>`), or each
+agent's where they form one team.
 
 Runs are grouped by their `config.yaml` without the keys that do not change what is learned
 (`IGNORED_KEYS`: `run.name`, `run.seed`, the bus section, and how the run was driven: its directory, time
@@ -46,6 +49,8 @@ class RunCurves:
     eval_returns: np.ndarray = field(default_factory=lambda: np.zeros(0))  # [E] eval_return_mean
     loss_steps: np.ndarray = field(default_factory=lambda: np.zeros(0))    # [L] learner step
     losses: np.ndarray = field(default_factory=lambda: np.zeros(0))        # [L] loss
+    sides: dict = field(default_factory=dict)      # team (or agent) -> (env steps [E], its eval return [E])
+    baselines: dict = field(default_factory=dict)  # baseline name -> its eval return (the evaluator's last)
 
     @property
     def group_key(self) -> str:
@@ -96,6 +101,24 @@ def collection_curve(records: list[dict], metric: str = "train_return_mean") -> 
     return np.asarray(steps, dtype=float), np.asarray(values, dtype=float)
 
 
+def side_curves(records: list[dict]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Returns the evaluator's return curve of each team (`eval_team_return_<team>`), or of each agent
+    (`eval_agent_return_<agent>`) where the agents form one team; {} for one-agent environments."""
+    names = {k for r in records if r["service"] == "evaluator" for k in r}
+    prefix = "eval_team_return_" if any(k.startswith("eval_team_return_") for k in names) else "eval_agent_return_"
+    return {k[len(prefix):]: eval_curve(records, k) for k in sorted(names) if k.startswith(prefix)}
+
+
+def baseline_returns(records: list[dict]) -> dict[str, float]:
+    """Returns the mean return of each baseline the evaluator measured (`baseline_<name>_return_mean`)."""
+    out = {}
+    for r in records:
+        if r["service"] == "evaluator":
+            out.update({k[len("baseline_"):-len("_return_mean")]: float(v) for k, v in r.items()
+                        if k.startswith("baseline_") and k.endswith("_return_mean")})
+    return out
+
+
 def loss_curve(records: list[dict]) -> tuple[np.ndarray, np.ndarray]:
     """Returns (learner step [L], loss [L]) of the learner's records that carry a loss."""
     pairs = [(float(r["learner_step"]), float(r["loss"])) for r in records
@@ -132,7 +155,8 @@ def read_run(run_dir: str | Path) -> RunCurves:
             settings = {k: v for k, v in flat.items() if k not in IGNORED_KEYS}
     eval_steps, eval_returns = eval_curve(records)
     loss_steps, losses = loss_curve(records)
-    return RunCurves(run_dir, name, settings, eval_steps, eval_returns, loss_steps, losses)
+    return RunCurves(run_dir, name, settings, eval_steps, eval_returns, loss_steps, losses, side_curves(records),
+                     baseline_returns(records))
 
 
 def group_runs(runs: list[RunCurves]) -> list[list[RunCurves]]:
@@ -201,17 +225,55 @@ def _draw(ax, groups: list[list[RunCurves]], labels: list[str], xy, xlabel: str,
         ax.legend(fontsize="small")
 
 
+def _draw_baselines(ax, runs: list[RunCurves]) -> None:
+    """Draws each baseline's return (the mean over the runs that measured it) as a dashed line."""
+    names = sorted({name for run in runs for name in run.baselines})
+    for i, name in enumerate(names):
+        value = float(np.mean([run.baselines[name] for run in runs if name in run.baselines]))
+        ax.axhline(value, color="0.4", linestyle=("--", ":", "-.")[i % 3], linewidth=1.2,
+                   label=f"{name} ({value:.1f})")
+    if names:
+        ax.legend(fontsize="small")
+
+
+def _draw_sides(ax, groups: list[list[RunCurves]], labels: list[str]) -> None:
+    """Draws the mean eval return of each team (or agent) per group: the group's colour, a style per side."""
+    sides = sorted({side for g in groups for run in g for side in run.sides})
+    styles = ("-", "--", ":", "-.")
+    for color, group, label in zip((f"C{i % 10}" for i in range(len(groups))), groups, labels):
+        for i, side in enumerate(sides):
+            band = mean_band([run.sides[side] for run in group if side in run.sides])
+            if band is not None:
+                grid, mean, std = band
+                ax.plot(grid, mean, color=color, linestyle=styles[i % len(styles)], linewidth=1.8,
+                        label=f"{side}" if len(groups) == 1 else f"{label}: {side}")
+                ax.fill_between(grid, mean - std, mean + std, color=color, alpha=0.12, linewidth=0)
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("eval return (mean)")
+    ax.grid(alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize="small")
+
+
 def learning_curves_figure(run_dirs: list[str | Path]):
-    """Returns a matplotlib Figure: [0] env steps -> eval return, [1] learner step -> loss."""
+    """Returns a matplotlib Figure: [0] env steps -> eval return (with the evaluator's baselines dashed),
+    [1] learner step -> loss; for many agents a panel between them: env steps -> each team's (or agent's)
+    eval return."""
     from matplotlib.figure import Figure  # no pyplot: no global state, no display needed
 
     runs = [read_run(d) for d in run_dirs]
     groups = group_runs(runs)
     labels = group_labels(groups)
-    fig = Figure(figsize=(12, 4.5), dpi=100, layout="constrained")
-    eval_ax, loss_ax = fig.subplots(1, 2)
+    many = any(run.sides for run in runs)
+    fig = Figure(figsize=(18 if many else 12, 4.5), dpi=100, layout="constrained")
+    axes = fig.subplots(1, 3 if many else 2)
+    eval_ax, loss_ax = axes[0], axes[-1]
     _draw(eval_ax, groups, labels, lambda r: (r.eval_steps, r.eval_returns), "env steps", "eval return (mean)")
-    eval_ax.set_title("evaluation return")
+    _draw_baselines(eval_ax, runs)
+    eval_ax.set_title("evaluation return" + (" (all agents)" if many else ""))
+    if many:
+        _draw_sides(axes[1], groups, labels)
+        axes[1].set_title("evaluation return of each team (one team: of each agent)")
     _draw(loss_ax, groups, labels, lambda r: (r.loss_steps, r.losses), "learner step", "loss")
     loss_ax.set_title("training loss")
     fig.suptitle("mean over runs of the same config, band: ±1 std")
