@@ -122,3 +122,19 @@ class MetricsWatcher:
         return False
 
 
+def short_launch(tmp_path: Path, config: str, *overrides: str) -> Path:
+    """Launches `config` for a short run (a few learner steps of small batches) to the learner's end; returns
+    its run directory."""
+    settings = [f"bus.router={free_tcp_endpoint()}", f"run.runs_dir={tmp_path / 'runs'}", "learner.max_steps=40",
+                "learner.batch_size=32", "learner.publish_interval=20", "arranger.min_size=400",
+                "evaluator.episodes=2", "run.max_wall_s=240", "run.progress_interval_s=2", *overrides]
+    result = subprocess.run([sys.executable, "-m", "zenzero.cli", "launch", config, *[f"--set={o}" for o in settings]],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "stopping: learner finished" in result.stdout
+    return next(tmp_path.glob("runs/*"))
+
+
+def short_run(tmp_path: Path, config: str, *overrides: str) -> dict:
+    """Launches `config` as `short_launch` does; returns the last metrics of every service."""
+    return last_metrics(short_launch(tmp_path, config, *overrides))

@@ -11,7 +11,7 @@ import sys
 import time
 
 import pytest
-from conftest import last_metrics, launch_command, start_service, stop
+from conftest import last_metrics, launch_command, short_run, start_service, stop
 
 from zenzero.bus.session import free_tcp_endpoint
 
@@ -156,19 +156,6 @@ def test_alphazero_self_play_on_a_board_game_end_to_end(tmp_path, search):
     assert sum(first) == pytest.approx(1.0)
     assert {"eval_elo", "eval_score_vs_random", "eval_score_vs_lookahead"} <= evaluator.keys()
     assert "ladder rated from its round robin: random 0, lookahead" in (run_dir / "logs" / "evaluator.log").read_text()
-
-
-def short_run(tmp_path, config: str, *overrides: str) -> dict:
-    """Launches `config` for a short run (a few learner steps of small batches) to the learner's end; returns
-    the last metrics of every service."""
-    settings = [f"bus.router={free_tcp_endpoint()}", f"run.runs_dir={tmp_path / 'runs'}", "learner.max_steps=40",
-                "learner.batch_size=32", "learner.publish_interval=20", "arranger.min_size=400",
-                "evaluator.episodes=2", "run.max_wall_s=240", "run.progress_interval_s=2", *overrides]
-    result = subprocess.run([sys.executable, "-m", "zenzero.cli", "launch", config, *[f"--set={o}" for o in settings]],
-                            capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert "stopping: learner finished" in result.stdout
-    return last_metrics(next(tmp_path.glob("runs/*")))
 
 
 @pytest.mark.parametrize("bins", [0, 11])

@@ -4,18 +4,16 @@ that join and leave, per-agent and per-team returns, the baselines, and the MPE 
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from conftest import short_launch
 
 from zenzero.acting.agent import make_agent
 from zenzero.acting.baselines import ScriptedAgent, make_baseline
 from zenzero.acting.evaluation import evaluate, return_metrics
 from zenzero.acting.segments import SegmentBuilder, final_values
 from zenzero.bus.messages import DataSpec
-from zenzero.bus.session import free_tcp_endpoint
 from zenzero.cli import check_run_config as check_config
 from zenzero.config import ConfigError, EnvConfig, load_config
 from zenzero.envs.adapters import EnvError, env_spec, make_env
@@ -204,15 +202,9 @@ def last_evaluator_record(run_dir) -> dict:
 def test_an_mpe_world_trains_end_to_end(tmp_path, config):
     """Collectors search every agent of their envs together and send one segment per agent; the evaluator
     reports each agent's (and each team's) return beside the baselines'."""
-    settings = [f"bus.router={free_tcp_endpoint()}", f"run.runs_dir={tmp_path / 'runs'}", "learner.max_steps=30",
-                "learner.batch_size=32", "learner.publish_interval=15", "arranger.min_size=300",
-                "evaluator.episodes=2", "run.max_wall_s=240", "algorithm.num_simulations=6",
-                "collector.num_envs=2", "run.collectors=1"]
-    result = subprocess.run([sys.executable, "-m", "zenzero.cli", "launch", config, *[f"--set={o}" for o in settings]],
-                            capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stdout + result.stderr
-    assert "stopping: learner finished" in result.stdout
-    run_dir = next(tmp_path.glob("runs/*"))
+    run_dir = short_launch(tmp_path, config, "learner.max_steps=30", "learner.publish_interval=15",
+                           "arranger.min_size=300", "algorithm.num_simulations=6", "collector.num_envs=2",
+                           "run.collectors=1")
     record = last_evaluator_record(run_dir)
     agents = [k for k in record if k.startswith("eval_agent_return_")]
     curves = read_run(run_dir)
