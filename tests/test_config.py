@@ -72,29 +72,32 @@ def test_every_shipped_config_makes_its_environment_and_steps_it():
     import numpy as np
 
     from zenzero.envs.adapters import make_env
+    from zenzero.envs.batch import EnvBatch
 
     envs = {}
     for path in sorted(CARTPOLE.parent.rglob("*.yaml")):
         env = load_config(path).env
         envs.setdefault(repr(dataclasses.asdict(env)), (env, path))
-    # CartPole and LunarLander, the MinAtar and Atari games, board games, Box2D and MuJoCo with continuous actions
-    assert len(envs) >= 2 + 5 + 6 + 1 + 6
+    # CartPole and LunarLander, the MinAtar and Atari games, board games, Box2D and MuJoCo with continuous actions,
+    # the MPE worlds and GoBigger
+    assert len(envs) >= 2 + 5 + 6 + 1 + 6 + 2 + 1
     rng = np.random.default_rng(0)
     for env_config, path in envs.values():
-        env = make_env(env_config)
+        batch = EnvBatch([make_env(env_config)], [0])  # one row per agent of a multi-agent env
+        spec = batch.spec
         try:
-            step = env.reset(seed=0)
-            assert step.obs.shape == env.spec.obs_shape, path
-            for _ in range(3):  # a random legal action (board games refuse the others)
-                if env.spec.action.is_discrete:
-                    action = np.int64(rng.choice(np.flatnonzero(step.legal)))
+            for _ in range(3):  # random legal actions (board games refuse the others)
+                observed = batch.observe()
+                assert observed.obs.shape[1:] == spec.obs_shape and observed.obs.dtype == spec.obs_dtype, path
+                if spec.action.is_discrete:
+                    actions = np.array([rng.choice(np.flatnonzero(legal)) for legal in observed.legal], np.int64)
                 else:
-                    action = env.spec.action.random(rng, ())
-                    assert env.spec.action.contains(action), path
-                step = env.step(action)
-                assert step.obs.shape == env.spec.obs_shape and step.obs.dtype == env.spec.obs_dtype, path
+                    actions = spec.action.random(rng, (len(observed),))
+                    assert spec.action.contains(actions).all(), path
+                step = batch.step(actions)
+                assert step.final.obs.shape[1:] == spec.obs_shape and step.final.obs.dtype == spec.obs_dtype, path
         finally:
-            env.close()
+            batch.close()
 
 
 def test_override_is_checked_like_the_file():

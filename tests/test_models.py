@@ -23,6 +23,7 @@ CASES = {
     "mlp": (["algorithm.latent_size=12", "algorithm.hidden_size=16"], EnvSpec.discrete((4,), 3), (12,)),
     "resnet": (["algorithm.channels=8", "algorithm.hidden_size=16", "algorithm.head_channels=2"],
                EnvSpec.discrete((4, 96, 96), 6, "uint8"), (8, 6, 6)),  # Atari-sized frames, cut 16-fold
+    "set": (["algorithm.latent_size=12", "algorithm.hidden_size=16"], EnvSpec.discrete((6, 10), 3), (12,)),
 }
 
 

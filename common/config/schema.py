@@ -54,7 +54,8 @@ class EnvConfig:
     """The environment: a gymnasium id, a game of zenzero.games, a PettingZoo module or a `module:Class` of yours."""
 
     id: str = option("CartPole-v0", "gymnasium environment id, a board game, 2048, a PettingZoo module "
-                                    "(mpe2.simple_spread_v4), or module:Class of an env of your own")
+                                    "(mpe2.simple_spread_v4), gobigger/<config> (gobigger/st_t2p2), or "
+                                    "module:Class of an env of your own")
     kwargs: dict = option({}, "keyword arguments passed to the environment's constructor")
     action_bins: int = option(0, "Box actions: each dimension discretised into this many evenly spaced values from "
                                  "low to high, a factored action space (0: continuous)", min=0)

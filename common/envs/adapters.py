@@ -4,8 +4,9 @@ observations) and the two-player games of `zenzero.games`, with every output val
 `make_env(config)` picks the adapter from `env.id`: a game name of `zenzero.games.GAMES`, `2048`
 (`zenzero.envs.game2048`), an Atari or MinAtar id (`zenzero.envs.images`), a MiniGrid id
 (`zenzero.envs.minigrid`), a PettingZoo module such as `mpe2.simple_spread_v4` (`zenzero.envs.multiagent`:
-many agents), a `module:Class` of your own, or any gymnasium id. A `module:Class` may be a gymnasium env,
-a PettingZoo parallel env, or implement `Env` (or `MultiAgentEnv`) itself (it then has a `spec` attribute).
+many agents), `gobigger/<config>` (`zenzero.envs.gobigger`), a `module:Class` of your own, or any gymnasium
+id. A `module:Class` may be a gymnasium env, a PettingZoo parallel env, or implement `Env` (or
+`MultiAgentEnv`) itself (it then has a `spec` attribute).
 """
 
 from __future__ import annotations
@@ -276,6 +277,10 @@ def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> "Env | Mu
                 from zenzero.envs.minigrid import MiniGridEnv
 
                 return MiniGridEnv(config, **kwargs)
+            if config.id.startswith("gobigger/"):
+                from zenzero.envs.gobigger import GoBiggerEnv
+
+                return GoBiggerEnv(config, **kwargs)
             if images.is_atari(config.id):
                 env = images.make_atari(config, training, **kwargs)
             elif multiagent.is_pettingzoo_id(config.id):

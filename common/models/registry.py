@@ -17,10 +17,12 @@ from zenzero.models.inference import InferenceModel
 from zenzero.models.mlp import MLPNetwork
 from zenzero.models.parts import zero_last_layers
 from zenzero.models.resnet import ResNetNetwork
+from zenzero.models.sets import SetNetwork
 
 NETWORKS: dict[str, type] = {
     "mlp": MLPNetwork,        # vector observations
     "resnet": ResNetNetwork,  # images and board planes [C, H, W]
+    "set": SetNetwork,        # tables of entities [E, F] (GoBigger)
 }
 
 
