@@ -101,7 +101,8 @@ def check_run_config(config: Config) -> None:
         raise ConfigError(f"algorithm.value_prefix_horizon: network {algo.network!r} has no value prefix (its "
                           "recurrent takes no reset); mlp and resnet have one")
     plans_with_rules = algo.search in ("alphazero", "gumbel_alphazero", "sampled_alphazero")
-    if config.evaluator.baselines or (config.env.id not in GAMES and algo.search != "sampled"):
+    if config.evaluator.baselines or config.evaluator.versus or (config.env.id not in GAMES
+                                                                 and algo.search != "sampled"):
         import numpy as np
 
         from zenzero.acting.baselines import make_baseline
@@ -112,14 +113,16 @@ def check_run_config(config: Config) -> None:
         except EnvError as exc:
             raise ConfigError(str(exc)) from None
         action = spec.action
-        if config.evaluator.baselines and config.env.id in GAMES:
-            raise ConfigError("evaluator.baselines: board games are measured against evaluator.opponent and "
-                              "evaluator.ladder instead")
-        for name in config.evaluator.baselines:
-            try:
-                make_baseline(str(name), action, config.env.kwargs, np.random.default_rng(0))
-            except ValueError as exc:
-                raise ConfigError(f"evaluator.baselines: {exc}") from None
+        for key in ("baselines", "versus"):
+            names = getattr(config.evaluator, key)
+            if names and config.env.id in GAMES:
+                raise ConfigError(f"evaluator.{key}: board games are measured against evaluator.opponent and "
+                                  "evaluator.ladder instead")
+            for name in names:
+                try:
+                    make_baseline(str(name), action, config.env.kwargs, np.random.default_rng(0))
+                except ValueError as exc:
+                    raise ConfigError(f"evaluator.{key}: {exc}") from None
     if config.env.id not in GAMES and algo.search != "sampled":
         codes_are_the_envs = algo.search == "stochastic" and algo.true_chance_codes
         if codes_are_the_envs and algo.num_chance_outcomes != spec.num_chance_outcomes:

@@ -158,6 +158,11 @@ def test_evaluation_reports_each_agent_and_each_team():
     assert team_of("adversary_12") == "adversary" and team_of("agent") == "agent"
 
 
+def test_one_team_can_play_against_a_baseline():
+    played = evaluate(ARRIVALS, constant(1), episodes=1, seed=0, team="guard", opponent=constant(0))
+    np.testing.assert_array_equal(played.per_agent, [[0, 0, 6]])  # only the guard played action 1
+
+
 def test_a_slot_that_no_agent_took_is_not_counted():
     played = evaluate(EnvConfig(id="zenzero.testing.fakes:Arrivals", kwargs={"join_at": 99}), constant(1), 1, 0)
     assert np.isnan(played.per_agent[0, 2]) and played.totals == [13.0]
@@ -219,6 +224,7 @@ def test_an_mpe_world_trains_end_to_end(tmp_path, config):
     else:
         assert len(agents) == 4
         assert {"eval_team_return_adversary", "eval_team_return_agent"} <= record.keys()
-        assert sorted(curves.sides) == ["adversary", "agent"] and curves.baselines.keys() == {"random"}
+        assert sorted(curves.sides) == ["adversary", "adversary vs random", "agent", "agent vs random"]
+        assert curves.baselines.keys() == {"random"}
         assert dict(eval_sides(record)) == {"adversary": record["eval_team_return_adversary"],
                                             "agent": record["eval_team_return_agent"]}

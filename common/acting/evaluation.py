@@ -13,6 +13,7 @@ from typing import Callable
 import numpy as np
 
 from zenzero.acting.agent import Agent
+from zenzero.acting.baselines import make_baseline
 from zenzero.acting.rating import ladder_ratings, rate
 from zenzero.config import Config, EnvConfig
 from zenzero.envs.adapters import Env, make_env
@@ -85,22 +86,33 @@ class EpisodeReturns:
 
 
 def evaluate(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
-             should_continue: Callable[[], bool] = lambda: True, first_env: Env | None = None) -> EpisodeReturns | None:
+             should_continue: Callable[[], bool] = lambda: True, first_env: Env | None = None, *,
+             team: str | None = None, opponent: Agent | None = None) -> EpisodeReturns | None:
     """Returns the returns of `episodes` episodes played together (seeds seed, seed + 1, ...), or None if
     stopped first. `first_env` (a Recorder, say) plays the first episode instead of a new env. Every agent
-    of a multi-agent env plays by `agent`; all of them are searched in one batch.
+    of a multi-agent env plays by `agent`, all of them searched in one batch; with `team`, only that team's
+    agents do, and the others play by `opponent` (a baseline, say).
 
     Only the episodes (and agents) still running are searched, so the batch shrinks as they end.
     """
     envs = [first_env if first_env is not None and i == 0 else make_env(env_config, training=False)
             for i in range(episodes)]
     batch = EnvBatch(envs, [seed + i for i in range(episodes)], auto_reset=False)
+    mine = None if team is None else np.array([team_of(name) == team for name in batch.agent_names])
     try:
         while len(active := batch.active):
             if not should_continue():
                 return None
-            decision = agent.act(batch.observe(active), temperature=None)
-            batch.step(decision.actions, active)
+            if mine is None:
+                batch.step(agent.act(batch.observe(active), temperature=None).actions, active)
+                continue
+            own = mine[active % batch.slots]
+            actions: list = [None] * len(active)
+            for player, rows in ((agent, np.flatnonzero(own)), (opponent, np.flatnonzero(~own))):
+                if len(rows):
+                    for k, action in zip(rows, player.act(batch.observe(active[rows]), temperature=None).actions):
+                        actions[k] = action
+            batch.step(np.stack(actions), active)
         return EpisodeReturns(batch.episode_returns(), batch.agent_names)
     finally:
         batch.close()
@@ -201,8 +213,9 @@ def evaluation_round(config: Config, agent: Agent, num_players: int, seed: int,
                      should_continue: Callable[[], bool] = lambda: True,
                      ladder: Ladder | None = None) -> dict[str, float] | None:
     """Plays one evaluation round as the evaluator does (`evaluator.episodes` episodes, or games against
-    `evaluator.opponent` in a two-player game, and against the ladder's members when there is one); returns
-    its metrics, or None if stopped first."""
+    `evaluator.opponent` in a two-player game, and against the ladder's members when there is one; where the
+    agents form teams, each team again against each baseline of `evaluator.versus`: its return there is
+    `eval_vs_<baseline>_team_return_<team>`); returns its metrics, or None if stopped first."""
     ecfg = config.evaluator
     if num_players == 2:
         opponent = make_opponent(ecfg.opponent, simulations=ecfg.opponent_simulations, seed=seed)
@@ -212,4 +225,15 @@ def evaluation_round(config: Config, agent: Agent, num_players: int, seed: int,
         rated = ladder.rate(agent, should_continue) if ladder is not None else {}
         return None if rated is None else {**match_metrics(results), **rated}
     returns = evaluate(config.env, agent, ecfg.episodes, seed, should_continue)
-    return None if returns is None else return_metrics(returns)
+    if returns is None:
+        return None
+    metrics = return_metrics(returns)
+    teams = returns.teams()
+    for name in ecfg.versus if len(teams) > 1 else ():
+        for team in teams:
+            baseline = make_baseline(name, agent.action, config.env.kwargs, np.random.default_rng(seed))
+            played = evaluate(config.env, agent, ecfg.episodes, seed, should_continue, team=team, opponent=baseline)
+            if played is None:
+                return None
+            metrics[f"eval_vs_{name}_team_return_{team}"] = float(np.mean(played.teams()[team]))
+    return metrics

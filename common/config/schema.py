@@ -259,6 +259,9 @@ class EvaluatorConfig:
     baselines: list = option([], "fixed policies played once on the same episodes, their returns published beside "
                                  "the agent's (baseline_<name>_return_mean) and drawn by zenzero plot: random, "
                                  "spread_heuristic (MPE simple_spread); empty: none")
+    versus: list = option([], "many agents in teams: each team also plays with the agent against the others "
+                              "playing a baseline of this list (eval_vs_<name>_team_return_<team>), so that each "
+                              "side's learning shows against a fixed opponent: random; empty: none")
     min_interval_s: float = option(0.0, "seconds to wait between two evaluations", min=0.0)
     metrics_interval_s: float = option(2.0, "seconds between metrics messages (besides one after each evaluation)",
                                        min=0.1)

@@ -6,7 +6,7 @@ evaluation being the run's total env steps when the learner first reported the w
 (the evaluator runs behind the learner), from `metrics.jsonl` (`zenzero.tools.run_log.EnvSteps`: the
 collectors' cumulative counts, continued across resumed launches). Right panel: learner step -> `loss` of the
 learner. For many agents a middle panel: env steps -> each team's return (`eval_team_return_<team>`), or each
-agent's where they form one team.
+agent's where they form one team, and each team's against the evaluator's `versus` baselines.
 
 Runs are grouped by their `config.yaml` without the keys that do not change what is learned
 (`IGNORED_KEYS`: `run.name`, `run.seed`, the bus section, and how the run was driven: its directory, time
@@ -20,6 +20,7 @@ config keys in which the groups differ, or by its run name when there is one gro
 from __future__ import annotations
 
 import json
+import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -101,12 +102,20 @@ def collection_curve(records: list[dict], metric: str = "train_return_mean") -> 
     return np.asarray(steps, dtype=float), np.asarray(values, dtype=float)
 
 
+_VERSUS = re.compile(r"^eval_vs_(.+)_team_return_(.+)$")
+
+
 def side_curves(records: list[dict]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Returns the evaluator's return curve of each team (`eval_team_return_<team>`), or of each agent
-    (`eval_agent_return_<agent>`) where the agents form one team; {} for one-agent environments."""
+    (`eval_agent_return_<agent>`) where the agents form one team, and of each team against a baseline
+    (`eval_vs_<baseline>_team_return_<team>`, as "<team> vs <baseline>"); {} for one-agent environments."""
     names = {k for r in records if r["service"] == "evaluator" for k in r}
     prefix = "eval_team_return_" if any(k.startswith("eval_team_return_") for k in names) else "eval_agent_return_"
-    return {k[len(prefix):]: eval_curve(records, k) for k in sorted(names) if k.startswith(prefix)}
+    sides = {k[len(prefix):]: eval_curve(records, k) for k in sorted(names) if k.startswith(prefix)}
+    for key in sorted(names):
+        if (match := _VERSUS.match(key)) is not None:
+            sides[f"{match.group(2)} vs {match.group(1)}"] = eval_curve(records, key)
+    return sides
 
 
 def baseline_returns(records: list[dict]) -> dict[str, float]:

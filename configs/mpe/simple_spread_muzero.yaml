@@ -10,6 +10,8 @@
 # - discount 0.97: the episode is cut after 25 steps and nothing in the observation says when, so the
 #   value bootstraps across the cut as in an endless task, and a short horizon keeps that honest;
 # - 25 simulations, 2 collectors of 8 envs (48 agents searched together), segments of one episode;
+# - a replay ratio of 32 (LightZero's ptz_simple_spread: 100 updates of 256 per 8 episodes, about 40) and an
+#   MLP of 256 (latent 128), as LightZero's (hidden [256, 256], latent 256);
 # - the evaluator measures the random policy and the heuristic (each agent heads for the landmark that
 #   the fewest other agents are nearest to) once on its 20 episodes: the issue's bar is half the gap.
 run:
@@ -21,8 +23,8 @@ env:
   kwargs: {N: 3, max_cycles: 25, continuous_actions: false}
 algorithm:
   network: mlp
-  hidden_size: 128
-  latent_size: 64
+  hidden_size: 256
+  latent_size: 128
   value_support_size: 10
   reward_support_size: 5
   discount: 0.97
@@ -37,7 +39,7 @@ collector:
 arranger:
   capacity: 200000
   min_size: 2000
-  replay_ratio: 8
+  replay_ratio: 32
 learner:
   batch_size: 256
   learning_rate: 0.003

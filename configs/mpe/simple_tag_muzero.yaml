@@ -9,8 +9,10 @@
 # - supports of 20 (value) and 15 (reward): returns of up to about +-150 and 5-step sums of up to about +-150
 #   after the value transform;
 # - discount 0.97, as simple_spread (episodes cut after 25 steps with no clock in the observation);
-# - the evaluator reports each side (eval_team_return_adversary, eval_team_return_agent) and the random
-#   policy's returns once on the same episodes.
+# - the evaluator reports each side (eval_team_return_adversary, eval_team_return_agent), each side with
+#   the agent against random opponents (eval_vs_random_team_return_<side>: both sides improve at once in
+#   self-play, so their self-play returns alone can hide that both learn), and the random policy's returns
+#   once on the same episodes.
 run:
   name: mpe-simple-tag-muzero
   max_wall_s: 3600
@@ -45,3 +47,4 @@ learner:
 evaluator:
   episodes: 20
   baselines: [random]
+  versus: [random]        # each side also against random opponents: its learning against a fixed opponent
