@@ -219,12 +219,12 @@ def test_an_mpe_world_trains_end_to_end(tmp_path, config):
         assert len(agents) == 3 and "baseline_spread_heuristic_return_mean" in record
         assert record["baseline_random_return_mean"] < record["baseline_spread_heuristic_return_mean"]
         assert sorted(curves.sides) == ["agent_0", "agent_1", "agent_2"]  # one team: each agent
-        assert sorted(curves.baselines) == ["random", "spread_heuristic"]
+        assert sorted(curves.baselines) == ["random", "spread_heuristic"]  # one team: no team lines
         assert [name for name, _ in eval_sides(record)] == ["agent_0", "agent_1", "agent_2"]
     else:
         assert len(agents) == 4
         assert {"eval_team_return_adversary", "eval_team_return_agent"} <= record.keys()
         assert sorted(curves.sides) == ["adversary", "adversary vs random", "agent", "agent vs random"]
-        assert curves.baselines.keys() == {"random"}
+        assert curves.baselines.keys() == {"random", "random: adversary", "random: agent"}
         assert dict(eval_sides(record)) == {"adversary": record["eval_team_return_adversary"],
                                             "agent": record["eval_team_return_agent"]}

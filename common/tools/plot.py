@@ -118,13 +118,20 @@ def side_curves(records: list[dict]) -> dict[str, tuple[np.ndarray, np.ndarray]]
     return sides
 
 
+_BASELINE_TEAM = re.compile(r"^baseline_(.+)_team_return_(.+)$")
+
+
 def baseline_returns(records: list[dict]) -> dict[str, float]:
-    """Returns the mean return of each baseline the evaluator measured (`baseline_<name>_return_mean`)."""
+    """Returns the mean return of each baseline the evaluator measured (`baseline_<name>_return_mean`), and
+    of each team under it (`baseline_<name>_team_return_<team>`, as "<name>: <team>")."""
     out = {}
     for r in records:
         if r["service"] == "evaluator":
-            out.update({k[len("baseline_"):-len("_return_mean")]: float(v) for k, v in r.items()
-                        if k.startswith("baseline_") and k.endswith("_return_mean")})
+            for k, v in r.items():
+                if k.startswith("baseline_") and k.endswith("_return_mean"):
+                    out[k[len("baseline_"):-len("_return_mean")]] = float(v)
+                elif (match := _BASELINE_TEAM.match(k)) is not None:
+                    out[f"{match.group(1)}: {match.group(2)}"] = float(v)
     return out
 
 
@@ -234,9 +241,10 @@ def _draw(ax, groups: list[list[RunCurves]], labels: list[str], xy, xlabel: str,
         ax.legend(fontsize="small")
 
 
-def _draw_baselines(ax, runs: list[RunCurves]) -> None:
-    """Draws each baseline's return (the mean over the runs that measured it) as a dashed line."""
-    names = sorted({name for run in runs for name in run.baselines})
+def _draw_baselines(ax, runs: list[RunCurves], teams: bool = False) -> None:
+    """Draws each baseline's return (the mean over the runs that measured it) as a dashed line: the whole
+    team's, or with `teams` each team's under it."""
+    names = sorted({name for run in runs for name in run.baselines if (": " in name) == teams})
     for i, name in enumerate(names):
         value = float(np.mean([run.baselines[name] for run in runs if name in run.baselines]))
         ax.axhline(value, color="0.4", linestyle=("--", ":", "-.")[i % 3], linewidth=1.2,
@@ -282,6 +290,7 @@ def learning_curves_figure(run_dirs: list[str | Path]):
     eval_ax.set_title("evaluation return" + (" (all agents)" if many else ""))
     if many:
         _draw_sides(axes[1], groups, labels)
+        _draw_baselines(axes[1], runs, teams=True)
         axes[1].set_title("evaluation return of each team (one team: of each agent)")
     _draw(loss_ax, groups, labels, lambda r: (r.loss_steps, r.losses), "learner step", "loss")
     loss_ax.set_title("training loss")
