@@ -11,7 +11,7 @@ from conftest import short_launch
 
 from zenzero.acting.agent import make_agent
 from zenzero.acting.baselines import ScriptedAgent, make_baseline
-from zenzero.acting.evaluation import evaluate, return_metrics
+from zenzero.acting.evaluation import Recorder, evaluate, return_metrics
 from zenzero.acting.segments import SegmentBuilder, final_values
 from zenzero.bus.messages import DataSpec
 from zenzero.cli import check_run_config as check_config
@@ -161,6 +161,13 @@ def test_evaluation_reports_each_agent_and_each_team():
 def test_one_team_can_play_against_a_baseline():
     played = evaluate(ARRIVALS, constant(1), episodes=1, seed=0, team="guard", opponent=constant(0))
     np.testing.assert_array_equal(played.per_agent, [[0, 0, 6]])  # only the guard played action 1
+
+
+def test_an_episode_of_many_agents_is_recorded_with_their_summed_return():
+    totals = []
+    recorder = Recorder(make_env(ARRIVALS), lambda env, step, total: totals.append(total) or np.zeros((2, 2, 3)))
+    played = evaluate(ARRIVALS, constant(1), episodes=1, seed=0, first_env=recorder)
+    assert len(recorder.frames) == 6 and totals[-1] == played.totals[0] == 19.0  # reset + 5 steps
 
 
 def test_a_slot_that_no_agent_took_is_not_counted():

@@ -18,7 +18,7 @@ from zenzero.acting.rating import ladder_ratings, rate
 from zenzero.config import Config, EnvConfig
 from zenzero.envs.adapters import Env, make_env
 from zenzero.envs.batch import EnvBatch
-from zenzero.envs.multiagent import team_of
+from zenzero.envs.multiagent import AgentSteps, team_of
 from zenzero.games import make_game
 from zenzero.games.opponents import Opponent, make_opponent, play_games
 
@@ -32,6 +32,8 @@ class Recorder:
     def __init__(self, env: Env, draw: Callable):
         self.env, self.draw = env, draw
         self.spec = env.spec
+        if hasattr(env, "agent_names"):  # a MultiAgentEnv: recorded as one, the return summed over its agents
+            self.agent_names = env.agent_names
         self.frames: list[np.ndarray] = []
         self.total = 0.0
 
@@ -46,7 +48,7 @@ class Recorder:
 
     def step(self, action):
         step = self.env.step(action)
-        self.total += step.reward
+        self.total += sum(s.reward for s in step.acted.values()) if isinstance(step, AgentSteps) else step.reward
         self._capture()
         return step
 
