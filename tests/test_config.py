@@ -152,3 +152,10 @@ def test_settings_the_services_could_not_run_together_stop_launch_with_exit_2(ov
     status = cli.main(["launch", str(CARTPOLE), *[f"--set={o}" for o in overrides]])
     assert status == 2
     assert message in capsys.readouterr().err
+
+
+def test_a_run_may_have_no_goal():
+    assert load_config(CARTPOLE, ["run.goal_return=null"]).run.goal_return is None
+    assert load_config("configs/mpe/simple_spread_muzero.yaml").run.goal_return is None
+    with pytest.raises(ConfigError, match="run.goal_return: expected a number"):
+        load_config(CARTPOLE, ["run.goal_return=high"])

@@ -88,6 +88,10 @@ def _num(x: float) -> str:
 
 
 def _type_name(hint) -> str:
+    """Returns a type as the table writes it: `float`, or `float or null` for an optional one."""
+    args = typing.get_args(hint)
+    if type(None) in args:
+        return " or ".join("null" if a is type(None) else _type_name(a) for a in args)
     return hint.__name__ if isinstance(hint, type) else str(hint).replace("typing.", "")
 
 

@@ -24,7 +24,8 @@ class RunConfig:
 
     # identity and goal
     name: str = option("cartpole-muzero", "run name; every key expression starts with zenzero/<name>/")
-    goal_return: float = option(195.0, "the launcher stops the run when the evaluator's mean return reaches this")
+    goal_return: float | None = option(195.0, "the launcher stops the run when the evaluator's mean return reaches "
+                                              "this (null: no goal, the run goes on to its other limits)")
     max_wall_s: float = option(3600.0, "the launcher stops the run (exit 3) after this many seconds", min=1.0)
     max_env_steps: int = option(0, "the launcher stops the run (exit 0, after evaluating the final weights) once the "
                                    "collectors have made this many env steps: a budget such as Atari 100k "

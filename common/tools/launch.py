@@ -164,7 +164,8 @@ class Launcher:
 
     def _goal_reached(self) -> str | None:
         p = self.progress
-        if p.eval_return is None or p.eval_return < self.config.run.goal_return:
+        goal = self.config.run.goal_return
+        if goal is None or p.eval_return is None or p.eval_return < goal:
             return None
         p.goal_reached_at = {"wall_s": time.monotonic() - p.started, "env_steps": p.env_steps,
                              "learner_step": p.learner_step, "eval_return": p.eval_return,

@@ -22,7 +22,7 @@
 #   policy once on the same games; no goal: the run stops at run.max_wall_s.
 run:
   name: gobigger-t2p2-muzero
-  goal_return: 1.0e+9  # no goal: the run stops at run.max_wall_s
+  goal_return: null    # no goal: the run stops at run.max_wall_s
   max_wall_s: 3600
   collectors: 1
 env:

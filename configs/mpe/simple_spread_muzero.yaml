@@ -16,6 +16,7 @@
 #   the fewest other agents are nearest to) once on its 20 episodes: the issue's bar is half the gap.
 run:
   name: mpe-simple-spread-muzero
+  goal_return: null    # no goal: the run stops at run.max_wall_s
   max_wall_s: 3600
   collectors: 2
 env:

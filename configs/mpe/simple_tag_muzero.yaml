@@ -15,6 +15,7 @@
 #   once on the same episodes.
 run:
   name: mpe-simple-tag-muzero
+  goal_return: null    # no goal: the run stops at run.max_wall_s
   max_wall_s: 3600
   collectors: 2
 env:
