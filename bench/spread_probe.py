@@ -1,12 +1,14 @@
 """Does a MuZero model trained on simple_spread rank an agent's actions? (issue 14's open question)
 
-Trains the config's network offline on the replay of uniformly random play (`--episodes` episodes of 8
-envs), then, at states of fresh random episodes, compares the model's one-step Q of each of agent 0's 5
-actions (reward + discount * value after the action) with Monte-Carlo Q (the mean discounted return over
-`--horizon` steps, the other agents and agent 0 itself random after the first step, `--rollouts` rollouts
-a state), and plays the greedy agent of that model on the evaluator's 20 episodes. Prints the spread of Q
-over the actions (max - min) of the model against Monte Carlo as a ratio, their mean within-state
-correlation, and the returns (random play scores about -78, the heuristic about -45).
+Trains the config's network offline on the replay of uniformly random play (`--episodes` episodes, 8 envs
+at a time), then, at states of fresh random episodes, compares the model's one-step Q of each of agent 0's
+5 actions (reward + discount * value after the action) with Monte-Carlo Q (the mean discounted return over
+`--horizon` steps, the other agents and agent 0 itself random after the first step, `--rollouts` rollouts a
+state, the 5 actions' rollouts on common random numbers; a second estimate of the same state measures how
+far Monte Carlo agrees with itself), and plays the greedy agent of that model on the evaluator's 20
+episodes. Prints the spread of Q over the actions (max - min) of the model against Monte Carlo's as a ratio,
+their mean within-state correlation, and the returns (random play scores about -78, the heuristic about
+-45).
 
     python bench/spread_probe.py --steps 2000 [--set algorithm.consistency_loss_weight=2 ...]
 """
@@ -51,11 +53,14 @@ def random_replay(config, spec: DataSpec, episodes: int) -> Replay:
 
 
 def monte_carlo_q(config, seed: int, history: list, rollouts: int, horizon: int, rng) -> np.ndarray:
-    """Returns agent 0's Q of each action at the state that `history` (joint actions) leads to from `seed`."""
+    """Returns agent 0's Q of each action at the state that `history` (joint actions) leads to from `seed`.
+    The 5 actions of a rollout share its random numbers (the others' actions and everyone's after the first
+    step), so that the differences between actions are not drowned by the rollouts' noise."""
     q = np.zeros(5)
     for _ in range(rollouts):
-        others = rng.integers(5, size=2)
+        others, continuation = rng.integers(5, size=2), int(rng.integers(2**31))
         for action in range(5):
+            moves = np.random.default_rng(continuation)
             env = make_env(config.env)
             env.reset(seed=seed)
             for joint in history:
@@ -65,7 +70,7 @@ def monte_carlo_q(config, seed: int, history: list, rollouts: int, horizon: int,
             for k in range(1, horizon):
                 if any(s.truncated for s in out.acted.values()):
                     break
-                out = env.step({slot: np.int64(rng.integers(5)) for slot in out.acted})
+                out = env.step({slot: np.int64(moves.integers(5)) for slot in out.acted})
                 total += config.algorithm.discount ** k * out.acted[0].reward
             q[action] += total / rollouts
     return q
@@ -77,7 +82,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=2000, help="learner steps on the random replay")
     parser.add_argument("--episodes", type=int, default=400, help="random episodes in the replay")
     parser.add_argument("--states", type=int, default=20, help="states the Q values are compared at")
-    parser.add_argument("--rollouts", type=int, default=6)
+    parser.add_argument("--rollouts", type=int, default=24)
     parser.add_argument("--horizon", type=int, default=10)
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
@@ -93,7 +98,7 @@ def main() -> None:
           + " ".join(f"{k} {v:.3f}" for k, v in metrics.items() if k.endswith("loss")))
     model = InferenceModel(trainer.net)
     rng = np.random.default_rng(1)
-    spreads, true_spreads, correlations = [], [], []
+    spreads, true_spreads, correlations, reliability = [], [], [], []
     for state in range(args.states):
         seed = 500 + state
         history = [{slot: np.int64(rng.integers(5)) for slot in range(3)} for _ in range(4 + state % 10)]
@@ -102,16 +107,20 @@ def main() -> None:
         for joint in history:
             obs = env.step(joint).acted[0].obs
         true_q = monte_carlo_q(config, seed, history, args.rollouts, args.horizon, rng)
+        again = monte_carlo_q(config, seed, history, args.rollouts, args.horizon, rng)
+        if np.ptp(true_q) > 0 and np.ptp(again) > 0:
+            reliability.append(np.corrcoef(true_q, again)[0, 1])
         root = model.initial(obs[None].repeat(5, 0))
         after = model.recurrent(root.latent, np.arange(5))
         q = after.reward + config.algorithm.discount * after.value
         spreads.append(np.ptp(q))
         true_spreads.append(np.ptp(true_q))
-        correlations.append(np.corrcoef(q, true_q)[0, 1])
+        if np.ptp(true_q) > 0:  # (an episode cut within the horizon can leave every action the same)
+            correlations.append(np.corrcoef(q, true_q)[0, 1])
     returns = evaluate(config.env, make_agent(model, config, spec.action, np.random.default_rng(0)), 20, 10_000)
     print(f"Q spread over the 5 actions: model {np.mean(spreads):.3f}, Monte Carlo {np.mean(true_spreads):.3f} "
           f"(ratio {np.mean(spreads) / np.mean(true_spreads):.2f}); within-state correlation "
-          f"{np.mean(correlations):.2f}")
+          f"{np.mean(correlations):.2f} (Monte Carlo against itself: {np.mean(reliability):.2f})")
     print(f"greedy agent of the model: mean return {np.mean(returns.totals):.1f} over 20 episodes")
 
 
