@@ -284,7 +284,7 @@ def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> "Env | Mu
             if images.is_atari(config.id):
                 env = images.make_atari(config, training, **kwargs)
             elif multiagent.is_pettingzoo_id(config.id):
-                return multiagent.make_parallel_env(config, **kwargs)
+                env = multiagent.import_parallel_env(config, **kwargs)
             elif ":" in config.id and "/" not in config.id.split(":")[0]:
                 module_name, _, class_name = config.id.partition(":")
                 env = getattr(importlib.import_module(module_name), class_name)(**kwargs)

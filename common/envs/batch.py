@@ -74,7 +74,7 @@ class EnvBatch:
     A row is *live* while its agent takes part in its env's episode; `active` lists the live rows, the ones
     to act for. A step takes actions for rows, and for every env it touches an action for each of its live
     rows. With `auto_reset` (collectors) an env whose episode ends is reset at once and goes on; without it
-    (evaluation) its rows stay done. `returns[r]` is the return of row r's agent in its current (or last)
+    (evaluation) its rows stay out of `active`. `returns[r]` is the return of row r's agent in its current (or last)
     episode; `appeared[r]` whether an agent took part in row r in that episode of its env.
     """
 
@@ -91,7 +91,6 @@ class EnvBatch:
         self.auto_reset = auto_reset
         rows = len(envs) * self.slots
         self.returns = np.zeros(rows)
-        self.done = np.zeros(rows, bool)
         self.live = np.zeros(rows, bool)
         self.appeared = np.zeros(rows, bool)
         self._last: list[TimeStep | None] = [None] * rows
@@ -122,8 +121,8 @@ class EnvBatch:
 
     @property
     def active(self) -> np.ndarray:
-        """Returns the rows [M] whose agents are to act: live, in an episode that runs."""
-        return np.flatnonzero(self.live & ~self.done)
+        """Returns the rows [M] whose agents are to act (live: an ended episode leaves none)."""
+        return np.flatnonzero(self.live)
 
     def observe(self, rows: np.ndarray | None = None) -> Observations:
         """Returns the current observations of the rows (default: `active`)."""
@@ -137,14 +136,15 @@ class EnvBatch:
         rows = self.active if rows is None else np.asarray(rows, np.int64)
         if len(actions) != len(rows):
             raise ValueError(f"actions: {len(actions)} for {len(rows)} rows")
-        idle = ~self.live[rows] | self.done[rows]
+        idle = ~self.live[rows]
         if idle.any():
             raise EnvError(f"rows {rows[idle].tolist()}: no agent acts there (its episode has ended"
                            + (", or it left)" if self.slots > 1 else " and auto_reset is off)"))
         envs = rows // self.slots
         results: dict[int, TimeStep] = {}
         returns = []
-        for env in dict.fromkeys(envs.tolist()):  # in the order of rows
+        stepped = list(dict.fromkeys(envs.tolist()))  # in the order of rows
+        for env in stepped:
             at = np.flatnonzero(envs == env)
             base = env * self.slots
             if len(at) != int(self.live[base:base + self.slots].sum()):
@@ -161,18 +161,15 @@ class EnvBatch:
                     returns.append(float(self.returns[row]))
             for slot, step in out.joined.items():
                 self._join(base + slot, step)
-            if not self.live[base:base + self.slots].any():  # the env's episode is over
-                if self.auto_reset:
-                    self._start(env, self.worlds[env].reset())
-                else:
-                    self.done[base:base + self.slots] = True
+            if self.auto_reset and not self.live[base:base + self.slots].any():  # the env's episode is over
+                self._start(env, self.worlds[env].reset())
         steps = [results[int(r)] for r in rows]
         return StepResult(rows=rows, final=_observations(steps),
                           rewards=np.array([s.reward for s in steps], np.float32),
                           terminated=np.array([s.terminated for s in steps], bool),
                           truncated=np.array([s.truncated for s in steps], bool),
                           chance=np.array([s.chance for s in steps], np.int64), returns=returns,
-                          env_steps=len(dict.fromkeys(envs.tolist())))
+                          env_steps=len(stepped))
 
     def episode_returns(self) -> np.ndarray:
         """Returns the returns [N, S] of each env's current (or last) episode per agent slot, NaN for the

@@ -117,8 +117,9 @@ def is_pettingzoo_id(env_id: str) -> bool:
     return bool(_MODULE_ID.match(env_id))
 
 
-def make_parallel_env(config: EnvConfig, **kwargs) -> "PettingZooEnv":
-    """Returns the PettingZoo environment of `env.id` (a module with `parallel_env`) behind MultiAgentEnv."""
+def import_parallel_env(config: EnvConfig, **kwargs):
+    """Returns the PettingZoo parallel environment that `env.id`'s module (one with `parallel_env`) makes;
+    `make_env` puts it behind MultiAgentEnv."""
     try:
         module = importlib.import_module(config.id)
     except ImportError as exc:
@@ -127,11 +128,7 @@ def make_parallel_env(config: EnvConfig, **kwargs) -> "PettingZooEnv":
     if not callable(getattr(module, "parallel_env", None)):
         raise EnvError(f"env.id {config.id!r}: the module has no parallel_env() (a PettingZoo environment module "
                        "such as mpe2.simple_spread_v4)")
-    try:
-        env = module.parallel_env(**kwargs)
-    except Exception as exc:  # whatever the env's own code raises
-        raise EnvError(f"env.id {config.id!r}: cannot make the environment: {type(exc).__name__}: {exc}") from exc
-    return PettingZooEnv(env, config.id, agent_id=config.agent_id)
+    return module.parallel_env(**kwargs)
 
 
 class PettingZooEnv:
