@@ -33,6 +33,13 @@ def _parser() -> argparse.ArgumentParser:
     launch.add_argument("config", nargs="?", help="YAML config file, e.g. configs/cartpole_muzero.yaml")
     launch.add_argument("--resume", metavar="RUN_DIR", default=None,
                         help="continue a stopped run in its directory (with its config.yaml; --set still applies)")
+    launch.add_argument("--hosts", metavar="FILE", default=None,
+                        help="a hosts file (deploy/hosts.yaml): the run spans the hosts it names, with --role")
+    launch.add_argument("--role", choices=("head", "worker"), default=None,
+                        help="with --hosts: start this host's part of the run (head: the router and every service "
+                             "but the workers' collectors; worker: this host's collectors)")
+    launch.add_argument("--host", default=None,
+                        help="with --role worker: this host's name in the hosts file (default: the hostname)")
     common(launch)
     for name in SERVICES:
         p = sub.add_parser(name, help=f"start one {name} of a run")
@@ -41,6 +48,8 @@ def _parser() -> argparse.ArgumentParser:
                        help="router endpoint, e.g. tcp/HEAD:7447 (default: the config's bus.router)")
         p.add_argument("--id", default=None, help="this process's id in the run (default: service-host-pid)")
         p.add_argument("--run-dir", default=None, help="where the learner and arranger keep their checkpoints")
+        p.add_argument("--certs", default=None, metavar="DIR",
+                       help=f"connect with mutual TLS, with DIR/ca.pem and DIR/{name}.pem, .key (deploy/make_certs.py)")
         common(p)
     monitor = sub.add_parser("monitor", help="watch a run's topics, members and metrics live")
     monitor.add_argument("--connect", action="append", default=None, metavar="ENDPOINT",
@@ -50,6 +59,9 @@ def _parser() -> argparse.ArgumentParser:
     monitor.add_argument("--json", action="store_true",
                          help="print JSON: one snapshot with --once, else one line a second")
     monitor.add_argument("--window", type=float, default=3.0, help="seconds over which rates are measured")
+    monitor.add_argument("--certs", default=None, metavar="DIR",
+                         help="connect with mutual TLS, with DIR/ca.pem and DIR/monitor.pem, .key (a monitor's "
+                              "credentials from deploy/make_certs.py)")
 
     plot = sub.add_parser("plot", help="write PNG learning and loss curves of run directories")
     plot.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
@@ -172,6 +184,9 @@ def main(argv: list[str] | None = None) -> int:
         return gtp_main(args)
     config_path = args.config
     if args.command == "launch":
+        if (args.hosts is None) != (args.role is None):
+            print("zenzero launch: --hosts FILE and --role head|worker go together", file=sys.stderr)
+            return 2
         if (config_path is None) == (args.resume is None):
             print("zenzero launch: give either a CONFIG file or --resume RUN_DIR", file=sys.stderr)
             return 2
@@ -187,19 +202,38 @@ def main(argv: list[str] | None = None) -> int:
         print(f"zenzero: config error: {exc}", file=sys.stderr)
         return 2
     if args.command == "launch":
+        if args.hosts is not None:
+            from zenzero.deploy.hosts import HostsError, load_hosts
+            from zenzero.tools.hosts_launch import launch_head, launch_worker
+
+            try:
+                hosts = load_hosts(args.hosts)
+                if args.role == "worker":
+                    return launch_worker(config, hosts, hosts.worker(args.host), config_path)
+            except HostsError as exc:
+                print(f"zenzero launch: {exc}", file=sys.stderr)
+                return 2
+            return launch_head(config, hosts, config_path, resume=args.resume)
         from zenzero.tools.launch import launch
         return launch(config, config_path, args.overrides, resume=args.resume)
-    return run_service(args.command, config, ident=args.id, connect=args.connect, run_dir=args.run_dir)
+    return run_service(args.command, config, ident=args.id, connect=args.connect, run_dir=args.run_dir,
+                       certs=args.certs)
 
 
 def run_service(service: str, config: Config, *, ident: str | None, connect: list[str] | None,
-                run_dir: str | None) -> int:
+                run_dir: str | None, certs: str | None = None) -> int:
     """Runs one service as this process: its own session to the run's router; SIGINT and SIGTERM ask it to
     stop cleanly. Returns its exit status."""
     from zenzero.bus.runtime import ServiceRuntime
+    from zenzero.deploy.security import client_settings
 
+    try:
+        settings = client_settings(certs, service)
+    except FileNotFoundError as exc:
+        raise SystemExit(f"zenzero {service}: {exc}") from None
     run = importlib.import_module(SERVICES[service]).run
-    with ServiceRuntime.open(service, config, ident=ident, connect=connect, run_dir=run_dir) as runtime:
+    with ServiceRuntime.open(service, config, ident=ident, connect=connect, run_dir=run_dir,
+                             settings=settings) as runtime:
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, lambda sig, _frame: runtime.stop(f"signal {signal.Signals(sig).name}"))
         return run(runtime)

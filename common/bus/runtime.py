@@ -95,9 +95,10 @@ class ServiceRuntime:
 
     @classmethod
     def open(cls, service: str, config: Config, *, ident: str | None = None, connect: list[str] | None = None,
-             run_dir: str | Path | None = None) -> "ServiceRuntime":
+             run_dir: str | Path | None = None, settings: dict | None = None) -> "ServiceRuntime":
         """Returns the runtime of a service process with a session of its own to the run's router (waiting up
-        to bus.connect_timeout_s for the router to answer)."""
+        to bus.connect_timeout_s for the router to answer); `settings` are zenoh's (the TLS credentials of a
+        multi-host run)."""
         endpoints = list(connect) if connect else [config.bus.router]
         deadline = time.monotonic() + config.bus.connect_timeout_s
         while not any(endpoint_is_open(e) for e in endpoints):
@@ -105,8 +106,12 @@ class ServiceRuntime:
                 raise SystemExit(f"{service}: no router answers at {', '.join(endpoints)} after "
                                  f"{config.bus.connect_timeout_s:.0f} s (is the run launched?)")
             time.sleep(0.2)
-        bus = Bus.open(config.run.name, config.bus.mode, connect=endpoints,
-                       multicast_scouting=config.bus.multicast_scouting)
+        try:
+            bus = Bus.open(config.run.name, config.bus.mode, connect=endpoints,
+                           multicast_scouting=config.bus.multicast_scouting, settings=settings)
+        except zenoh.ZError as exc:
+            raise SystemExit(f"{service}: cannot open a session to {', '.join(endpoints)}: {exc} (with TLS: is "
+                             "this host's certificate signed by the run's CA?)") from None
         return cls(service, config, bus=bus, ident=ident, run_dir=run_dir, owns_bus=True, endpoints=endpoints)
 
     def __enter__(self) -> "ServiceRuntime":

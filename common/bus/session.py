@@ -16,9 +16,12 @@ from zenzero.bus.topics import ALIVE
 
 
 def zenoh_config(mode: str, *, connect: list[str] = (), listen: list[str] = (),
-                 multicast_scouting: bool = False) -> zenoh.Config:
-    """Returns a zenoh.Config for a router, client or peer with the given endpoints."""
+                 multicast_scouting: bool = False, settings: dict | None = None) -> zenoh.Config:
+    """Returns a zenoh.Config for a router, client or peer with the given endpoints, and `settings` (zenoh config
+    paths to values: TLS files, access control; see zenzero.deploy.security) laid over it."""
     conf = zenoh.Config()
+    for key, value in (settings or {}).items():
+        conf.insert_json5(key, json.dumps(value))
     conf.insert_json5("mode", json.dumps(mode))
     conf.insert_json5("scouting/multicast/enabled", json.dumps(multicast_scouting))
     if connect:
@@ -36,11 +39,11 @@ def free_tcp_endpoint(host: str = "127.0.0.1") -> str:
 
 
 def endpoint_is_open(endpoint: str, timeout: float = 0.5) -> bool:
-    """Returns whether something accepts TCP connections at a tcp/HOST:PORT endpoint."""
+    """Returns whether something accepts TCP connections at a tcp/ or tls/HOST:PORT endpoint."""
     try:
         proto, _, address = endpoint.partition("/")
         host, _, port = address.rpartition(":")
-        if proto != "tcp":
+        if proto not in ("tcp", "tls"):
             return True  # cannot probe other transports; let zenoh try
         with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
             return True
@@ -58,9 +61,11 @@ class Bus:
 
     @classmethod
     def open(cls, run: str, mode: str, *, connect: list[str] = (), listen: list[str] = (),
-             multicast_scouting: bool = False) -> "Bus":
-        """Opens a session; raises zenoh.ZError if it cannot."""
-        conf = zenoh_config(mode, connect=connect, listen=listen, multicast_scouting=multicast_scouting)
+             multicast_scouting: bool = False, settings: dict | None = None) -> "Bus":
+        """Opens a session; raises zenoh.ZError if it cannot (with TLS: also when the router refuses the
+        certificate)."""
+        conf = zenoh_config(mode, connect=connect, listen=listen, multicast_scouting=multicast_scouting,
+                            settings=settings)
         return cls(run, zenoh.open(conf))
 
     def key(self, *parts: str) -> str:

@@ -111,10 +111,28 @@ def _tail(path: Path, lines: int = 25) -> str:
         return "(no log)"
 
 
-def plan(config: Config) -> list[tuple[str, str]]:
+@dataclasses.dataclass(frozen=True)
+class Placement:
+    """Where this launch's router listens and how its services reach it: on one machine, `bus.router` on
+    loopback; on the head of a hosts file, the head's address with TLS credentials (zenzero.tools.hosts_launch)."""
+
+    listen: str                        # the router's endpoint
+    connect: str                       # the endpoint the services connect to
+    collector_ids: tuple[str, ...]     # the collectors started here
+    router_settings: dict | None = None  # zenoh settings of the router (TLS, access control)
+    certs: Path | None = None          # the services' credentials (--certs), None: plain TCP
+
+    @classmethod
+    def local(cls, config: Config) -> "Placement":
+        return cls(config.bus.router, config.bus.router, tuple(f"collector-{i}" for i in range(config.run.collectors)))
+
+
+def plan(config: Config, collector_ids: tuple[str, ...] | None = None) -> list[tuple[str, str]]:
     """Returns the (name, service) of every process the launcher starts, in the order it starts them."""
     out = [("arranger", "arranger"), ("learner", "learner")]
-    out += [(f"collector-{i}", "collector") for i in range(config.run.collectors)]
+    if collector_ids is None:
+        collector_ids = Placement.local(config).collector_ids
+    out += [(name, "collector") for name in collector_ids]
     if config.arranger.reanalyze_ratio > 0:
         out += [(f"reanalyzer-{i}", "reanalyzer") for i in range(config.arranger.reanalyze_workers)]
     return out + [("evaluator", "evaluator")]
@@ -136,20 +154,22 @@ def _prepare_run_dir(config: Config, config_path: str | None, resume: str | None
 class Launcher:
     """One launch of a run: its router session, its service processes, its metrics and its stop."""
 
-    def __init__(self, config: Config, run_dir: Path, bus: Bus):
-        self.config, self.run_dir, self.bus = config, run_dir, bus
+    def __init__(self, config: Config, run_dir: Path, bus: Bus, placement: Placement):
+        self.config, self.run_dir, self.bus, self.placement = config, run_dir, bus, placement
         self.children: list[Child] = []
         self.run_log = RunLog(run_dir)
         self.progress = Progress(started=time.monotonic(), steps=self.run_log.steps)
         self.metrics = bus.session.declare_subscriber(bus.key(topics.METRICS, "**"), zenoh.handlers.FifoChannel(10_000))
         self.control = bus.publisher(topics.CONTROL, reliable=True)
         self.stop_requested: list[str] = []  # the signals received
+        self.on_watch = lambda: None  # called in the watch loop (the head publishes its router's counts)
 
     def start(self) -> None:
         """Starts every service of the plan as its own process."""
-        for name, service in plan(self.config):
-            self.children.append(_start(name, service, self.run_dir / "config.yaml", self.config.bus.router,
-                                        self.run_dir))
+        where = self.placement
+        for name, service in plan(self.config, where.collector_ids):
+            self.children.append(_start(name, service, self.run_dir / "config.yaml", where.connect, self.run_dir,
+                                        where.certs))
         print("started " + ", ".join(f"{c.name} (pid {c.process.pid})" for c in self.children), flush=True)
 
     def drain_metrics(self) -> None:
@@ -189,6 +209,7 @@ class Launcher:
         run = self.config.run
         progress_line = Timer(run.progress_interval_s)
         while True:
+            self.on_watch()
             self.drain_metrics()
             if (reason := self._goal_reached()) is not None:
                 return 0, reason
@@ -229,22 +250,29 @@ class Launcher:
         (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
 
 
-def launch(config: Config, config_path: str | None = None, overrides: list[str] = (), resume: str | None = None) -> int:
+def launch(config: Config, config_path: str | None = None, overrides: list[str] = (), resume: str | None = None,
+           placement: Placement | None = None, on_router=None) -> int:
     """Runs the whole system until the goal, a crash, Ctrl-C or the time limit; returns the exit status.
     With `resume` (a stopped run's directory) the services continue from its checkpoints: the learner
-    from learner/checkpoint.pt, the arranger from arranger/, and the run's logs and metrics go on."""
-    router = config.bus.router
+    from learner/checkpoint.pt, the arranger from arranger/, and the run's logs and metrics go on.
+    `placement` says where the router listens and what starts here (default: everything on bus.router);
+    `on_router(bus)` returns a callable the watch loop calls while the run goes on (the head's denial counts)."""
+    placement = placement or Placement.local(config)
+    router = placement.listen
     if endpoint_is_open(router):
         print(f"zenzero launch: something already listens on {router} (another run?); "
               f"choose another endpoint with --set bus.router=tcp/127.0.0.1:PORT", file=sys.stderr)
         return 1
     run_dir = _prepare_run_dir(config, config_path, resume)
     try:
-        bus = Bus.open(config.run.name, "router", listen=[router], multicast_scouting=config.bus.multicast_scouting)
+        bus = Bus.open(config.run.name, "router", listen=[router], multicast_scouting=config.bus.multicast_scouting,
+                       settings=placement.router_settings)
     except zenoh.ZError as exc:
         print(f"zenzero launch: cannot start the router on {router}: {exc}", file=sys.stderr)
         return 1
-    launcher = Launcher(config, run_dir, bus)
+    launcher = Launcher(config, run_dir, bus, placement)
+    if on_router is not None:
+        launcher.on_watch = on_router(bus)
     previous = {s: signal.signal(s, lambda signum, _frame: launcher.stop_requested.append(signal.Signals(signum).name))
                 for s in (signal.SIGINT, signal.SIGTERM)}
     code, reason = 0, ""
@@ -296,11 +324,13 @@ def _final_evaluation(children: list[Child], control, progress: Progress, drain_
         print("no evaluation of the final weights before stopping", flush=True)
 
 
-def _start(name: str, service: str, config_path: Path, router: str, run_dir: Path) -> Child:
+def _start(name: str, service: str, config_path: Path, router: str, run_dir: Path, certs: Path | None = None) -> Child:
     log_path = run_dir / "logs" / f"{name}.log"
     log = log_path.open("a")  # a resumed run's services go on writing their logs
     cmd = [sys.executable, "-m", "zenzero.cli", service, "--config", str(config_path), "--connect", router,
            "--id", name, "--run-dir", str(run_dir)]
+    if certs is not None:
+        cmd += ["--certs", str(certs)]
     # a session of its own: Ctrl-C reaches only the launcher, which stops the services in order
     process = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                start_new_session=True)

@@ -26,6 +26,7 @@ from zenzero.bus import topics
 from zenzero.bus.messages import LimiterState, MessageError, Metrics, decode_message
 from zenzero.bus.session import Bus, endpoint_is_open
 from zenzero.config import BusConfig
+from zenzero.deploy.security import client_settings
 
 TRAFFIC_RING = 4096     # samples held between two drains (a drain runs every POLL_S)
 LIVELINESS_RING = 1024
@@ -496,13 +497,14 @@ def pick_run(bus: Bus, endpoints: list[str], wait_s: float = RUN_WAIT_S) -> str:
         time.sleep(0.2)
 
 
-def open_bus(endpoints: list[str]) -> Bus:
-    """Returns a client session on the router; raises MonitorError if no router answers."""
+def open_bus(endpoints: list[str], settings: dict | None = None) -> Bus:
+    """Returns a client session on the router (`settings`: zenoh's, the TLS credentials of a monitor); raises
+    MonitorError if no router answers or it refuses the session."""
     if not any(endpoint_is_open(e, timeout=1.0) for e in endpoints):
         raise MonitorError(f"no router answers at {', '.join(endpoints)} (is the run launched? "
                            "give its router with --connect tcp/HOST:PORT)")
     try:
-        return Bus.open("*", "client", connect=endpoints, multicast_scouting=False)
+        return Bus.open("*", "client", connect=endpoints, multicast_scouting=False, settings=settings)
     except zenoh.ZError as exc:
         raise MonitorError(f"cannot open a zenoh session on {', '.join(endpoints)}: {exc}") from exc
 
@@ -622,7 +624,11 @@ def main(args) -> int:
     endpoints = list(args.connect) if args.connect else [BusConfig().router]
     bus = monitor = None
     try:
-        bus = open_bus(endpoints)
+        try:
+            settings = client_settings(getattr(args, "certs", None), "monitor")
+        except FileNotFoundError as exc:
+            raise MonitorError(str(exc)) from None
+        bus = open_bus(endpoints, settings)
         run = args.run or pick_run(bus, endpoints, max(RUN_WAIT_S, args.window))
         monitor = Monitor(bus, run, args.window)
         if not args.once:
