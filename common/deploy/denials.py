@@ -3,9 +3,9 @@
 zenoh reports its access-control decisions only in its own log (at trace level, under
 `zenoh::net::routing::interceptor::access_control`), which it writes to stdout, so the head's launcher turns
 that one log target on and reads its own stdout through a pipe: decision lines are counted, everything else
-goes on to the real stdout. Only ingress denials count (what a peer tried to do); the lines zenoh writes when it caches the
-permissions of a new key expression (nine at a time, one per message kind) are decisions about nothing
-sent yet and are skipped.
+goes on to the real stdout. Only ingress denials count (what a peer tried to do); the lines zenoh writes
+when it caches the permissions of a new key expression (nine at a time, one per message kind) are
+decisions about nothing sent yet and are skipped.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import threading
 from collections import Counter
 
 ACL_TARGET = "zenoh::net::routing::interceptor::access_control"
-LOG_FILTER = f"warn,{ACL_TARGET}=trace"
+LOG_FILTER = f"error,{ACL_TARGET}=trace"
 CACHE_BLOCK = 9  # the message kinds whose permissions zenoh caches together
 _ANSI = re.compile(r"\x1b\[[0-9;]*m")
 _THREAD = re.compile(r"ThreadId\((\d+)\)")
