@@ -209,7 +209,7 @@ def main(argv: list[str] | None = None) -> int:
             try:
                 hosts = load_hosts(args.hosts)
                 if args.role == "worker":
-                    return launch_worker(config, hosts, hosts.worker(args.host), config_path)
+                    return launch_worker(config, hosts, hosts.worker(args.host))
             except HostsError as exc:
                 print(f"zenzero launch: {exc}", file=sys.stderr)
                 return 2

@@ -22,6 +22,7 @@ LAYERS = [
     {"search"},
     {"bus"},
     {"replay", "learning", "acting"},
+    {"deploy"},
     {"testing", "tools"},
     {"cli", "local", "services"},  # the entry points: the command, the services, the in-process wiring
 ]

@@ -10,6 +10,7 @@ ended, a head that went away, a crash) once the router answers again, and stops 
 
 from __future__ import annotations
 
+import dataclasses
 import ipaddress
 import signal
 import subprocess
@@ -17,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+import yaml
 import zenoh
 
 from zenzero.bus import topics
@@ -97,18 +99,17 @@ def launch_head(config: Config, hosts: Hosts, config_path: str | None, resume: s
         tap.close()
 
 
-def launch_worker(config: Config, hosts: Hosts, worker: Worker, config_path: str | None) -> int:
+def launch_worker(config: Config, hosts: Hosts, worker: Worker) -> int:
     """Runs a worker's collectors until Ctrl-C or SIGTERM, restarting them as the head comes and goes."""
     if worker.collectors == 0:
         print(f"zenzero launch: worker {worker.name} has collectors: 0 in {hosts.path}; nothing to start",
               file=sys.stderr)
         return 2
     certs = _credentials(hosts, worker.name, "collector") if hosts.tls else None
-    config_file = Path(config_path).resolve() if config_path else None
-    if config_file is None:
-        raise SystemExit("zenzero launch --role worker: give the run's CONFIG file (the head's)")
     logs = Path(config.run.runs_dir) / f"worker-{worker.name}"
     logs.mkdir(parents=True, exist_ok=True)
+    config_file = logs / "config.yaml"  # the config as resolved here (--set included), which the collectors read
+    config_file.write_text(yaml.safe_dump(dataclasses.asdict(config), sort_keys=False))
     stop: list[str] = []
     previous = {s: signal.signal(s, lambda signum, _f: stop.append(signal.Signals(signum).name))
                 for s in (signal.SIGINT, signal.SIGTERM)}
