@@ -79,6 +79,7 @@ class OutputTap:
         self._thread.start()
 
     def _pump(self) -> None:
+        # this thread must never stop reading: a full pipe would block every writer, zenoh's router threads too
         with os.fdopen(self._read, "rb", buffering=0) as pipe:
             pending = b""
             while chunk := pipe.read(65536):
@@ -89,9 +90,15 @@ class OutputTap:
                     if ACL_TARGET in text:
                         self.on_acl_line(text)
                     else:
-                        os.write(self.saved, raw + b"\n")
+                        self._forward(raw + b"\n")
             if pending:
-                os.write(self.saved, pending)
+                self._forward(pending)
+
+    def _forward(self, data: bytes) -> None:
+        try:
+            os.write(self.saved, data)
+        except OSError:
+            pass  # the real stdout is gone (a closed pipe): what is printed is lost, the run goes on
 
     def close(self) -> None:
         sys.stdout.flush()
