@@ -50,6 +50,8 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument("--run-dir", default=None, help="where the learner and arranger keep their checkpoints")
         p.add_argument("--certs", default=None, metavar="DIR",
                        help=f"connect with mutual TLS, with DIR/ca.pem and DIR/{name}.pem, .key (deploy/make_certs.py)")
+        # set by the launcher: the service stops when that process is gone (no orphans of a killed launcher)
+        p.add_argument("--parent-pid", type=int, default=None, help=argparse.SUPPRESS)
         common(p)
     monitor = sub.add_parser("monitor", help="watch a run's topics, members and metrics live")
     monitor.add_argument("--connect", action="append", default=None, metavar="ENDPOINT",
@@ -95,6 +97,7 @@ def _parser() -> argparse.ArgumentParser:
 def check_run_config(config: Config) -> None:
     """Raises ConfigError for settings that the services of a run could not work with together (checked
     here, above the layers that own each rule, before anything starts)."""
+    from zenzero.envs.adapters import EnvError, env_spec
     from zenzero.games import GAMES
     from zenzero.games.opponents import make_opponent
     from zenzero.models.registry import network_class
@@ -113,18 +116,18 @@ def check_run_config(config: Config) -> None:
         raise ConfigError(f"algorithm.value_prefix_horizon: network {algo.network!r} has no value prefix (its "
                           "recurrent takes no reset); mlp and resnet have one")
     plans_with_rules = algo.search in ("alphazero", "gumbel_alphazero", "sampled_alphazero")
-    if config.evaluator.baselines or config.evaluator.versus or (config.env.id not in GAMES
-                                                                 and algo.search != "sampled"):
+    # the environment is made once here, before any service starts: an env that cannot be made is one line
+    # and exit 2, not five processes that each fail
+    try:
+        spec = env_spec(config.env)
+    except EnvError as exc:
+        raise ConfigError(str(exc)) from None
+    action = spec.action
+    if config.evaluator.baselines or config.evaluator.versus:
         import numpy as np
 
         from zenzero.acting.baselines import make_baseline
-        from zenzero.envs.adapters import EnvError, env_spec
 
-        try:
-            spec = env_spec(config.env)
-        except EnvError as exc:
-            raise ConfigError(str(exc)) from None
-        action = spec.action
         for key in ("baselines", "versus"):
             names = getattr(config.evaluator, key)
             if names and config.env.id in GAMES:
@@ -217,11 +220,11 @@ def main(argv: list[str] | None = None) -> int:
         from zenzero.tools.launch import launch
         return launch(config, config_path, args.overrides, resume=args.resume)
     return run_service(args.command, config, ident=args.id, connect=args.connect, run_dir=args.run_dir,
-                       certs=args.certs)
+                       certs=args.certs, parent_pid=args.parent_pid)
 
 
 def run_service(service: str, config: Config, *, ident: str | None, connect: list[str] | None,
-                run_dir: str | None, certs: str | None = None) -> int:
+                run_dir: str | None, certs: str | None = None, parent_pid: int | None = None) -> int:
     """Runs one service as this process: its own session to the run's router; SIGINT and SIGTERM ask it to
     stop cleanly. Returns its exit status."""
     from zenzero.bus.runtime import ServiceRuntime
@@ -233,7 +236,7 @@ def run_service(service: str, config: Config, *, ident: str | None, connect: lis
         raise SystemExit(f"zenzero {service}: {exc}") from None
     run = importlib.import_module(SERVICES[service]).run
     with ServiceRuntime.open(service, config, ident=ident, connect=connect, run_dir=run_dir,
-                             settings=settings) as runtime:
+                             settings=settings, parent_pid=parent_pid) as runtime:
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, lambda sig, _frame: runtime.stop(f"signal {signal.Signals(sig).name}"))
         return run(runtime)

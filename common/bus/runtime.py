@@ -77,7 +77,8 @@ class ServiceRuntime:
     control subscriber and its metrics publisher, and undeclares them (and closes a session it owns) on exit."""
 
     def __init__(self, service: str, config: Config, *, bus: Bus, ident: str | None = None,
-                 run_dir: str | Path | None = None, owns_bus: bool = False, endpoints: list[str] = ()):
+                 run_dir: str | Path | None = None, owns_bus: bool = False, endpoints: list[str] = (),
+                 parent_pid: int | None = None):
         self.service = service
         self.ident = ident or default_id(service)
         if not self.ident or any(c in self.ident for c in "/*$#?@ "):
@@ -91,17 +92,21 @@ class ServiceRuntime:
         self.log = setup_logging(f"{service}[{self.ident}]")
         self.drops = DropCounter(self.log)
         self.started = time.monotonic()
+        self.parent_pid = parent_pid  # the launcher's: the service stops once it is gone
         self._stop_reason: str | None = None
 
     @classmethod
     def open(cls, service: str, config: Config, *, ident: str | None = None, connect: list[str] | None = None,
-             run_dir: str | Path | None = None, settings: dict | None = None) -> "ServiceRuntime":
+             run_dir: str | Path | None = None, settings: dict | None = None,
+             parent_pid: int | None = None) -> "ServiceRuntime":
         """Returns the runtime of a service process with a session of its own to the run's router (waiting up
         to bus.connect_timeout_s for the router to answer); `settings` are zenoh's (the TLS credentials of a
         multi-host run)."""
         endpoints = list(connect) if connect else [config.bus.router]
         deadline = time.monotonic() + config.bus.connect_timeout_s
         while not any(endpoint_is_open(e) for e in endpoints):
+            if parent_pid is not None and os.getppid() != parent_pid:
+                raise SystemExit(f"{service}: its launcher (pid {parent_pid}) is gone")
             if time.monotonic() > deadline:
                 raise SystemExit(f"{service}: no router answers at {', '.join(endpoints)} after "
                                  f"{config.bus.connect_timeout_s:.0f} s (is the run launched?)")
@@ -112,7 +117,8 @@ class ServiceRuntime:
         except zenoh.ZError as exc:
             raise SystemExit(f"{service}: cannot open a session to {', '.join(endpoints)}: {exc} (with TLS: is "
                              "this host's certificate signed by the run's CA?)") from None
-        return cls(service, config, bus=bus, ident=ident, run_dir=run_dir, owns_bus=True, endpoints=endpoints)
+        return cls(service, config, bus=bus, ident=ident, run_dir=run_dir, owns_bus=True, endpoints=endpoints,
+                   parent_pid=parent_pid)
 
     def __enter__(self) -> "ServiceRuntime":
         self.token = self.bus.alive_token(self.service, self.ident)
@@ -149,7 +155,9 @@ class ServiceRuntime:
 
     @property
     def running(self) -> bool:
-        """Returns False once a stop was asked for (signal, control message or `stop`)."""
+        """Returns False once a stop was asked for (signal, control message or `stop`) or the launcher is gone."""
+        if self.parent_pid is not None and self._stop_reason is None and os.getppid() != self.parent_pid:
+            self.stop(f"its launcher (pid {self.parent_pid}) is gone")
         while (sample := self.control.try_recv()) is not None:
             control = self.receive(sample, Control)
             if control is not None and control.command == "stop" and control.service in ("", self.service):

@@ -38,6 +38,12 @@ class RunConfig:
     final_eval_timeout_s: float = option(60.0, "on a stop before the goal, the launcher stops the learner first and "
                                          "waits up to this long for the evaluator to evaluate its final weights "
                                          "(0: no final evaluation)", min=0.0)
+    # supervision: what the launcher does when a service it started dies
+    restart_limit: int = option(5, "restarts of one service within run.restart_window_s before the launcher gives up "
+                                   "and ends the run with its log (0: never restart, a crash ends the run)", min=0)
+    restart_window_s: float = option(600.0, "the window over which a service's restarts are counted", min=1.0)
+    restart_backoff_s: float = option(1.0, "seconds before the first restart of a service; doubled for each further "
+                                           "restart in the window, at most 30", min=0.0)
 
 
 @dataclass(frozen=True)

@@ -38,18 +38,21 @@ class LearnerCheckpoints:
         self.checkpoint = Path(run_dir) / "learner" / "checkpoint.pt"
         self.final = Path(run_dir) / "weights_final.pt"
 
-    def resume(self, trainer) -> int | None:
-        """Loads the checkpoint into the trainer if there is one; returns the weights version it had
-        published (None without a checkpoint). Raises ValueError saying what is wrong with the file."""
+    def resume(self, trainer) -> tuple[int, bool] | None:
+        """Loads the checkpoint into the trainer if there is one; returns the weights version it had published
+        and whether it was saved at a clean stop (False: a periodic one, after which the learner may have
+        published more versions before it died); None without a checkpoint. Raises ValueError saying what is
+        wrong with the file."""
         if not self.checkpoint.exists():
             return None
         state = read_checkpoint(self.checkpoint)
         trainer.load_state(state)
         version = state.get("weights_version", -1)
-        return version if isinstance(version, int) else -1
+        return (version if isinstance(version, int) else -1), state.get("clean_stop") is True
 
-    def save(self, trainer, weights_version: int) -> None:
-        save_checkpoint({**trainer.state(), "weights_version": weights_version}, self.checkpoint)
+    def save(self, trainer, weights_version: int, clean_stop: bool = False) -> None:
+        save_checkpoint({**trainer.state(), "weights_version": weights_version, "clean_stop": clean_stop},
+                        self.checkpoint)
 
     def save_final(self, trainer, weights_version: int) -> None:
         save_checkpoint({"net": trainer.net.state_dict(), "version": weights_version, "step": trainer.step},

@@ -13,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 import ipaddress
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -30,7 +29,7 @@ from zenzero.deploy.certs import Credentials
 from zenzero.deploy.denials import LOG_FILTER, DenialCounter, OutputTap
 from zenzero.deploy.hosts import Hosts, Worker
 from zenzero.deploy.security import ROUTER, access_control, router_tls
-from zenzero.tools.launch import Child, Placement, _stop_all, launch
+from zenzero.tools.launch import Child, Placement, _popen, _stop_all, launch
 
 RESTART_DELAY_S = 2.0
 ROUTER_METRICS_S = 2.0
@@ -157,6 +156,5 @@ def _start_collector(name: str, config_file: Path, endpoint: str, certs: Path | 
     if certs is not None:
         cmd += ["--certs", str(certs)]
     with log_path.open("a") as log:
-        process = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                   start_new_session=True)
-    return Child(name, "collector", process, log_path)
+        process = _popen(cmd, log)
+    return Child(name, "collector", process, log_path, command=cmd)

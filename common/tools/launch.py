@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -22,7 +23,7 @@ import zenoh
 
 from zenzero.bus import topics
 from zenzero.bus.messages import Control, MessageError, Metrics, decode_message
-from zenzero.bus.runtime import Timer
+from zenzero.bus.runtime import HOST, Timer
 from zenzero.bus.session import Bus, endpoint_is_open
 from zenzero.config import Config
 from zenzero.tools.run_log import EnvSteps, RunLog
@@ -36,6 +37,21 @@ class Child:
     service: str
     process: subprocess.Popen
     log_path: Path
+    command: list[str] = dataclasses.field(default_factory=list)
+    restarts: list[float] = dataclasses.field(default_factory=list)  # when it was restarted (monotonic)
+    restart_at: float | None = None  # a restart is due then (it died)
+
+    def restart(self) -> None:
+        """Starts the same command again (a service resumes from the run directory's checkpoints)."""
+        with self.log_path.open("a") as log:
+            self.process = _popen(self.command, log)
+        self.restarts.append(time.monotonic())
+        self.restart_at = None
+
+
+# exit statuses after which a service is not restarted: 0 it finished, 2 its setup is wrong (config, checkpoint)
+NOT_RESTARTED = (0, 2)
+MAX_BACKOFF_S = 30.0
 
 
 @dataclasses.dataclass
@@ -52,6 +68,7 @@ class Progress:
     eval_return: float | None = None
     eval_version: int | None = None
     collector_versions: dict = dataclasses.field(default_factory=dict)
+    restarts: int = 0
     goal_reached_at: dict | None = None
     history: deque = dataclasses.field(default_factory=lambda: deque(maxlen=2))
 
@@ -80,9 +97,11 @@ class Progress:
         if len(self.history) == 2 and self.history[1][0] > self.history[0][0]:
             rate = (self.history[1][1] - self.history[0][1]) / (self.history[1][0] - self.history[0][0])
         evaluation = "-" if self.eval_return is None else f"{self.eval_return:.1f} (weights v{self.eval_version})"
+        restarts = f" | restarts {self.restarts}" if self.restarts else ""
         return (f"[{now - self.started:6.0f} s] env steps {self.env_steps:,} ({rate:,.0f}/s) | "
                 f"learner step {self.learner_step:,} ({self.learner_rate:.1f}/s) | "
-                f"replay {self.replay_positions:,} (ratio {self.replay_ratio:.1f}) | eval return {evaluation}")
+                f"replay {self.replay_positions:,} (ratio {self.replay_ratio:.1f}) | eval return {evaluation}"
+                f"{restarts}")
 
 
 def _run_dir(config: Config) -> Path:
@@ -161,6 +180,7 @@ class Launcher:
         self.progress = Progress(started=time.monotonic(), steps=self.run_log.steps)
         self.metrics = bus.session.declare_subscriber(bus.key(topics.METRICS, "**"), zenoh.handlers.FifoChannel(10_000))
         self.control = bus.publisher(topics.CONTROL, reliable=True)
+        self.launcher_metrics = bus.publisher(topics.METRICS, "launcher", "launcher", reliable=False)
         self.stop_requested: list[str] = []  # the signals received
         self.on_watch = lambda: None  # called in the watch loop (the head publishes its router's counts)
 
@@ -192,16 +212,42 @@ class Launcher:
                              "weights_version": p.eval_version, "weights_env_steps": p.steps.at_version(p.eval_version)}
         return f"goal reached: eval return {p.eval_return:.1f} >= {self.config.run.goal_return}"
 
-    def _exited(self) -> tuple[int, str] | None:
-        exited = next((c for c in self.children if c.process.poll() is not None), None)
-        if exited is None:
-            return None
-        rc = exited.process.returncode
-        if rc == 0:
-            return 0, f"{exited.name} finished"
-        print(f"\n{exited.name} failed (status {rc}); its last log lines ({exited.log_path}):\n"
-              f"{_tail(exited.log_path)}\n", file=sys.stderr, flush=True)
-        return 1, f"{exited.name} exited with status {rc}"
+    def _supervise(self) -> tuple[int, str] | None:
+        """Restarts the services that died, under the run's restart policy; returns (exit status, why) when the
+        run must stop: a service finished (status 0), cannot start (status 2), or keeps crashing."""
+        run, now = self.config.run, time.monotonic()
+        for child in self.children:
+            rc = child.process.poll()
+            if rc is None:
+                continue
+            if child.restart_at is not None:
+                if now >= child.restart_at:
+                    child.restart()
+                    self.progress.restarts += 1
+                    print(f"restarted {child.name} (pid {child.process.pid})", flush=True)
+                    self.publish_restarts()
+                continue
+            if rc == 0:
+                return 0, f"{child.name} finished"
+            recent = [t for t in child.restarts if now - t < run.restart_window_s]
+            if rc in NOT_RESTARTED or len(recent) >= run.restart_limit:
+                why = ("it cannot start" if rc in NOT_RESTARTED else
+                       f"it crashed {len(recent) + 1} times within run.restart_window_s = {run.restart_window_s:.0f} s")
+                print(f"\n{child.name} failed (status {rc}); {why}; its last log lines ({child.log_path}):\n"
+                      f"{_tail(child.log_path)}\n", file=sys.stderr, flush=True)
+                return 1, f"{child.name} exited with status {rc}" + ("" if rc in NOT_RESTARTED else f" ({why})")
+            backoff = min(run.restart_backoff_s * 2 ** len(recent), MAX_BACKOFF_S)
+            child.restart_at = now + backoff
+            print(f"{child.name} died (status {rc}); restarting in {backoff:.1f} s (restart {len(recent) + 1} of "
+                  f"{run.restart_limit} in {run.restart_window_s:.0f} s); its last log lines:\n"
+                  f"{_tail(child.log_path, 5)}", file=sys.stderr, flush=True)
+        return None
+
+    def publish_restarts(self) -> None:
+        """Publishes the restarts so far (the run log, `zenzero monitor` and the plots read them)."""
+        values = {"restarts": self.progress.restarts,
+                  **{f"restarts/{c.name}": len(c.restarts) for c in self.children}}
+        self.launcher_metrics.put(Metrics(sender="launcher", service="launcher", host=HOST, values=values).to_bytes())
 
     def watch(self) -> tuple[int, str]:
         """Shows progress until the goal, a service's exit, a signal or the time limit; returns (exit status,
@@ -213,7 +259,7 @@ class Launcher:
             self.drain_metrics()
             if (reason := self._goal_reached()) is not None:
                 return 0, reason
-            if (exited := self._exited()) is not None:
+            if (exited := self._supervise()) is not None:
                 return exited
             if self.stop_requested:
                 return 130, f"stopped by {self.stop_requested[0]}"
@@ -223,6 +269,7 @@ class Launcher:
                 return 3, f"run.max_wall_s = {run.max_wall_s:.0f} s passed before the goal"
             if progress_line.due():
                 print(self.progress.line(), flush=True)
+                self.publish_restarts()
             time.sleep(0.05)
 
     def shutdown(self, code: int) -> None:
@@ -273,8 +320,9 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
     launcher = Launcher(config, run_dir, bus, placement)
     if on_router is not None:
         launcher.on_watch = on_router(bus)
+    # a closed terminal (SIGHUP) stops the run as cleanly as Ctrl-C or SIGTERM
     previous = {s: signal.signal(s, lambda signum, _frame: launcher.stop_requested.append(signal.Signals(signum).name))
-                for s in (signal.SIGINT, signal.SIGTERM)}
+                for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
     code, reason = 0, ""
     try:
         launcher.start()
@@ -324,18 +372,22 @@ def _final_evaluation(children: list[Child], control, progress: Progress, drain_
         print("no evaluation of the final weights before stopping", flush=True)
 
 
+def _popen(cmd: list[str], log) -> subprocess.Popen:
+    # a session of its own: Ctrl-C reaches only the launcher, which stops the services in order; --parent-pid:
+    # the service stops by itself if the launcher dies (SIGKILL) instead of living on as an orphan
+    return subprocess.Popen([*cmd, "--parent-pid", str(os.getpid())], stdout=log, stderr=subprocess.STDOUT,
+                            stdin=subprocess.DEVNULL, start_new_session=True)
+
+
 def _start(name: str, service: str, config_path: Path, router: str, run_dir: Path, certs: Path | None = None) -> Child:
     log_path = run_dir / "logs" / f"{name}.log"
-    log = log_path.open("a")  # a resumed run's services go on writing their logs
     cmd = [sys.executable, "-m", "zenzero.cli", service, "--config", str(config_path), "--connect", router,
            "--id", name, "--run-dir", str(run_dir)]
     if certs is not None:
         cmd += ["--certs", str(certs)]
-    # a session of its own: Ctrl-C reaches only the launcher, which stops the services in order
-    process = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                               start_new_session=True)
-    log.close()
-    return Child(name, service, process, log_path)
+    with log_path.open("a") as log:  # a resumed run's services go on writing their logs
+        process = _popen(cmd, log)
+    return Child(name, service, process, log_path, command=cmd)
 
 
 def _stop_all(children: list[Child], grace: float = STOP_GRACE_S, on_wait=lambda: None) -> None:

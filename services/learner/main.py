@@ -28,11 +28,14 @@ def run(runtime: ServiceRuntime) -> int:
     files = LearnerCheckpoints(runtime.run_dir) if runtime.run_dir else None
     if files is not None:
         try:
-            version = files.resume(trainer)
+            resumed = files.resume(trainer)
         except ValueError as exc:
             runtime.log.error("cannot resume from %s: %s (move it away to start from scratch)", files.checkpoint, exc)
             return 2
-        if version is not None:
+        if resumed is not None:
+            version, clean = resumed
+            if not clean:  # it died after a periodic checkpoint: skip the versions it may have published since
+                version += -(-lcfg.checkpoint_interval // lcfg.publish_interval)
             weights.version = version
             runtime.log.info("resumed from %s: learner step %d, weights version %d", files.checkpoint, trainer.step,
                              weights.version)
@@ -85,7 +88,7 @@ def run(runtime: ServiceRuntime) -> int:
         weights.publish(export_params(trainer.net), trainer.step)  # the final weights, for the evaluator's last round
     runtime.publish_metrics(values())
     if files is not None:
-        files.save(trainer, weights.version)
+        files.save(trainer, weights.version, clean_stop=True)
         files.save_final(trainer, weights.version)
         runtime.log.info("saved final weights (step %d) to %s", trainer.step, files.final)
     return 0
