@@ -10,6 +10,7 @@ import os
 import re
 import signal
 import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -24,7 +25,8 @@ class Launch:
 
     def __init__(self, tmp_path: Path, *overrides: str):
         self.runs = tmp_path / "runs"
-        command = launch_command(free_tcp_endpoint(), self.runs, "run.collectors=1", "run.progress_interval_s=1",
+        self.endpoint = free_tcp_endpoint()
+        command = launch_command(self.endpoint, self.runs, "run.collectors=1", "run.progress_interval_s=1",
                                  "run.goal_return=1000", "run.restart_backoff_s=0.5", "run.final_eval_timeout_s=0",
                                  *overrides)
         self.process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -111,6 +113,8 @@ def test_killed_services_are_restarted_and_the_run_goes_on(tmp_path):
             run.wait_for(f"the learner to step after {name} was killed",
                          lambda s=step: run.latest("learner").get("learner_step", 0) > s + 5 or
                          run.process.poll() is not None, timeout=120)
+        monitor = subprocess.run([sys.executable, "-m", "zenzero.cli", "monitor", "--connect", run.endpoint, "--once",
+                                  "--json", "--window", "2"], capture_output=True, text=True, timeout=60)
         code = run.process.wait(timeout=240)
     finally:
         run.close()
@@ -119,6 +123,9 @@ def test_killed_services_are_restarted_and_the_run_goes_on(tmp_path):
     for name in ("collector-0", "learner", "arranger", "evaluator"):
         assert f"{name} died (status -9); restarting" in out and f"restarted {name}" in out
     assert "| restarts 4" in out
+    assert monitor.returncode == 0, monitor.stderr
+    assert json.loads(monitor.stdout)["restarts"] == {"arranger": 1, "collector-0": 1, "evaluator": 1,
+                                                      "learner": 1}, monitor.stdout
     records = run.records()
     launcher = [r for r in records if r["service"] == "launcher"]
     assert launcher[-1]["restarts"] == 4 and launcher[-1]["restarts/learner"] == 1

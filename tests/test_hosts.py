@@ -183,6 +183,7 @@ def test_a_secured_run_across_hosts_survives_intruders_and_outages(network, tmp_
         seen = {name for name, t in snapshot["topics"].items() if (t.get("messages") or 0) > 0}
         print("the monitor saw:", sorted(seen))
         assert {"segment", "segment-ack", "weights", "priorities", "limiter", "metrics"} <= seen, snapshot["topics"]
+        assert snapshot["acl_denied"] > 0  # the router's counts reach the monitor
         time.sleep(3)  # a router metrics interval
         router = last_metrics(run_dir).get("router", {})
         print("denied at the router:", {k: v for k, v in router.items() if k.startswith("acl_denied")})

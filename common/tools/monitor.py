@@ -169,6 +169,8 @@ class Snapshot:
     collectors: tuple[CollectorView, ...]
     evaluator: EvalView | None
     bad_messages: int           # metrics or limiter messages that did not decode
+    restarts: dict = dataclasses.field(default_factory=dict)  # service name -> restarts by its launcher
+    acl_denied: int | None = None  # messages the head's router denied (a run across hosts with security on)
 
     @property
     def env_steps_per_s(self) -> float | None:
@@ -372,7 +374,19 @@ class Monitor:
             run=self.run, time=time.time(), listened_s=now - self.started, window_s=self.window,
             topics=tuple(rows), silent_topics=tuple(t for t in PUBSUB_TOPICS if t not in seen),
             members=self._members(now), limiter=self._limiter(now), learner=self._learner(now),
-            collectors=self._collectors(now), evaluator=self._evaluator(now), bad_messages=self.bad_messages)
+            collectors=self._collectors(now), evaluator=self._evaluator(now), bad_messages=self.bad_messages,
+            restarts=self._restarts(), acl_denied=self._acl_denied())
+
+    def _restarts(self) -> dict:
+        launcher = self.senders.get(("launcher", "launcher"))
+        if launcher is None:
+            return {}
+        prefix = "restarts/"
+        return {k[len(prefix):]: int(v) for k, v in sorted(launcher.values.items()) if k.startswith(prefix) and v}
+
+    def _acl_denied(self) -> int | None:
+        router = self.senders.get(("router", "router"))
+        return None if router is None or "acl_denied" not in router.values else int(router.values["acl_denied"])
 
     def _pubsub_topics(self) -> list[str]:
         seen = {topic_of(k) for k in self.traffic.keys}
@@ -599,6 +613,10 @@ def _training_table(snap: Snapshot):
                   f"weights v{_num(ev.model_version, 'd')} (learner step {_num(ev.learner_step, ',d')}) · "
                   f"{_duration(ev.age_s)} ago"
                   + "".join(f" · {side} {value:.1f}" for side, value in ev.sides))
+    if snap.restarts:
+        table.add_row("restarts", " · ".join(f"{name} {n}" for name, n in snap.restarts.items()))
+    if snap.acl_denied is not None:
+        table.add_row("denied", f"{snap.acl_denied:,} messages dropped by the router's access control")
     return table
 
 
