@@ -130,7 +130,6 @@ def services(per_topic: int, seconds: float, seed: int = 0) -> dict:
                           for key in targets}
             batch_answers = bus.queryable(topics.BATCH)
             old = read_jsonl(run_dir / "metrics.jsonl")
-            flood_start = time.time()
             sent = collections.Counter()
             end = time.monotonic() + seconds
             while time.monotonic() < end and any(sent[k] < per_topic for k in targets):
@@ -150,7 +149,8 @@ def services(per_topic: int, seconds: float, seed: int = 0) -> dict:
             publishers[(topics.SEGMENT, "intruder-0")].put(seg.to_bytes())
             publishers[(topics.SEGMENT, "intruder-0")].put(seg.to_bytes())
             sent["replayed segments"] += 2
-            time.sleep(8.0)  # the services go on; their metrics come in
+            flood_end = time.time()
+            time.sleep(10.0)  # the services go on; their metrics come in
             members_after = sorted(bus.members())
             records = read_jsonl(run_dir / "metrics.jsonl")
         finally:
@@ -158,18 +158,20 @@ def services(per_topic: int, seconds: float, seed: int = 0) -> dict:
                 bus.close()
             launcher.terminate()
             launcher.wait(timeout=120)
-    late = [r for r in records if r["time"] > flood_start + seconds]
+    late = [r for r in records if r["time"] > flood_end + 2.0]
     last: dict = {}
     for r in records:
         last.setdefault(r["id"], {}).update(r)
     dropped = {sender: {k: v for k, v in values.items() if k.startswith("dropped/")} for sender, values in last.items()}
     before_step = max((r.get("learner_step", 0) for r in old if r["service"] == "learner"), default=0)
+    before_env = max((r.get("env_steps", 0) for r in old if r["service"] == "collector"), default=0)
     return {"sent": dict((("/".join(k) if isinstance(k, tuple) else k), n) for k, n in sent.items()),
             "members_before": members_before, "members_after": members_after,
             "dropped": {s: d for s, d in dropped.items() if d},
             "learner_step_before": before_step,
             "learner_step_after": max((r.get("learner_step", 0) for r in late if r["service"] == "learner"),
                                       default=0),
+            "collector_steps_before": before_env,
             "collector_steps_after": max((r.get("env_steps", 0) for r in late if r["service"] == "collector"),
                                          default=0),
             "exit": launcher.returncode}
@@ -199,7 +201,7 @@ def main() -> int:
         for sender, d in r["dropped"].items():
             print(f"  {sender} dropped: {d}")
         print(f"learner step {r['learner_step_before']} before the flood, {r['learner_step_after']} after it; "
-              f"collector env steps after it: {r['collector_steps_after']}")
+              f"collector env steps {r['collector_steps_before']} before, {r['collector_steps_after']} after")
         crashed = sorted(set(r["members_before"]) - set(r["members_after"]))
         print(f"services crashed: {len(crashed)} {crashed}")
     return 0

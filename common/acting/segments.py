@@ -51,6 +51,7 @@ class SegmentBuilder:
         self.tail = tail
         self.pending = [_Pending() for _ in range(num_envs)]
         self.next_seq = 0
+        self.dropped_steps = 0  # steps of episodes whose env failed, never sent
 
     def add(self, observed: Observations, decision: Decision, step: StepResult, model_version: int,
             final_values: np.ndarray | None = None) -> list[Segment]:
@@ -62,8 +63,13 @@ class SegmentBuilder:
             raise ValueError("final_values: the search values of the final observations are needed where an "
                              "episode was truncated")
         out = []
+        broken = step.broken if len(step.broken) else np.zeros(len(step.rows), bool)
         for i, row in enumerate(step.rows):
             p = self.pending[row]
+            if broken[i]:  # its env failed: the episode's steps not yet sent are dropped with it
+                self.dropped_steps += len(p)
+                p.drop_first(len(p))
+                continue
             p.obs.append(observed.obs[i])
             p.actions.append(decision.actions[i])
             p.rewards.append(step.rewards[i])

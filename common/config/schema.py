@@ -192,6 +192,8 @@ class CollectorConfig:
     resend_after_s: float = option(5.0, "resend unacknowledged segments after this long without an acknowledgement",
                                    min=0.1)
     metrics_interval_s: float = option(2.0, "seconds between metrics messages", min=0.1)
+    env_step_timeout_s: float = option(60.0, "an env step that takes longer fails like one that raises: the env is "
+                                             "reset and its episode's unsent steps dropped (0: no limit)", min=0.0)
 
 
 @dataclass(frozen=True)

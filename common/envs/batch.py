@@ -4,7 +4,11 @@ per agent where an env has many (`zenzero.envs.multiagent`)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import signal
+import threading
+from collections.abc import Callable
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -50,6 +54,8 @@ class StepResult:
     chance      [M] int64: the outcome of chance after each action (-1 where the env exposes none)
     returns     returns of the rows' episodes that ended, in the order of `rows`
     env_steps   the number of environments stepped
+    broken      [M] bool: the row's env failed at this step (raised, returned NaN, or timed out): its episode
+                is abandoned (the env was reset), and nothing else of the row's entry is meaningful
     """
 
     rows: np.ndarray
@@ -60,11 +66,36 @@ class StepResult:
     chance: np.ndarray
     returns: list[float]
     env_steps: int = 0
+    broken: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
 
 
 def _observations(steps: list[TimeStep], games: list[Game] | None = None) -> Observations:
     return Observations(obs=np.stack([s.obs for s in steps]), legal=np.stack([s.legal for s in steps]),
                         to_play=np.array([s.to_play for s in steps], np.int8), games=games)
+
+
+class EnvTimeout(EnvError):
+    """An environment's step took longer than its time limit."""
+
+
+@contextmanager
+def _time_limit(seconds: float):
+    """Raises EnvTimeout in the block after `seconds` (0: no limit). SIGALRM interrupts Python code only, and
+    only in the main thread; elsewhere there is no limit."""
+    if seconds <= 0 or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def expire(_signum, _frame):
+        raise EnvTimeout(f"a step took longer than {seconds:g} s")
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 class EnvBatch:
@@ -76,9 +107,14 @@ class EnvBatch:
     rows. With `auto_reset` (collectors) an env whose episode ends is reset at once and goes on; without it
     (evaluation) its rows stay out of `active`. `returns[r]` is the return of row r's agent in its current (or last)
     episode; `appeared[r]` whether an agent took part in row r in that episode of its env.
+
+    With `remake` (collectors) an env that fails at a step (its code raises, it returns NaN, or the step
+    outlasts `step_timeout_s`) does not end the batch: its rows come back `broken`, the failure is listed in
+    `failures`, and the env is reset (or, if that fails too, made anew with `remake`).
     """
 
-    def __init__(self, envs: list, seeds: list[int], *, auto_reset: bool = True):
+    def __init__(self, envs: list, seeds: list[int], *, auto_reset: bool = True,
+                 remake: Callable[[], object] | None = None, step_timeout_s: float = 0.0):
         if not envs:
             raise ValueError("an EnvBatch needs at least one environment")
         self.envs = envs
@@ -89,6 +125,10 @@ class EnvBatch:
         if any(w.agent_names != self.agent_names for w in self.worlds):
             raise ValueError("the environments of an EnvBatch need the same agents")
         self.auto_reset = auto_reset
+        self.remake = remake
+        self.step_timeout_s = step_timeout_s
+        self.failures: list[str] = []  # what failed since the caller last emptied it
+        self.failed = 0
         rows = len(envs) * self.slots
         self.returns = np.zeros(rows)
         self.live = np.zeros(rows, bool)
@@ -98,10 +138,13 @@ class EnvBatch:
             self._start(i, world.reset(seed=seed))
 
     @classmethod
-    def make(cls, config: EnvConfig, num_envs: int, seed: int, *, auto_reset: bool = True) -> "EnvBatch":
-        """Returns `num_envs` new environments of the config, seeded seed, seed + 1, ..."""
+    def make(cls, config: EnvConfig, num_envs: int, seed: int, *, auto_reset: bool = True,
+             step_timeout_s: float = 0.0) -> "EnvBatch":
+        """Returns `num_envs` new environments of the config, seeded seed, seed + 1, ...; with `auto_reset`, an
+        env that fails is reset or made again (see the class)."""
         return cls([make_env(config) for _ in range(num_envs)], [seed + i for i in range(num_envs)],
-                   auto_reset=auto_reset)
+                   auto_reset=auto_reset, remake=(lambda: make_env(config)) if auto_reset else None,
+                   step_timeout_s=step_timeout_s)
 
     def __len__(self) -> int:
         """Returns the number of rows (environments times agent slots)."""
@@ -151,7 +194,14 @@ class EnvBatch:
                 raise EnvError(f"environment {env}: a step needs an action for each of its live rows "
                                f"{(np.flatnonzero(self.live[base:base + self.slots]) + base).tolist()}, got "
                                f"{rows[at].tolist()}")
-            out = self.worlds[env].step({int(rows[k]) - base: actions[k] for k in at})
+            try:
+                with _time_limit(self.step_timeout_s):
+                    out = self.worlds[env].step({int(rows[k]) - base: actions[k] for k in at})
+            except Exception as exc:  # the env's own code, its outputs (EnvError), or its time limit
+                if self.remake is None:
+                    raise
+                self._recover(env, f"{type(exc).__name__}: {exc}")
+                continue
             for slot, step in out.acted.items():
                 row = base + slot
                 results[row] = self._last[row] = step
@@ -163,13 +213,34 @@ class EnvBatch:
                 self._join(base + slot, step)
             if self.auto_reset and not self.live[base:base + self.slots].any():  # the env's episode is over
                 self._start(env, self.worlds[env].reset())
-        steps = [results[int(r)] for r in rows]
+        broken = np.array([int(r) not in results for r in rows], bool)
+        failed_envs = len(set((rows[broken] // self.slots).tolist()))
+        # a broken row's entries: its new episode's first step with nothing done (the builder drops the row)
+        steps = [results.get(int(r)) or self._last[int(r)] or self._any_last() for r in rows]
         return StepResult(rows=rows, final=_observations(steps),
-                          rewards=np.array([s.reward for s in steps], np.float32),
-                          terminated=np.array([s.terminated for s in steps], bool),
-                          truncated=np.array([s.truncated for s in steps], bool),
-                          chance=np.array([s.chance for s in steps], np.int64), returns=returns,
-                          env_steps=len(stepped))
+                          rewards=np.array([0.0 if b else s.reward for s, b in zip(steps, broken)], np.float32),
+                          terminated=np.array([s.terminated and not b for s, b in zip(steps, broken)], bool),
+                          truncated=np.array([s.truncated and not b for s, b in zip(steps, broken)], bool),
+                          chance=np.array([-1 if b else s.chance for s, b in zip(steps, broken)], np.int64),
+                          returns=returns, env_steps=len(stepped) - failed_envs, broken=broken)
+
+    def _any_last(self) -> TimeStep:
+        return next(s for s in self._last if s is not None)
+
+    def _recover(self, env: int, reason: str) -> None:
+        """Abandons env's episode after a failure: resets it, or makes it anew if the reset fails too."""
+        self.failed += 1
+        try:
+            with _time_limit(self.step_timeout_s):
+                first = self.worlds[env].reset()
+            how = "reset"
+        except Exception:
+            self.envs[env] = self.remake()
+            self.worlds[env] = as_multi_agent(self.envs[env])
+            first = self.worlds[env].reset()
+            how = "made again"
+        self.failures.append(f"environment {env} failed ({reason}); its episode is dropped and the env {how}")
+        self._start(env, first)
 
     def episode_returns(self) -> np.ndarray:
         """Returns the returns [N, S] of each env's current (or last) episode per agent slot, NaN for the

@@ -7,6 +7,9 @@ builder of valid segments. Configs name them like any env or network of your own
 
 from __future__ import annotations
 
+import time
+
+import gymnasium as gym
 import numpy as np
 import torch
 from torch import nn
@@ -175,3 +178,32 @@ def segment(spec: DataSpec, steps: int, *, seq: int = 0, collector: str = "c", i
         chance_outcomes=(rng.integers(0, env.num_chance_outcomes, steps) if env.num_chance_outcomes else None),
     )
     return Segment(**{**body, **fields})
+
+
+class FlakyCartPole(gym.Env):
+    """CartPole-v1 that fails now and then, for the env-fault tests: every `raise_every`-th step raises, every
+    `nan_every`-th returns a NaN observation, every `hang_every`-th sleeps `hang_s` first (0: never). Steps are
+    counted over the env's whole life, so a reset does not postpone the next failure."""
+
+    def __init__(self, raise_every: int = 0, nan_every: int = 0, hang_every: int = 0, hang_s: float = 5.0):
+        self.inner = gym.make("CartPole-v1")
+        self.observation_space, self.action_space = self.inner.observation_space, self.inner.action_space
+        self.raise_every, self.nan_every, self.hang_every, self.hang_s = raise_every, nan_every, hang_every, hang_s
+        self.count = 0
+
+    def reset(self, *, seed=None, options=None):
+        return self.inner.reset(seed=seed, options=options)
+
+    def step(self, action):
+        self.count += 1
+        if self.hang_every and self.count % self.hang_every == 0:
+            time.sleep(self.hang_s)
+        if self.raise_every and self.count % self.raise_every == 0:
+            raise RuntimeError(f"FlakyCartPole: step {self.count} failed")
+        obs, reward, terminated, truncated, info = self.inner.step(action)
+        if self.nan_every and self.count % self.nan_every == 0:
+            obs = np.full_like(obs, np.nan)
+        return obs, reward, terminated, truncated, info
+
+    def close(self):
+        self.inner.close()

@@ -10,6 +10,7 @@ huge or negative number, a huge string, an array header that claims gigabytes, o
 from __future__ import annotations
 
 import logging
+import warnings
 
 import msgpack
 import numpy as np
@@ -71,6 +72,12 @@ _ARRAY_EXT = 1
 
 def _hostile_value(value, rng: np.random.Generator):
     """Returns a hostile replacement for one field's value."""
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # casts of NaN and of out-of-range values are the point
+        return _hostile(value, rng)
+
+
+def _hostile(value, rng: np.random.Generator):
     choice = int(rng.integers(0, 16))
     if isinstance(value, np.ndarray) and choice < 8:
         a = np.array(value, copy=True)

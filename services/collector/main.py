@@ -23,7 +23,7 @@ def run(runtime: ServiceRuntime) -> int:
     configure_torch()
     config, spec, ccfg = runtime.config, runtime.spec, runtime.config.collector
     seed = config.run.seed + zlib.crc32(runtime.ident.encode()) % 100_000
-    envs = EnvBatch.make(config.env, ccfg.num_envs, seed)
+    envs = EnvBatch.make(config.env, ccfg.num_envs, seed, step_timeout_s=ccfg.env_step_timeout_s)
     try:
         model = make_inference_model(spec.env, config)
         follower = WeightsFollower(runtime, model)
@@ -46,7 +46,8 @@ def run(runtime: ServiceRuntime) -> int:
             out = {**counts, "segments_sent": sender.sent, "segments_resent": sender.resent,
                    "segments_unacked": len(sender.unacked), "positions_sent": sender.positions,
                    "segment_bytes_sent": sender.bytes_sent,
-                   "model_version": model.version, "paused": float(sender.paused is not None), **exploring}
+                   "model_version": model.version, "paused": float(sender.paused is not None),
+                   "env_failures": envs.failed, "env_steps_dropped": builder.dropped_steps, **exploring}
             if recent_returns:
                 out["train_return_mean"] = float(np.mean(recent_returns))
             return out
@@ -70,6 +71,9 @@ def run(runtime: ServiceRuntime) -> int:
                          "epsilon": epsilon_at(config.algorithm, counts["env_steps"])}
             decision = agent.act(observed, **exploring)
             step = envs.step(decision.actions, rows)
+            for failure in envs.failures:  # an env that raised, returned NaN or hung: reset, its episode dropped
+                runtime.log.warning("%s", failure)
+            envs.failures.clear()
             for segment in builder.add(observed, decision, step, model.version, final_values(agent, step)):
                 sender.send(segment)
             counts["env_steps"] += step.env_steps
