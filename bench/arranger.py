@@ -29,7 +29,7 @@ from zenzero.config import load_config
 from zenzero.learning.trainer import Trainer
 from zenzero.models.registry import configure_torch
 from zenzero.replay.replay import Replay
-from zenzero.testing.peers import Collector, Learner, data_spec, segment, start_arranger
+from zenzero.testing.peers import Collector, Learner, data_spec, segment, start_arranger, wait_for_member
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"
@@ -69,13 +69,14 @@ def serve_rate(obs_shape: tuple, collectors: int, steps: int, seconds: float, ra
     stop = threading.Event()
     metrics = []
     with tempfile.TemporaryDirectory() as tmp:
-        arranger = start_arranger(CONFIG, endpoint, overrides, Path(tmp) / "arranger.log")
+        log = Path(tmp) / "arranger.log"
+        # the Atari-sized env is bench/bench_env.py: found from any working directory
+        arranger = start_arranger(CONFIG, endpoint, overrides, log, import_path=Path(__file__).resolve().parent)
         sub = router.session.declare_subscriber(router.key(topics.METRICS, "arranger", "*"),
                                                 zenoh.handlers.FifoChannel(10_000))
         peers = Bus.open("bench-arranger", "client", connect=[endpoint])
         try:
-            while not router.members("arranger", timeout=0.5):
-                time.sleep(0.2)
+            wait_for_member(router, "arranger", arranger, log)
             sims = [Collector(peers, f"sim-{i}", steps, obs_shape, 2, rate, stop) for i in range(collectors)]
             learner = Learner(peers, BATCH, 0, stop, extras)
             for t in (*sims, learner):

@@ -122,7 +122,7 @@ class ServiceRuntime:
 
     def __enter__(self) -> "ServiceRuntime":
         self.token = self.bus.alive_token(self.service, self.ident)
-        self.control = self.bus.subscriber(topics.CONTROL, capacity=64)
+        self.control = self.bus.subscriber(topics.CONTROL, capacity=64, drop_oldest=True)
         self.metrics_publisher = self.bus.publisher(topics.METRICS, self.service, self.ident, reliable=False)
         where = ", ".join(self.endpoints) or "a session shared in this process"
         self.log.info("up: run %s, connected to %s", self.config.run.name, where)

@@ -79,9 +79,18 @@ class Bus:
                                                   reliability=zenoh.Reliability.RELIABLE)
         return self.session.declare_publisher(self.key(*parts), congestion_control=zenoh.CongestionControl.DROP)
 
-    def subscriber(self, *parts: str, latest: bool = False, capacity: int = 4096) -> zenoh.Subscriber:
-        """Declares a channel subscriber: a ring of one (latest wins) or a FIFO of `capacity`."""
-        handler = zenoh.handlers.RingChannel(1) if latest else zenoh.handlers.FifoChannel(capacity)
+    def subscriber(self, *parts: str, latest: bool = False, capacity: int = 4096,
+                   drop_oldest: bool = False) -> zenoh.Subscriber:
+        """Declares a channel subscriber: a ring of one (latest wins), a FIFO of `capacity`, or with
+        `drop_oldest` a ring of `capacity`. A full FIFO blocks the session's receiving thread until the
+        service reads it, which stalls every other topic of that session too: a topic that anyone can flood
+        and whose reader is slow (control, weights) takes a ring, which drops the oldest instead."""
+        if latest:
+            handler = zenoh.handlers.RingChannel(1)
+        elif drop_oldest:
+            handler = zenoh.handlers.RingChannel(capacity)
+        else:
+            handler = zenoh.handlers.FifoChannel(capacity)
         return self.session.declare_subscriber(self.key(*parts), handler)
 
     def queryable(self, *parts: str, capacity: int = 256) -> zenoh.Queryable:

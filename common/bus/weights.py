@@ -65,7 +65,7 @@ class WeightsFollower:
     def __init__(self, runtime: ServiceRuntime, model: WeightsHolder):
         self.runtime = runtime
         self.model = model
-        self.subscriber = runtime.bus.subscriber(topics.WEIGHTS, capacity=64)
+        self.subscriber = runtime.bus.subscriber(topics.WEIGHTS, capacity=64, drop_oldest=True)  # the newest wins
         self.has_weights = False
 
     def _check(self, payload: bytes) -> Weights | None:

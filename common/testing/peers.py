@@ -3,6 +3,7 @@ benches and the limiter's tests), and `limiter_regime`, which measures the repla
 
 from __future__ import annotations
 
+import os
 import random
 import subprocess
 import sys
@@ -115,11 +116,29 @@ class Learner(threading.Thread):
                 next_time += 1.0 / self.rate
 
 
-def start_arranger(config_path: Path, endpoint: str, overrides: list[str], log_path: Path) -> subprocess.Popen:
-    """Starts the real arranger as its own process."""
+def start_arranger(config_path: Path, endpoint: str, overrides: list[str], log_path: Path,
+                   import_path: Path | None = None) -> subprocess.Popen:
+    """Starts the real arranger as its own process (`import_path`: a folder its env's module is found in)."""
     args = [sys.executable, "-m", "zenzero.cli", "arranger", "--config", str(config_path), "--connect", endpoint,
             "--id", "arranger", *[f"--set={o}" for o in overrides]]
-    return subprocess.Popen(args, stdout=log_path.open("w"), stderr=subprocess.STDOUT)
+    env = None
+    if import_path is not None:
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(filter(None, [str(import_path),
+                                                                           os.environ.get("PYTHONPATH")]))}
+    return subprocess.Popen(args, stdout=log_path.open("w"), stderr=subprocess.STDOUT, env=env)
+
+
+def wait_for_member(bus: Bus, service: str, process: subprocess.Popen, log_path: Path, timeout_s: float = 60.0) -> None:
+    """Waits until `process` (a `service`) is a member of the run; raises RuntimeError with its log's end if it
+    exits or does not join within `timeout_s`: nothing waits for a process that is gone."""
+    deadline = time.monotonic() + timeout_s
+    while not bus.members(service, timeout=0.5):
+        if process.poll() is not None or time.monotonic() > deadline:
+            why = f"exited with status {process.returncode}" if process.poll() is not None else \
+                f"did not join within {timeout_s:.0f} s"
+            tail = "\n".join(Path(log_path).read_text(errors="replace").splitlines()[-15:])
+            raise RuntimeError(f"the {service} {why}; the end of its log ({log_path}):\n{tail}")
+        time.sleep(0.2)
 
 
 @dataclass(frozen=True)
@@ -168,10 +187,7 @@ def limiter_regime(config_path: Path, ratio: float, *, collector_rate: float, le
     sub = router.session.declare_subscriber(router.key(topics.LIMITER), zenoh.handlers.FifoChannel(100_000))
     peers = Bus.open(name, "client", connect=[endpoint])
     try:
-        while not router.members("arranger", timeout=0.5):
-            if arranger.poll() is not None:
-                raise RuntimeError(f"the arranger exited with status {arranger.returncode}; see {log_dir}")
-            time.sleep(0.2)
+        wait_for_member(router, "arranger", arranger, Path(log_dir) / "arranger.log")
         threads = [Collector(peers, f"sim-{i}", segment, (4,), 2, collector_rate / collectors, stop)
                    for i in range(collectors)]
         threads.append(Learner(peers, batch, learner_rate, stop))
