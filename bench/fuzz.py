@@ -149,6 +149,7 @@ def services(per_topic: int, seconds: float, seed: int = 0) -> dict:
             publishers[(topics.SEGMENT, "intruder-0")].put(seg.to_bytes())
             publishers[(topics.SEGMENT, "intruder-0")].put(seg.to_bytes())
             sent["replayed segments"] += 2
+            batch_answers.undeclare()
             flood_end = time.time()
             time.sleep(10.0)  # the services go on; their metrics come in
             members_after = sorted(bus.members())

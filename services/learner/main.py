@@ -54,9 +54,11 @@ def run(runtime: ServiceRuntime) -> int:
     while runtime.running:
         weights.serve()
         batch, error = None, None
-        for reply in pending:
+        for reply in pending:  # the first valid batch is taken: a queryable answering late or never is not waited for
             if reply.ok is not None:
                 batch = runtime.receive(reply.ok, Batch, spec)
+                if batch is not None:
+                    break
             else:
                 error = reply.err.payload.to_bytes().decode(errors="replace")
         pending = runtime.bus.get(topics.BATCH, payload=request, timeout=lcfg.batch_timeout_s)  # one request ahead
