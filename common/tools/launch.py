@@ -2,8 +2,9 @@
 
 Starts a zenoh router in this process on loopback, then the arranger, learner, collectors and
 evaluator as separate OS processes; writes the run directory (config, per-service logs, metrics as
-JSON lines, summary, final weights from the learner); shows progress; and stops every process it
-started on Ctrl-C, on a crash of any of them, or when the evaluator reaches the goal.
+JSON lines, summary, final weights from the learner); shows progress; restarts a service that dies (under
+the run's restart policy); and stops every process it started on Ctrl-C, SIGTERM or SIGHUP, when a service
+keeps crashing, or when the evaluator reaches the goal.
 """
 
 from __future__ import annotations
