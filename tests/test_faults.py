@@ -179,3 +179,26 @@ def test_a_killed_launcher_leaves_no_orphans_and_sighup_stops_cleanly(tmp_path):
     summary = json.loads((second.run_dir() / "summary.json").read_text())
     assert summary["reason"] == "stopped by SIGHUP"
     assert not [n for n, p in second.pids.items() if _alive(p)]
+
+
+def test_an_unwritable_run_directory_is_one_clear_error(tmp_path):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    command = launch_command(free_tcp_endpoint(), blocker / "runs")
+    out = subprocess.run(command, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2 and "cannot write the run directory" in out.stderr and "run.runs_dir" in out.stderr
+    assert "Traceback" not in out.stderr
+
+
+def test_a_checkpoint_that_cannot_be_written_keeps_the_previous_one(tmp_path):
+    import pytest
+    import torch
+
+    from zenzero.learning.checkpoint import read_checkpoint, save_checkpoint
+
+    path = tmp_path / "checkpoint.pt"
+    save_checkpoint({"step": 1, "w": torch.ones(3)}, path)
+    (tmp_path / "checkpoint.pt.tmp").mkdir()  # the write cannot happen (as on a full disk)
+    with pytest.raises(OSError, match="cannot write"):
+        save_checkpoint({"step": 2, "w": torch.zeros(3)}, path)
+    assert read_checkpoint(path)["step"] == 1

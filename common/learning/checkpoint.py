@@ -6,6 +6,7 @@ run continues from) and `weights_final.pt` (weights, version and step; what `zen
 
 from __future__ import annotations
 
+import contextlib
 import os
 from pathlib import Path
 
@@ -13,11 +14,17 @@ import torch
 
 
 def save_checkpoint(state: dict, path: Path) -> None:
-    """Writes a torch checkpoint so that a crash mid-write leaves the previous file intact."""
+    """Writes a torch checkpoint so that a crash or a full disk mid-write leaves the previous file intact;
+    raises OSError (the partial file removed) when it cannot be written."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_suffix(path.suffix + ".tmp")
-    torch.save(state, tmp)
-    os.replace(tmp, path)
+    try:
+        torch.save(state, tmp)
+        os.replace(tmp, path)
+    except (OSError, RuntimeError) as exc:  # torch reports a failed write as RuntimeError
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        raise OSError(f"cannot write {path}: {exc}") from None
 
 
 def read_checkpoint(path: Path):

@@ -311,7 +311,12 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
         print(f"zenzero launch: something already listens on {router} (another run?); "
               f"choose another endpoint with --set bus.router=tcp/127.0.0.1:PORT", file=sys.stderr)
         return 1
-    run_dir = _prepare_run_dir(config, config_path, resume)
+    try:
+        run_dir = _prepare_run_dir(config, config_path, resume)
+    except OSError as exc:
+        print(f"zenzero launch: cannot write the run directory under {config.run.runs_dir!r} (run.runs_dir): "
+              f"{exc.strerror or exc}", file=sys.stderr)
+        return 2
     try:
         bus = Bus.open(config.run.name, "router", listen=[router], multicast_scouting=config.bus.multicast_scouting,
                        settings=placement.router_settings)

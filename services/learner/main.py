@@ -74,7 +74,11 @@ def run(runtime: ServiceRuntime) -> int:
             if trainer.step % lcfg.publish_interval == 0:
                 weights.publish(export_params(trainer.net), trainer.step)
             if files is not None and trainer.step % lcfg.checkpoint_interval == 0:
-                files.save(trainer, weights.version)
+                try:
+                    files.save(trainer, weights.version)
+                except OSError as exc:  # a full or unwritable disk: training goes on, the next one is tried
+                    runtime.log.error("%s; the previous checkpoint is kept, the next is due in %d steps", exc,
+                                      lcfg.checkpoint_interval)
             if lcfg.max_steps and trainer.step >= lcfg.max_steps:
                 runtime.stop(f"reached learner.max_steps = {lcfg.max_steps}")
         else:
@@ -90,7 +94,11 @@ def run(runtime: ServiceRuntime) -> int:
         weights.publish(export_params(trainer.net), trainer.step)  # the final weights, for the evaluator's last round
     runtime.publish_metrics(values())
     if files is not None:
-        files.save(trainer, weights.version, clean_stop=True)
-        files.save_final(trainer, weights.version)
+        try:
+            files.save(trainer, weights.version, clean_stop=True)
+            files.save_final(trainer, weights.version)
+        except OSError as exc:
+            runtime.log.error("%s: the run resumes from its previous checkpoint", exc)
+            return 1
         runtime.log.info("saved final weights (step %d) to %s", trainer.step, files.final)
     return 0
