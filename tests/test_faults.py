@@ -202,3 +202,35 @@ def test_a_checkpoint_that_cannot_be_written_keeps_the_previous_one(tmp_path):
     with pytest.raises(OSError, match="cannot write"):
         save_checkpoint({"step": 2, "w": torch.zeros(3)}, path)
     assert read_checkpoint(path)["step"] == 1
+
+
+def test_a_service_stops_when_a_new_launch_of_its_run_begins(router, tmp_path):
+    from conftest import quick_config_file
+
+    from zenzero.bus.runtime import LAUNCHER, ServiceRuntime
+    from zenzero.bus.session import Bus
+    from zenzero.config import load_config
+
+    endpoint, run, bus = router
+    config = load_config(quick_config_file(tmp_path, run, endpoint))
+    first = bus.alive_token(LAUNCHER, "launch-a")
+    client = Bus.open(run, "client", connect=[endpoint])
+    try:
+        with ServiceRuntime("collector", config, bus=client, ident="c") as runtime:
+            deadline = time.monotonic() + 5
+            while runtime.launch is None and time.monotonic() < deadline:
+                assert runtime.running
+                time.sleep(0.05)
+            assert runtime.launch == "launch-a"
+            first.undeclare()  # the head went away ...
+            time.sleep(0.3)
+            assert runtime.running
+            second = bus.alive_token(LAUNCHER, "launch-b")  # ... and was launched again
+            deadline = time.monotonic() + 5
+            while runtime.running and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert not runtime.running
+            assert "a new launch of the run began (launch-b" in runtime._stop_reason
+            second.undeclare()
+    finally:
+        client.close()

@@ -27,6 +27,7 @@ from zenzero.config import Config
 from zenzero.envs.adapters import env_spec
 
 HOST = socket.gethostname()[:256] or "unknown"
+LAUNCHER = "launcher"  # the membership alive/launcher/<launch id> of the launcher of a run
 M = TypeVar("M", bound=Message)
 
 
@@ -124,12 +125,16 @@ class ServiceRuntime:
         self.token = self.bus.alive_token(self.service, self.ident)
         self.control = self.bus.subscriber(topics.CONTROL, capacity=64, drop_oldest=True)
         self.metrics_publisher = self.bus.publisher(topics.METRICS, self.service, self.ident, reliable=False)
+        # the launches of the run: a service belongs to the first it sees, and stops when another begins
+        self.launches = self.bus.session.liveliness().declare_subscriber(
+            self.bus.key(topics.ALIVE, LAUNCHER, "*"), zenoh.handlers.RingChannel(16), history=True)
+        self.launch: str | None = None
         where = ", ".join(self.endpoints) or "a session shared in this process"
         self.log.info("up: run %s, connected to %s", self.config.run.name, where)
         return self
 
     def __exit__(self, *exc) -> None:
-        for declared in (self.token, self.control, self.metrics_publisher):
+        for declared in (self.token, self.control, self.metrics_publisher, self.launches):
             try:
                 declared.undeclare()
             except zenoh.ZError:
@@ -158,6 +163,16 @@ class ServiceRuntime:
         """Returns False once a stop was asked for (signal, control message or `stop`) or the launcher is gone."""
         if self.parent_pid is not None and self._stop_reason is None and os.getppid() != self.parent_pid:
             self.stop(f"its launcher (pid {self.parent_pid}) is gone")
+        while (sample := self.launches.try_recv()) is not None:
+            if sample.kind != zenoh.SampleKind.PUT:
+                continue
+            launch = str(sample.key_expr).rsplit("/", 1)[1]
+            if self.launch is None:
+                self.launch = launch
+            elif launch != self.launch:
+                # a new launch of the run (a head started again): what this service holds (weights, segments
+                # not acknowledged, its episodes) belongs to the old one; a worker starts it again for the new
+                self.stop(f"a new launch of the run began ({launch}; this service joined launch {self.launch})")
         while (sample := self.control.try_recv()) is not None:
             control = self.receive(sample, Control)
             if control is not None and control.command == "stop" and control.service in ("", self.service):

@@ -16,6 +16,7 @@ import signal
 import subprocess
 import sys
 import time
+import uuid
 from collections import deque
 from pathlib import Path
 
@@ -24,7 +25,7 @@ import zenoh
 
 from zenzero.bus import topics
 from zenzero.bus.messages import Control, MessageError, Metrics, decode_message
-from zenzero.bus.runtime import HOST, Timer
+from zenzero.bus.runtime import HOST, LAUNCHER, Timer
 from zenzero.bus.session import Bus, endpoint_is_open
 from zenzero.config import Config
 from zenzero.tools.run_log import EnvSteps, RunLog
@@ -182,6 +183,9 @@ class Launcher:
         self.metrics = bus.session.declare_subscriber(bus.key(topics.METRICS, "**"), zenoh.handlers.FifoChannel(10_000))
         self.control = bus.publisher(topics.CONTROL, reliable=True)
         self.launcher_metrics = bus.publisher(topics.METRICS, "launcher", "launcher", reliable=False)
+        # this launch's id, as a membership: services stop when they see a launch other than their first
+        self.launch_id = uuid.uuid4().hex[:12]
+        self.launch_token = bus.alive_token(LAUNCHER, self.launch_id)
         self.stop_requested: list[str] = []  # the signals received
         self.on_watch = lambda: None  # called in the watch loop (the head publishes its router's counts)
 
