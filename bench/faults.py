@@ -5,7 +5,8 @@
 Launches configs/cartpole_muzero.yaml (goal 195) with two collectors and, while it runs, kills with
 SIGKILL a collector at 10 s and then every `--collector-every` seconds (taking turns), the learner once
 (at 15 s, past its first checkpoint), the arranger once (20 s) and the evaluator once (25 s), while the
-run lasts; the launcher restarts each (the learner and the arranger from their checkpoints).
+run lasts; the launcher restarts each (the learner and the arranger from their checkpoints), with
+`run.restart_limit` raised so that the deliberate faults never count as a crash loop.
 
 Prints a table per fault: how often it was injected; the recovery time (from the kill to the restarted
 process's first sign of work in the run's metrics: a collector's first segment, a learner step past the
@@ -41,6 +42,8 @@ class Run:
     def __init__(self, runs_dir: Path, overrides: list[str]):
         cmd = [sys.executable, "-m", "zenzero.cli", "launch", str(CONFIG), f"--set=run.runs_dir={runs_dir}",
                "--set=run.collectors=2", "--set=learner.checkpoint_interval=100",
+               # the faults are deliberate: no "keeps crashing" stop (the default allows 5 restarts in 600 s)
+               "--set=run.restart_limit=1000",
                *[f"--set={o}" for o in overrides]]
         self.process = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.runs_dir = runs_dir

@@ -43,7 +43,8 @@ class RunConfig:
                                    "and ends the run with its log (0: never restart, a crash ends the run)", min=0)
     restart_window_s: float = option(600.0, "the window over which a service's restarts are counted", min=1.0)
     restart_backoff_s: float = option(1.0, "seconds before the first restart of a service; doubled for each further "
-                                           "restart in the window, at most 30", min=0.0)
+                                           "restart in the window while it dies within a minute of its start, at "
+                                           "most 30", min=0.0)
 
 
 @dataclass(frozen=True)

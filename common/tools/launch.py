@@ -42,18 +42,21 @@ class Child:
     command: list[str] = dataclasses.field(default_factory=list)
     restarts: list[float] = dataclasses.field(default_factory=list)  # when it was restarted (monotonic)
     restart_at: float | None = None  # a restart is due then (it died)
+    started_at: float = dataclasses.field(default_factory=time.monotonic)
 
     def restart(self) -> None:
         """Starts the same command again (a service resumes from the run directory's checkpoints)."""
         with self.log_path.open("a") as log:
             self.process = _popen(self.command, log)
         self.restarts.append(time.monotonic())
+        self.started_at = time.monotonic()
         self.restart_at = None
 
 
 # exit statuses after which a service is not restarted: 0 it finished, 2 its setup is wrong (config, checkpoint)
 NOT_RESTARTED = (0, 2)
 MAX_BACKOFF_S = 30.0
+STABLE_S = 60.0  # a service that ran this long before it died is restarted after the first backoff again
 
 
 @dataclasses.dataclass
@@ -241,7 +244,8 @@ class Launcher:
                 print(f"\n{child.name} failed (status {rc}); {why}; its last log lines ({child.log_path}):\n"
                       f"{_tail(child.log_path)}\n", file=sys.stderr, flush=True)
                 return 1, f"{child.name} exited with status {rc}" + ("" if rc in NOT_RESTARTED else f" ({why})")
-            backoff = min(run.restart_backoff_s * 2 ** len(recent), MAX_BACKOFF_S)
+            quick = now - child.started_at < STABLE_S  # a crash loop backs off further; a crash after a while not
+            backoff = min(run.restart_backoff_s * 2 ** (len(recent) if quick else 0), MAX_BACKOFF_S)
             child.restart_at = now + backoff
             print(f"{child.name} died (status {rc}); restarting in {backoff:.1f} s (restart {len(recent) + 1} of "
                   f"{run.restart_limit} in {run.restart_window_s:.0f} s); its last log lines:\n"
