@@ -4,9 +4,10 @@
 
 Launches configs/cartpole_muzero.yaml (goal 195) with two collectors and, while it runs, kills with
 SIGKILL a collector at 10 s and then every `--collector-every` seconds (taking turns), the learner once
-(at 15 s, past its first checkpoint), the arranger once (20 s) and the evaluator once (25 s), while the
-run lasts; the launcher restarts each (the learner and the arranger from their checkpoints), with
-`run.restart_limit` raised so that the deliberate faults never count as a crash loop.
+(at 15 s, past its first checkpoint), the arranger once (20 s), the evaluator once (25 s) and, with
+`--reanalyzer` (one reanalyzer, reanalyze ratio 0.25), the reanalyzer once (30 s), while the run lasts;
+the launcher restarts each (the learner and the arranger from their checkpoints), with `run.restart_limit`
+raised so that the deliberate faults never count as a crash loop.
 
 Prints a table per fault: how often it was injected; the recovery time (from the kill to the restarted
 process's first sign of work in the run's metrics: a collector's first segment, a learner step past the
@@ -35,7 +36,8 @@ from zenzero.tools.run_log import read_jsonl
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"
 FIRST_COLLECTOR_S = 10.0  # the first collector kill; then one every --collector-every seconds
-ONCE = {"learner": 15.0, "arranger": 20.0, "evaluator": 25.0}  # the shipped config reaches its goal in ~30 s
+ONCE = {"learner": 15.0, "arranger": 20.0, "evaluator": 25.0, "reanalyzer-0": 30.0}  # its goal comes in ~30 s
+FAULTS = ("collector", "learner", "arranger", "evaluator", "reanalyzer-0")
 
 
 class Run:
@@ -90,6 +92,8 @@ def _recovery(records: list[dict], name: str, killed_at: float) -> float | None:
             return r["time"] - killed_at
         if name == "evaluator" and "eval_return_mean" in r:
             return r["time"] - killed_at
+        if name.startswith("reanalyzer") and r.get("jobs_done", 0) > 0:
+            return r["time"] - killed_at
     return None
 
 
@@ -130,8 +134,7 @@ def one_run(runs_dir: Path, every: float, overrides: list[str]) -> dict:
     run_dir = next(runs_dir.glob("*"))
     records = read_jsonl(run_dir / "metrics.jsonl")
     summary = json.loads((run_dir / "summary.json").read_text())
-    rows = {fault: [_recovery(records, name, at) for f, name, at in kills if f == fault]
-            for fault in ("collector", "learner", "arranger", "evaluator")}
+    rows = {fault: [_recovery(records, name, at) for f, name, at in kills if f == fault] for fault in FAULTS}
     lost, duplicates = _segments_check(records)
     return {"rows": rows, "lost": lost, "duplicates": duplicates, "goal": summary.get("goal_reached"),
             "reason": summary["reason"],
@@ -144,13 +147,17 @@ def main() -> int:
     parser.add_argument("--collector-every", type=float, default=30.0)
     parser.add_argument("--runs", type=int, default=1)
     parser.add_argument("--set", dest="overrides", action="append", default=[])
+    parser.add_argument("--reanalyzer", action="store_true",
+                        help="run one reanalyzer (arranger.reanalyze_ratio=0.25) and kill it once at 30 s")
     args = parser.parse_args()
+    if args.reanalyzer:
+        args.overrides += ["arranger.reanalyze_ratio=0.25", "arranger.reanalyze_workers=1"]
     results = []
     for _ in range(args.runs):
         with tempfile.TemporaryDirectory() as tmp:
             results.append(one_run(Path(tmp), args.collector_every, args.overrides))
     print(f"\n{'fault':<10} {'injected':>8} {'recovery s (median, max)':>25} {'acked lost':>10} {'dup stored':>10}")
-    for fault in ("collector", "learner", "arranger", "evaluator"):
+    for fault in FAULTS:
         n = sum(len(r["rows"][fault]) for r in results)
         times = sorted(t for r in results for t in r["rows"][fault] if t is not None)
         missing = sum(1 for r in results for t in r["rows"][fault] if t is None)
