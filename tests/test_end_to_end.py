@@ -93,15 +93,15 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def test_a_crashed_service_stops_the_run_with_its_log(tmp_path):
-    process, _ = _launch(tmp_path, ["run.max_wall_s=120"])
+def test_with_restarts_off_a_crashed_service_stops_the_run_with_its_log(tmp_path):
+    process, _ = _launch(tmp_path, ["run.max_wall_s=120", "run.restart_limit=0"])
     lines = _wait_for_progress(process, collecting=True)
     pids = _service_pids("".join(lines))
     os.kill(pids["collector-1"], signal.SIGKILL)
     out, _ = process.communicate(timeout=60)
     out = "".join(lines) + out
     assert process.returncode == 1, out
-    assert "collector-1 failed (status -9); its last log lines" in out
+    assert "collector-1 failed (status -9); run.restart_limit is 0 (no restarts); its last log lines" in out
     assert "collector[collector-1] INFO" in out  # the tail of its log
     time.sleep(0.5)
     assert not any(_alive(pid) for pid in pids.values())

@@ -240,6 +240,7 @@ class Launcher:
             recent = [t for t in child.restarts if now - t < run.restart_window_s]
             if rc in NOT_RESTARTED or len(recent) >= run.restart_limit:
                 why = ("it cannot start" if rc in NOT_RESTARTED else
+                       "run.restart_limit is 0 (no restarts)" if run.restart_limit == 0 else
                        f"it crashed {len(recent) + 1} times within run.restart_window_s = {run.restart_window_s:.0f} s")
                 print(f"\n{child.name} failed (status {rc}); {why}; its last log lines ({child.log_path}):\n"
                       f"{_tail(child.log_path)}\n", file=sys.stderr, flush=True)
