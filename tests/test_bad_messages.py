@@ -94,6 +94,11 @@ def test_every_service_drops_bad_messages_and_keeps_running(router, tmp_path):
                             for s in ("collector", "evaluator")))
 
         assert watcher.wait(dropped, 30), watcher.latest
+        # ... and by reason: the bad segments' reasons add up to the segments dropped
+        arranger = watcher.latest["arranger"]
+        reasons = {k: v for k, v in arranger.items() if k.startswith("dropped_by/segment/")}
+        assert len(reasons) >= 5 and sum(reasons.values()) == arranger["dropped/segment"], reasons
+        assert "dropped_by/segment/schema_version_this_build_reads" in reasons
         served = watcher.latest["arranger"]["batches_served"]
         steps = watcher.latest["collector"]["env_steps"]
         assert watcher.wait(lambda m: m["arranger"]["batches_served"] > served

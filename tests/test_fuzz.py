@@ -47,3 +47,23 @@ def test_random_bytes_are_rejected_cleanly(payload):
             decode_message(payload, kind, SPEC)
         except MessageError:
             pass
+
+
+def test_services_count_rejections_by_reason_in_a_bounded_set():
+    import logging
+
+    from zenzero.bus.runtime import MAX_REASONS, DropCounter, reason_key
+
+    assert reason_key("obs: expected shape [5, 4], got [5, 3]") == reason_key("obs: expected shape [9, 4], got [1, 3]")
+    drops = DropCounter(logging.getLogger("t"))
+    rng = np.random.default_rng(0)
+    segment = next(kind for kind in VALID if kind.__name__ == "Segment")
+    for _ in range(2000):  # the decoders' own reasons for hostile segments
+        try:
+            decode_message(mutate(VALID[segment].to_bytes(), rng), segment, SPEC)
+        except MessageError as exc:
+            drops.drop("segment", str(exc))
+    metrics = drops.metrics()
+    by_reason = {k: v for k, v in metrics.items() if k.startswith("dropped_by/segment/")}
+    assert sum(by_reason.values()) == metrics["dropped/segment"]
+    assert 1 < len(by_reason) <= MAX_REASONS + 1

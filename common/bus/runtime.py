@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 import socket
 import sys
 import time
@@ -42,20 +43,37 @@ def default_id(service: str) -> str:
     return f"{service}-{HOST}-{os.getpid()}"
 
 
+MAX_REASONS = 16  # distinct reasons counted per kind; the rest count as "other"
+
+
+def reason_key(reason: str) -> str:
+    """Returns a rejection's reason as a short metric name: its words, without the numbers, names and values
+    that differ from one message to the next (`obs: expected shape [5, 4], got [5, 3]` -> `obs_expected_shape_got`)."""
+    words = re.sub(r"'[^']*'|\"[^\"]*\"|\[[^\]]*\]|\([^)]*\)|-?\d[\d.e+-]*", " ", reason.lower())
+    return "_".join(re.findall(r"[a-z]+", words))[:48] or "unreadable"
+
+
 class DropCounter:
-    """Counts dropped messages by kind and logs the first of each kind."""
+    """Counts dropped messages by kind and by reason, and logs the first of each kind."""
 
     def __init__(self, log: logging.Logger):
         self.log = log
         self.counts: dict[str, int] = {}
+        self.reasons: dict[tuple[str, str], int] = {}
 
     def drop(self, kind: str, reason: str) -> None:
         if kind not in self.counts:
             self.log.warning("dropped a %s message: %s (further drops of this kind are only counted)", kind, reason)
         self.counts[kind] = self.counts.get(kind, 0) + 1
+        key = reason_key(reason)
+        if (kind, key) not in self.reasons and sum(k == kind for k, _ in self.reasons) >= MAX_REASONS:
+            key = "other"
+        self.reasons[(kind, key)] = self.reasons.get((kind, key), 0) + 1
 
     def metrics(self) -> dict[str, int]:
-        return {f"dropped/{kind}": n for kind, n in self.counts.items()}
+        """Returns `dropped/<kind>` (all of a kind) and `dropped_by/<kind>/<reason>`."""
+        return {**{f"dropped/{kind}": n for kind, n in self.counts.items()},
+                **{f"dropped_by/{kind}/{why}": n for (kind, why), n in self.reasons.items()}}
 
 
 class Timer:
