@@ -361,9 +361,10 @@ def _final_evaluation(children: list[Child], control, progress: Progress, drain_
     starts from). Gives up after `timeout_s`, on another Ctrl-C, or when a service needed has exited."""
     learner = next((c for c in children if c.service == "learner"), None)
     evaluator = next((c for c in children if c.service == "evaluator"), None)
-    if (learner is None or evaluator is None or evaluator.process.poll() is not None
-            or progress.eval_version is None or progress.learner_step == 0):
-        return  # nothing trained or evaluated yet: the evaluator may still wait for its first weights
+    if learner is None or evaluator is None or evaluator.process.poll() is not None or progress.learner_step == 0:
+        return  # nothing trained yet, or nothing to evaluate with
+    # (an evaluator that has not finished a first evaluation yet gets the learner's final weights too: a run
+    # that ends early still ends with their evaluation)
     signals = len(stop_requested)
     print(f"stopping the learner, then evaluating its final weights (up to {timeout_s:.0f} s; "
           "Ctrl-C again to skip)", flush=True)
