@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import collections
-import re
 import subprocess
 import sys
 import tempfile
@@ -47,6 +46,7 @@ from zenzero.bus.messages import (
     Weights,
     decode_message,
 )
+from zenzero.bus.runtime import reason_key
 from zenzero.bus.session import Bus, free_tcp_endpoint
 from zenzero.config import load_config
 from zenzero.envs.adapters import env_spec
@@ -59,12 +59,6 @@ QUICK = ["algorithm.num_simulations=8", "collector.num_envs=4", "arranger.min_si
          "arranger.reanalyze_ratio=0.5", "arranger.reanalyze_workers=1", "collector.metrics_interval_s=0.5",
          "arranger.metrics_interval_s=0.5", "learner.metrics_interval_s=0.5", "run.goal_return=1000",
          "run.collectors=1", "run.final_eval_timeout_s=0"]
-
-
-def _reason(exc: MessageError) -> str:
-    """Returns the kind of a rejection: its message without the numbers and quoted values."""
-    text = re.sub(r"'[^']*'|\"[^\"]*\"|\[[^\]]*\]|\([^)]*\)|-?\d[\d.e+-]*", "_", str(exc))
-    return text[:70]
 
 
 def decoders(per_type: int, seed: int = 0) -> dict:
@@ -83,7 +77,7 @@ def decoders(per_type: int, seed: int = 0) -> dict:
                 counts["accepted"] += 1
             except MessageError as exc:
                 counts["rejected"] += 1
-                reasons[_reason(exc)] += 1
+                reasons[reason_key(str(exc))] += 1
             except Exception as exc:  # what a service would have died of
                 counts["crashed"] += 1
                 crashes.append(f"{type(exc).__name__}: {exc}"[:200])
@@ -112,8 +106,7 @@ def services(per_topic: int, seconds: float, seed: int = 0) -> dict:
             deadline = time.monotonic() + 120
             while time.monotonic() < deadline:
                 dirs = list(runs.glob("*"))
-                records = read_jsonl(dirs[0] / "metrics.jsonl") if dirs and (dirs[0] / "metrics.jsonl").exists() \
-                    else []
+                records = read_jsonl(dirs[0] / "metrics.jsonl") if dirs else []
                 if any(r["service"] == "learner" and r.get("learner_step", 0) > 0 for r in records):
                     break
                 time.sleep(0.5)

@@ -18,6 +18,7 @@ from pathlib import Path
 from conftest import launch_command
 
 from zenzero.bus.session import free_tcp_endpoint
+from zenzero.tools.run_log import read_jsonl
 
 
 class Launch:
@@ -60,14 +61,7 @@ class Launch:
         return self.wait_for("the run directory", lambda: next(self.runs.glob("*"), None))
 
     def records(self) -> list[dict]:
-        path = self.run_dir() / "metrics.jsonl"
-        out = []
-        for line in path.read_text().splitlines() if path.exists() else []:
-            try:
-                out.append(json.loads(line))
-            except ValueError:
-                pass  # a line being written
-        return out
+        return read_jsonl(self.run_dir() / "metrics.jsonl")
 
     def latest(self, sender: str) -> dict:
         last: dict = {}

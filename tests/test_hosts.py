@@ -23,6 +23,7 @@ from conftest import quick_config_file
 from zenzero.deploy.certs import make_for_hosts
 from zenzero.deploy.hosts import load_hosts
 from zenzero.testing.intruder import FORGED_VERSION
+from zenzero.tools.run_log import read_jsonl
 
 OUTAGE_S = 15.0
 
@@ -86,22 +87,10 @@ def network():
         net.down()
 
 
-def _metrics_lines(run_dir: Path) -> list[dict]:
-    """Returns the run's metrics records so far (none before the file exists; a line being written is skipped)."""
-    path = run_dir / "metrics.jsonl"
-    out = []
-    for line in path.read_text().splitlines() if path.exists() else []:
-        try:
-            out.append(json.loads(line))
-        except ValueError:
-            pass
-    return out
-
-
 def last_metrics(run_dir: Path) -> dict[str, dict]:
     """Returns each sender's latest values so far, merged over its messages."""
     last: dict[str, dict] = {}
-    for record in _metrics_lines(run_dir):
+    for record in read_jsonl(run_dir / "metrics.jsonl"):
         last[record["id"]] = {**last.get(record["id"], {}), **record}
     return last
 
@@ -229,7 +218,7 @@ def test_a_secured_run_across_hosts_survives_intruders_and_outages(network, tmp_
         head_log.close()
     out = (tmp_path / "head.log").read_text()
     assert head.returncode == 130, out[-3000:]
-    records = _metrics_lines(run_dir)
+    records = read_jsonl(run_dir / "metrics.jsonl")
     learner_versions = [r.get("weights_version", -1) for r in records if r["service"] == "learner"]
     collector_versions = [r["model_version"] for r in records if r["service"] == "collector" and "model_version" in r]
     assert collector_versions and max(collector_versions) <= max(learner_versions) < FORGED_VERSION

@@ -51,7 +51,11 @@ class Hosts:
     @property
     def endpoint(self) -> str:
         """Returns the router's endpoint as every host connects to it."""
-        host = f"[{self.address}]" if ":" in self.address else self.address
+        return self.endpoint_on(self.address)
+
+    def endpoint_on(self, address: str) -> str:
+        """Returns the router's endpoint (protocol and port) on `address`."""
+        host = f"[{address}]" if ":" in address else address
         return f"{'tls' if self.tls else 'tcp'}/{host}:{self.port}"
 
     def certs_of(self, host: str) -> Path:

@@ -21,7 +21,6 @@ session is the router itself (access control applies to the router's links, not 
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 
 from zenzero.bus import topics
@@ -170,7 +169,3 @@ def access_control(run: str, collector_hosts: list[str], monitors: list[str]) ->
     return {"enabled": True, "default_permission": "deny", "rules": rules, "subjects": subjects,
             "policies": policies}
 
-
-def json5_entries(entries: dict) -> dict[str, str]:
-    """Returns config entries as the JSON text zenoh.Config.insert_json5 takes."""
-    return {key: json.dumps(value) for key, value in entries.items()}

@@ -29,7 +29,7 @@ from zenzero.deploy.certs import Credentials
 from zenzero.deploy.denials import LOG_FILTER, DenialCounter, OutputTap
 from zenzero.deploy.hosts import Hosts, Worker
 from zenzero.deploy.security import ROUTER, access_control, router_tls
-from zenzero.tools.launch import Child, Placement, _popen, _stop_all, launch
+from zenzero.tools.launch import Child, Placement, _start, _stop_all, launch
 
 RESTART_DELAY_S = 2.0
 ROUTER_METRICS_S = 2.0
@@ -51,8 +51,7 @@ def _listen_endpoint(hosts: Hosts) -> str:
         address = hosts.address
     except ValueError:
         address = "0.0.0.0"  # a DNS name: listen on every interface
-    host = f"[{address}]" if ":" in address else address
-    return f"{'tls' if hosts.tls else 'tcp'}/{host}:{hosts.port}"
+    return hosts.endpoint_on(address)
 
 
 def head_placement(config: Config, hosts: Hosts) -> Placement:
@@ -136,7 +135,7 @@ def launch_worker(config: Config, hosts: Hosts, worker: Worker) -> int:
                 if child is not None:
                     print(f"{name} exited (status {child.process.returncode}); restarting", flush=True)
                     time.sleep(RESTART_DELAY_S)
-                children[name] = _start_collector(name, config_file, hosts.endpoint, certs, logs)
+                children[name] = _start(name, "collector", config_file, hosts.endpoint, logs, certs)
                 print(f"started {name} (pid {children[name].process.pid})", flush=True)
     finally:
         for child in children.values():
@@ -148,13 +147,3 @@ def launch_worker(config: Config, hosts: Hosts, worker: Worker) -> int:
     print(f"worker {worker.name} stopped ({stop[0] if stop else 'done'})", flush=True)
     return 0
 
-
-def _start_collector(name: str, config_file: Path, endpoint: str, certs: Path | None, logs: Path) -> Child:
-    log_path = logs / f"{name}.log"
-    cmd = [sys.executable, "-m", "zenzero.cli", "collector", "--config", str(config_file), "--connect", endpoint,
-           "--id", name]
-    if certs is not None:
-        cmd += ["--certs", str(certs)]
-    with log_path.open("a") as log:
-        process = _popen(cmd, log)
-    return Child(name, "collector", process, log_path, command=cmd)

@@ -196,8 +196,8 @@ class Launcher:
         """Starts every service of the plan as its own process."""
         where = self.placement
         for name, service in plan(self.config, where.collector_ids):
-            self.children.append(_start(name, service, self.run_dir / "config.yaml", where.connect, self.run_dir,
-                                        where.certs))
+            self.children.append(_start(name, service, self.run_dir / "config.yaml", where.connect,
+                                        self.run_dir / "logs", where.certs, run_dir=self.run_dir))
         print("started " + ", ".join(f"{c.name} (pid {c.process.pid})" for c in self.children), flush=True)
 
     def drain_metrics(self) -> None:
@@ -395,10 +395,14 @@ def _popen(cmd: list[str], log) -> subprocess.Popen:
                             stdin=subprocess.DEVNULL, start_new_session=True)
 
 
-def _start(name: str, service: str, config_path: Path, router: str, run_dir: Path, certs: Path | None = None) -> Child:
-    log_path = run_dir / "logs" / f"{name}.log"
+def _start(name: str, service: str, config_path: Path, router: str, log_dir: Path, certs: Path | None = None,
+           run_dir: Path | None = None) -> Child:
+    """Starts `zenzero <service>` as a child, logging to log_dir/<name>.log (`run_dir`: its checkpoints' place)."""
+    log_path = log_dir / f"{name}.log"
     cmd = [sys.executable, "-m", "zenzero.cli", service, "--config", str(config_path), "--connect", router,
-           "--id", name, "--run-dir", str(run_dir)]
+           "--id", name]
+    if run_dir is not None:
+        cmd += ["--run-dir", str(run_dir)]
     if certs is not None:
         cmd += ["--certs", str(certs)]
     with log_path.open("a") as log:  # a resumed run's services go on writing their logs
