@@ -30,15 +30,12 @@ from zenzero.deploy.certs import Credentials, make_for_hosts
 from zenzero.deploy.denials import LOG_FILTER, DenialCounter, OutputTap
 from zenzero.deploy.hosts import load_hosts
 from zenzero.deploy.security import ROUTER, access_control, client_tls, router_tls
+from zenzero.testing.netns import Network
 from zenzero.testing.peers import segment
 
 RUN = "bench-tls"
 SIZES = {"cartpole": ((4,), 2, 200), "atari": ((4, 64, 64), 6, 400)}  # obs shape, actions, positions
 TRANSPORTS = ("tcp", "tls", "tls+acl", "tls+acl+count")
-
-
-def _ip(*args: str) -> None:
-    subprocess.run(["ip", *args], check=True, capture_output=True, text=True)
 
 
 NO_SHM = {"transport/shared_memory/enabled": False}  # namespaces share /dev/shm: hosts would not
@@ -98,34 +95,14 @@ def send(transport: str, address: str, certs: str, kind: str, seconds: float) ->
     bus.close()
 
 
-class Link:
-    def __init__(self):
-        tag = f"zzb{os.getpid() % 10000}"
-        self.head, self.worker = f"{tag}-head", f"{tag}-worker"
-        self.address, n = "10.199.0.1", "10.199.0.2"
-        _ip("netns", "add", self.head)
-        _ip("netns", "add", self.worker)
-        _ip("link", "add", f"{tag}h", "type", "veth", "peer", "name", f"{tag}w")
-        _ip("link", "set", f"{tag}h", "netns", self.head)
-        _ip("link", "set", f"{tag}w", "netns", self.worker)
-        for ns, dev, addr in ((self.head, f"{tag}h", self.address), (self.worker, f"{tag}w", n)):
-            _ip("-n", ns, "addr", "add", f"{addr}/24", "dev", dev)
-            _ip("-n", ns, "link", "set", dev, "up")
-            _ip("-n", ns, "link", "set", "lo", "up")
-
-    def close(self) -> None:
-        for ns in (self.head, self.worker):
-            subprocess.run(["ip", "netns", "del", ns], capture_output=True)
-
-
-def measure(link: Link, certs: str, transport: str, kind: str, seconds: float) -> dict:
+def measure(net: Network, certs: str, transport: str, kind: str, seconds: float) -> dict:
     me = [sys.executable, __file__]
-    head = subprocess.Popen(["ip", "netns", "exec", link.head, *me, "--role", "receive", "--transport", transport,
-                             "--address", link.address, "--certs", certs, "--seconds", str(seconds)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    head = net.run("head", *me, "--role", "receive", "--transport", transport, "--address", net.address,
+                   "--certs", certs, "--seconds", str(seconds), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                   text=True)
     assert head.stderr.readline().strip() == "ready"
-    subprocess.run(["ip", "netns", "exec", link.worker, *me, "--role", "send", "--transport", transport, "--address",
-                    link.address, "--certs", certs, "--kind", kind, "--seconds", str(seconds)], check=True)
+    subprocess.run(net.command("worker", *me, "--role", "send", "--transport", transport, "--address", net.address,
+                               "--certs", certs, "--kind", kind, "--seconds", str(seconds)), check=True)
     _, err = head.communicate(timeout=seconds + 60)
     return json.loads(err.strip().splitlines()[-1])
 
@@ -145,11 +122,12 @@ def main() -> int:
     if args.role == "send":
         send(args.transport, args.address, args.certs, args.kind, args.seconds)
         return 0
-    link = Link()
+    net = Network(["worker"])
     try:
+        net.up()
         with tempfile.TemporaryDirectory() as tmp:
             hosts_file = Path(tmp) / "hosts.yaml"
-            hosts_file.write_text(json.dumps({"head": {"name": "head", "address": link.address},
+            hosts_file.write_text(json.dumps({"head": {"name": "head", "address": net.address},
                                               "workers": [{"name": "worker", "collectors": 1}]}))
             make_for_hosts(load_hosts(hosts_file))
             certs = str(Path(tmp) / "certs")
@@ -158,13 +136,13 @@ def main() -> int:
             for kind in SIZES:
                 base = None
                 for transport in TRANSPORTS:
-                    r = measure(link, certs, transport, kind, args.seconds)
+                    r = measure(net, certs, transport, kind, args.seconds)
                     rate, mbs = r["segments"] / r["seconds"], r["bytes"] / r["seconds"] / 1e6
                     base = base or rate
                     print(f"{kind:<9} {transport:<13} {r['bytes'] / max(r['segments'], 1) / 1e6:>10.3f} "
                           f"{rate:>11.1f} {mbs:>8.1f} {rate / base:>7.2f}", flush=True)
     finally:
-        link.close()
+        net.down()
     return 0
 
 

@@ -23,58 +23,10 @@ from conftest import quick_config_file
 from zenzero.deploy.certs import make_for_hosts
 from zenzero.deploy.hosts import load_hosts
 from zenzero.testing.intruder import FORGED_VERSION
+from zenzero.testing.netns import Network
 from zenzero.tools.run_log import read_jsonl
 
 OUTAGE_S = 15.0
-
-
-def _ip(*args: str) -> None:
-    subprocess.run(["ip", *args], check=True, capture_output=True, text=True)
-
-
-class Network:
-    """Namespaces `head` and the others, each joined to the head by a veth link of its own."""
-
-    def __init__(self, others: list[str]):
-        self.n = 20 + os.getpid() % 200
-        self.tag = f"zz{os.getpid() % 10000}"
-        self.head = f"{self.tag}-head"
-        self.address = f"10.{self.n}.0.1"
-        self.ns = {name: f"{self.tag}-{name}" for name in others}
-        self.links: dict[str, str] = {}  # host -> the head's end of its link
-
-    def up(self) -> None:
-        _ip("netns", "add", self.head)
-        _ip("-n", self.head, "link", "set", "lo", "up")
-        _ip("-n", self.head, "addr", "add", f"{self.address}/32", "dev", "lo")
-        for k, (name, ns) in enumerate(self.ns.items(), start=1):
-            _ip("netns", "add", ns)
-            head_end, host_end = f"{self.tag}h{k}", f"{self.tag}w{k}"
-            _ip("link", "add", head_end, "type", "veth", "peer", "name", host_end)
-            _ip("link", "set", head_end, "netns", self.head)
-            _ip("link", "set", host_end, "netns", ns)
-            _ip("-n", self.head, "addr", "add", f"10.{self.n}.{k}.1/24", "dev", head_end)
-            _ip("-n", ns, "addr", "add", f"10.{self.n}.{k}.2/24", "dev", host_end)
-            for where, dev in ((self.head, head_end), (ns, host_end), (ns, "lo")):
-                _ip("-n", where, "link", "set", dev, "up")
-            _ip("-n", ns, "route", "add", f"{self.address}/32", "via", f"10.{self.n}.{k}.1")
-            self.links[name] = head_end
-
-    def down(self) -> None:
-        for ns in (self.head, *self.ns.values()):
-            subprocess.run(["ip", "netns", "del", ns], capture_output=True)
-
-    def set_link(self, host: str, up: bool) -> None:
-        _ip("-n", self.head, "link", "set", self.links[host], "up" if up else "down")
-
-    def run(self, host: str, *cmd: str, **kwargs) -> subprocess.Popen:
-        ns = self.head if host == "head" else self.ns[host]
-        return subprocess.Popen(["ip", "netns", "exec", ns, *cmd], **kwargs)
-
-    def output(self, host: str, *cmd: str, timeout: float = 60) -> str:
-        ns = self.head if host == "head" else self.ns[host]
-        return subprocess.run(["ip", "netns", "exec", ns, *cmd], capture_output=True, text=True,
-                              timeout=timeout, check=True).stdout
 
 
 @pytest.fixture

@@ -1,51 +1,36 @@
 """Two hosts: the run launched on one, a collector started on another joins it over the network.
 
-The hosts are two network namespaces this test makes, joined by a veth pair with addresses inside them
-(10.77.<n>.1 and .2); nothing leaves them. Needs root and iproute2, as CI has.
+The hosts are two network namespaces this test makes (`zenzero.testing.netns`), joined by a veth pair with
+addresses inside them; nothing leaves them. Needs root and iproute2, as CI has.
 """
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 
 import pytest
 from conftest import last_metrics, launch_command
 
-
-def _ip(*args: str) -> None:
-    subprocess.run(["ip", *args], check=True, capture_output=True, text=True)
+from zenzero.testing.netns import Network
 
 
 @pytest.fixture
 def two_hosts():
-    n = os.getpid() % 250
-    head, worker = f"zz-head-{os.getpid()}", f"zz-worker-{os.getpid()}"
-    head_ip, worker_ip = f"10.77.{n}.1", f"10.77.{n}.2"
-    _ip("netns", "add", head)
-    _ip("netns", "add", worker)
+    net = Network(["worker"])
     try:
-        _ip("link", "add", f"zzh{n}", "type", "veth", "peer", "name", f"zzw{n}")
-        _ip("link", "set", f"zzh{n}", "netns", head)
-        _ip("link", "set", f"zzw{n}", "netns", worker)
-        for ns, dev, addr in ((head, f"zzh{n}", head_ip), (worker, f"zzw{n}", worker_ip)):
-            _ip("-n", ns, "addr", "add", f"{addr}/24", "dev", dev)
-            _ip("-n", ns, "link", "set", dev, "up")
-            _ip("-n", ns, "link", "set", "lo", "up")
-        yield head, worker, head_ip
+        net.up()
+        yield net
     finally:
-        subprocess.run(["ip", "netns", "del", head], capture_output=True)
-        subprocess.run(["ip", "netns", "del", worker], capture_output=True)
+        net.down()
 
 
 def test_a_collector_on_another_host_joins_the_run(two_hosts, tmp_path):
-    head, worker, head_ip = two_hosts
-    endpoint = f"tcp/{head_ip}:7447"
+    net = two_hosts
+    endpoint = f"tcp/{net.address}:7447"
     command = launch_command(endpoint, tmp_path / "runs", "run.collectors=0", "learner.max_steps=40",
                              "run.max_wall_s=200", "run.progress_interval_s=1", "run.goal_return=1000")
-    launcher = subprocess.Popen(["ip", "netns", "exec", head, *command], stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True)
+    launcher = net.run("head", *command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     remote = None
     try:
         lines = []
@@ -55,9 +40,9 @@ def test_a_collector_on_another_host_joins_the_run(two_hosts, tmp_path):
                 break
         run_dir = next((tmp_path / "runs").glob("*"))
         log = (tmp_path / "remote.log").open("w")
-        remote = subprocess.Popen(["ip", "netns", "exec", worker, sys.executable, "-m", "zenzero.cli", "collector",
-                                   "--config", str(run_dir / "config.yaml"), "--connect", endpoint, "--id", "remote"],
-                                  stdout=log, stderr=subprocess.STDOUT)
+        remote = net.run("worker", sys.executable, "-m", "zenzero.cli", "collector", "--config",
+                         str(run_dir / "config.yaml"), "--connect", endpoint, "--id", "remote",
+                         stdout=log, stderr=subprocess.STDOUT)
         out, _ = launcher.communicate(timeout=240)
         out = "".join(lines) + out
     finally:
