@@ -13,6 +13,9 @@
 #   batch 256, Adam at 0.003; supports of 5 (a return of 1 is 0.41 after the value transform);
 # - value targets bootstrapped from a target network (value_bootstrap: target): stored search values of the
 #   untrained network (about -2) would otherwise stay in the replay as targets long after it has learned;
+# - the heads' last layers start at zero (zero_init_heads, LightZero's default): an untrained network then
+#   predicts reward 0, value 0 and a uniform policy, where a random one can prefer one action (seed 1 turned
+#   left on the spot for 50,000 env steps and never saw a reward; bench/RESULTS.md, "Exploration on MiniGrid");
 # - a replay ratio of 16 (one learner step per 16 env steps), so that strategies compare at equal env steps;
 #   the temperature schedule over the 3,000 learner steps of the study's budget (50,000 env steps);
 # - goal: a mean eval return of 0.9 (the issue's bar; the shortest path scores 0.967).
@@ -35,6 +38,7 @@ algorithm:
   unroll_steps: 5
   td_steps: 5
   value_bootstrap: target
+  zero_init_heads: true
   num_simulations: 50
   temperature_decay_steps: 3000
 collector:
