@@ -7,7 +7,8 @@ each, as collection-return curves in one PNG (the paper's exploration figure) an
 
 Every strategy is a config of `configs/minigrid/` (`STRATEGIES`), launched as `zenzero launch CONFIG --set
 run.seed=SEED --set run.max_env_steps=BUDGET --set run.goal_return=2` (no early stop at the goal, so that
-every run has the same budget), one after the other, seed-major. `--collect DIR` reads the runs of an
+every run has the same budget), one after the other, seed-major; a run already finished under `--out` (one
+with a summary) is kept, so a study that was stopped goes on where it was. `--collect DIR` reads the runs of an
 earlier `--out DIR` (or of `bench/study.py --out DIR` with the same cell names) without running anything.
 The curves: the collectors' mean return over their last 20 episodes (`train_return_mean`, extrinsic only)
 against the run's env steps, mean over seeds with a +-1 std band. The table: per run the final collection
@@ -168,6 +169,10 @@ def main() -> int:
         out = args.out or Path(tempfile.mkdtemp(prefix="zenzero-exploration-"))
         for seed in range(args.seeds):
             for strategy, config in STRATEGIES.items():
+                done = latest_run(out / strategy / Path(config).stem / f"seed{seed}")
+                if done is not None:  # an interrupted study goes on where it stopped
+                    print(f"{strategy} seed {seed}: kept {done}")
+                    continue
                 extra = [*args.overrides, f"run.max_env_steps={args.budget}", "run.goal_return=2"]
                 run_zenzero(CONFIGS / config, seed, out / strategy, extra, args.max_wall_s)
         runs = collect(out)
