@@ -20,7 +20,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from e2e import ROOT, Run, add_study_args, draw_curves, latest_run, run_zenzero, saved_runs, write_json
+from e2e import ROOT, Run, add_study_args, draw_curves, latest_run, run_zenzero, saved_runs, seed_dir, write_json
 
 from zenzero.tools.plot import eval_curve
 from zenzero.tools.run_log import read_jsonl
@@ -53,7 +53,7 @@ def main() -> int:
                          f"run.max_env_steps={args.budget}"]
                 cell_out = out / name.replace(" ", "-")
                 run = run_zenzero(CONFIG, seed, cell_out, extra, args.max_wall_s)
-                run_dir = latest_run(cell_out / CONFIG.stem / f"seed{seed}")  # where run_zenzero launched it
+                run_dir = latest_run(seed_dir(cell_out, CONFIG, seed))
                 curve = win_rate_curve(run_dir) if run_dir is not None else run.curve
                 runs.append(dataclasses.replace(run, system=name, curve=curve))
                 if args.json:

@@ -54,8 +54,18 @@ class Run:
     note: str = ""
 
 
-def run_zenzero(config: Path, seed: int, out: Path, extra: list[str], max_wall_s: float) -> Run:
-    runs_dir = out / config.stem / f"seed{seed}"
+def seed_dir(out: Path, config: Path, seed: int) -> Path:
+    """The folder under which `run_zenzero` launches one seed of a config (its runs_dir)."""
+    return out / config.stem / f"seed{seed}"
+
+
+def run_zenzero(config: Path, seed: int, out: Path, extra: list[str], max_wall_s: float,
+                keep_finished: bool = False) -> Run:
+    """Launches one seed of a config under out; with keep_finished, a run already finished there is read instead."""
+    runs_dir = seed_dir(out, config, seed)
+    if keep_finished and (done := latest_run(runs_dir)) is not None:  # a stopped study goes on where it was
+        print(f"{config.stem} seed {seed}: kept {done}")
+        return zenzero_result(config.stem, seed, done)
     cmd = [sys.executable, "-m", "zenzero.cli", "launch", str(config), f"--set=run.seed={seed}",
            f"--set=run.runs_dir={runs_dir}", "--set=run.progress_interval_s=30", f"--set=run.max_wall_s={max_wall_s}",
            *[f"--set={o}" for o in extra]]

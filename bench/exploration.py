@@ -169,12 +169,8 @@ def main() -> int:
         out = args.out or Path(tempfile.mkdtemp(prefix="zenzero-exploration-"))
         for seed in range(args.seeds):
             for strategy, config in STRATEGIES.items():
-                done = latest_run(out / strategy / Path(config).stem / f"seed{seed}")
-                if done is not None:  # an interrupted study goes on where it stopped
-                    print(f"{strategy} seed {seed}: kept {done}")
-                    continue
                 extra = [*args.overrides, f"run.max_env_steps={args.budget}", "run.goal_return=2"]
-                run_zenzero(CONFIGS / config, seed, out / strategy, extra, args.max_wall_s)
+                run_zenzero(CONFIGS / config, seed, out / strategy, extra, args.max_wall_s, keep_finished=True)
         runs = collect(out)
         print(f"\nruns in {out}\n")
     print(report(runs))
