@@ -59,6 +59,27 @@ def test_bandit_best_arm_gets_the_most_visits(implementation):
 
 
 @pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
+def test_q_range_floor_keeps_tiny_q_differences_from_deciding_the_visits(implementation):
+    """pUCT's min-max normalisation stretches any Q range to [0, 1]: arms 1e-4 apart are visited as arms 0.2
+    apart. A floor above the range leaves the uniform prior in charge; below it, it changes nothing."""
+
+    def visits(arm_rewards, floor):
+        result = _muzero(_roots(1), np.zeros((1, 5), np.float32), np.zeros(1, np.float32), np.ones((1, 5), bool),
+                         bandit(np.array([arm_rewards])), SearchParams(num_simulations=50, discount=1.0,
+                                                                       q_range_floor=floor),
+                         implementation=implementation)
+        return result.visit_counts[0]
+
+    tiny, wide = [0.0, 1e-4, 2e-4, 3e-4, 4e-4], [0.0, 0.2, 0.4, 0.6, 0.8]
+    assert np.array_equal(visits(tiny, 0.0), visits(wide, 0.0))  # the same ranks, the same visits
+    assert visits(tiny, 0.0)[4] >= 30
+    # floor 0.01: Q spread over [0, 0.04] of the score, against the prior term's pb_c * 0.2 / (1 + n)
+    assert visits(tiny, 0.01).max() - visits(tiny, 0.01).min() <= 2
+    assert (visits(tiny, 1.0) == 10).all()  # the floor far above the range: the uniform prior alone
+    assert np.array_equal(visits(wide, 0.01), visits(wide, 0.0))  # a range above the floor: unchanged
+
+
+@pytest.mark.parametrize("implementation", IMPLEMENTATIONS)
 def test_illegal_root_actions_are_never_visited(implementation):
     arm_rewards = np.array([[0.1, 0.9, 0.5, 0.2]])
     legal = np.array([[True, False, True, True]])

@@ -29,7 +29,8 @@ def run_case(variant: str, seed: int) -> None:
                           pb_c_init=float(rng.uniform(0.5, 2.0)), pb_c_base=float(rng.choice([19652.0, 50.0])),
                           gumbel=variant == "gumbel" or (variant == "alphazero" and bool(rng.random() < 0.3)),
                           max_considered=int(rng.integers(1, 17)), maxvisit_init=50.0, value_scale=0.1,
-                          value_prefix_horizon=int(rng.integers(1, 6)) if variant == "value_prefix" else 0)
+                          value_prefix_horizon=int(rng.integers(1, 6)) if variant == "value_prefix" else 0,
+                          q_range_floor=float(rng.choice([0.0, 0.01, 1.0])))
     stochastic = variant == "stochastic"
     core = SearchTrees(batch, width, params, stochastic=stochastic, implementation="core")
     ref = SearchTrees(batch, width, params, stochastic=stochastic, implementation="reference")

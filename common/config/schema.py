@@ -136,6 +136,10 @@ class AlgorithmConfig:
     num_simulations: int = option(50, "simulations per search", min=1)
     pb_c_init: float = option(1.25, "pUCT c1", min=0.0)
     pb_c_base: float = option(19652.0, "pUCT c2", min=1.0)
+    q_range_floor: float = option(0.0, "pUCT: the smallest Q range the tree's min-max normalisation divides by "
+                                      "(EfficientZero's 0.01): Q values that differ by less stay close in the "
+                                      "pUCT score instead of being stretched to [0, 1]; 0: none, as in MuZero",
+                                  min=0.0)
     dirichlet_alpha: float = option(0.3, "Dirichlet noise alpha at the root", min=0.0, min_exclusive=True)
     dirichlet_weight: float = option(0.25, "weight of the Dirichlet noise in the root priors", min=0.0, max=1.0)
     max_considered_actions: int = option(16, "gumbel: actions considered at the root", min=1)

@@ -10,7 +10,7 @@ import numpy.typing as npt
 class Batch:
     def __init__(self, batch: int, width: int, num_simulations: int, discount: float, pb_c_init: float,
                  pb_c_base: float, gumbel: bool, max_considered: int, maxvisit_init: float, value_scale: float,
-                 value_prefix: bool, stochastic: bool) -> None: ...
+                 value_prefix: bool, stochastic: bool, q_range_floor: float = 0.0) -> None: ...
     def reset(self, logits: npt.NDArray[np.float32], values: npt.NDArray[np.float32],
               legal: npt.NDArray[np.bool_], to_play: npt.NDArray[np.int8],
               gumbel: npt.NDArray[np.float32] | None = None) -> None:

@@ -68,8 +68,8 @@ class _MinMax:
         if v > self.high:
             self.high = v
 
-    def normalize(self, v: float) -> float:
-        return (v - self.low) / (self.high - self.low) if self.high > self.low else v
+    def normalize(self, v: float, floor: float) -> float:
+        return (v - self.low) / max(self.high - self.low, floor) if self.high > self.low else v
 
 
 class _Tree:
@@ -158,7 +158,7 @@ class ReferenceBatch:
 
     def __init__(self, batch: int, width: int, num_simulations: int, discount: float, pb_c_init: float,
                  pb_c_base: float, gumbel: bool, max_considered: int, maxvisit_init: float, value_scale: float,
-                 value_prefix: bool, stochastic: bool):
+                 value_prefix: bool, stochastic: bool, q_range_floor: float = 0.0):
         if batch < 1 or width < 1 or num_simulations < 1:
             raise ValueError("batch, width and num_simulations must be >= 1")
         self.batch, self.width, self.num_simulations = batch, width, num_simulations
@@ -166,6 +166,7 @@ class ReferenceBatch:
         self.gumbel_rule, self.max_considered = gumbel, max_considered
         self.maxvisit_init, self.value_scale = maxvisit_init, value_scale
         self.value_prefix, self.stochastic = value_prefix, stochastic
+        self.q_range_floor = q_range_floor
         self.trees: list[_Tree] = []
         self.sim = 0
         self.ready = self.traversed = False
@@ -321,7 +322,7 @@ class ReferenceBatch:
         n = float(t.visits[node])
         pb_c = math.log((n + self.pb_c_base + 1.0) / self.pb_c_base) + self.pb_c_init
         pb_c *= math.sqrt(n)
-        unvisited = t.minmax.normalize(t.value(node))
+        unvisited = t.minmax.normalize(t.value(node), self.q_range_floor)
         best, best_score = -1, -INF
         for a, c in enumerate(t.slots[node]):
             if not t.legal[node][a]:
@@ -329,7 +330,7 @@ class ReferenceBatch:
             visits = 0 if c == UNEXPANDED else t.visits[c]
             score = pb_c / (float(visits) + 1.0) * t.prior[node][a]
             if visits > 0:
-                score += t.minmax.normalize(t.q(node, c, self.discount))
+                score += t.minmax.normalize(t.q(node, c, self.discount), self.q_range_floor)
             else:
                 score += unvisited
             if score > best_score:

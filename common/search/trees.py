@@ -66,7 +66,7 @@ class SearchTrees:
         self.batch, self.width, self.params, self.implementation = batch, width, params, implementation
         self._trees = cls(batch, width, params.num_simulations, params.discount, params.pb_c_init, params.pb_c_base,
                           params.gumbel, params.max_considered, params.maxvisit_init, params.value_scale,
-                          params.value_prefix_horizon > 0, stochastic)
+                          params.value_prefix_horizon > 0, stochastic, params.q_range_floor)
         # views of the last traversal (the core's buffers: no copy per simulation)
         self.leaf_parent = self._trees.leaf_parent
         self.leaf_slot = self._trees.leaf_slot

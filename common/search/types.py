@@ -27,6 +27,8 @@ class SearchParams:
     gumbel_scale: float = 1.0
     # EfficientZero: the model predicts value prefixes, reset every `value_prefix_horizon` steps (0: rewards)
     value_prefix_horizon: int = 0
+    # pUCT: the smallest Q range the tree's min-max normalisation divides by (0: the MuZero paper's, none)
+    q_range_floor: float = 0.0
 
     @classmethod
     def from_config(cls, algo: AlgorithmConfig, num_simulations: int | None = None) -> "SearchParams":
@@ -34,7 +36,8 @@ class SearchParams:
                    pb_c_init=algo.pb_c_init, pb_c_base=algo.pb_c_base,
                    dirichlet_alpha=algo.dirichlet_alpha, dirichlet_weight=algo.dirichlet_weight,
                    gumbel=algo.search in ("gumbel", "gumbel_alphazero"), max_considered=algo.max_considered_actions,
-                   gumbel_scale=algo.gumbel_scale, value_prefix_horizon=algo.value_prefix_horizon)
+                   gumbel_scale=algo.gumbel_scale, value_prefix_horizon=algo.value_prefix_horizon,
+                   q_range_floor=algo.q_range_floor)
 
 
 @dataclass(frozen=True)

@@ -239,11 +239,11 @@ class Batch {
 
   int select_puct(const Tree& t, int32_t node) const {
     double pb_c = pb_c_[t.visits[node]];
-    double unvisited = t.minmax.normalize(t.value(node));
+    double unvisited = t.minmax.normalize(t.value(node), params_.q_range_floor);
     const double* prior = t.prior.data() + t.first_slot[node];
     return argmax_legal(t, node, [&](int a, int32_t c, int visits) {
       double score = pb_c / (double(visits) + 1.0) * prior[a];
-      return visits > 0 ? score + t.minmax.normalize(t.q(node, c, params_.discount)) : score + unvisited;
+      return visits > 0 ? score + t.minmax.normalize(t.q(node, c, params_.discount), params_.q_range_floor) : score + unvisited;
     });
   }
 

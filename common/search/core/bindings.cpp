@@ -77,7 +77,7 @@ PYBIND11_MODULE(_core, m) {
   py::class_<Batch>(m, "Batch")
       .def(py::init([](int batch, int width, int num_simulations, double discount, double pb_c_init, double pb_c_base,
                        bool gumbel, int max_considered, double maxvisit_init, double value_scale, bool value_prefix,
-                       bool stochastic) {
+                       bool stochastic, double q_range_floor) {
              Params p;
              p.num_simulations = num_simulations;
              p.discount = discount;
@@ -88,11 +88,13 @@ PYBIND11_MODULE(_core, m) {
              p.maxvisit_init = maxvisit_init;
              p.value_scale = value_scale;
              p.value_prefix = value_prefix;
+             p.q_range_floor = q_range_floor;
              return new Batch(batch, width, p, stochastic);
            }),
            py::arg("batch"), py::arg("width"), py::arg("num_simulations"), py::arg("discount"), py::arg("pb_c_init"),
            py::arg("pb_c_base"), py::arg("gumbel"), py::arg("max_considered"), py::arg("maxvisit_init"),
-           py::arg("value_scale"), py::arg("value_prefix"), py::arg("stochastic"))
+           py::arg("value_scale"), py::arg("value_prefix"), py::arg("stochastic"),
+           py::arg("q_range_floor") = 0.0)
       .def(
           "reset",
           [](Batch& self, py::handle logits, py::handle values, py::handle legal, py::handle to_play,

@@ -38,6 +38,7 @@ struct Params {
   double maxvisit_init = 50.0;   // Gumbel: sigma(q) = (maxvisit_init + max N) * value_scale * q
   double value_scale = 0.1;
   bool value_prefix = false;     // EfficientZero: rewards are value prefixes
+  double q_range_floor = 0.0;    // pUCT: the smallest Q range the min-max normalisation divides by
 };
 
 struct MinMax {
@@ -47,7 +48,11 @@ struct MinMax {
     if (v < low) low = v;
     if (v > high) high = v;
   }
-  double normalize(double v) const { return high > low ? (v - low) / (high - low) : v; }
+  // Q spread over [0, 1], dividing by at least `floor`: a tree whose values differ by less than the floor
+  // keeps those differences small (EfficientZero's value_delta_max), instead of stretching noise to [0, 1]
+  double normalize(double v, double floor) const {
+    return high > low ? (v - low) / std::max(high - low, floor) : v;
+  }
 };
 
 struct Tree {

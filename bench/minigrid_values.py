@@ -1,0 +1,137 @@
+"""What a MiniGrid-Empty network believes: its value of every cell and heading, and its reward for stepping
+onto the goal; optionally, what a network trained offline on the same run's replay comes to believe.
+
+    python bench/minigrid_values.py RUN_DIR [--retrain STEPS [--prioritized] [--resume]]
+
+Reads RUN_DIR/weights_final.pt with the run's config.yaml and prints, per heading (right, down, left, up),
+the grid of the representation's values (rows y, columns x; the goal at the bottom right), the network's
+reward for `forward` from the two cells beside the goal facing it, and the spread of each grid. A network
+that has learned the task shows values rising along the path to the goal and a goal reward near the mean
+of the rewards paid there (MiniGrid pays 1 - 0.9 * steps / max_steps, and the step count is not in the
+observation); issue 13's failed runs show value maps flat to within a few hundredths and a goal reward near 0.
+
+`--retrain STEPS` then trains a network (a fresh one, or the run's last learner state with `--resume`) on
+the run's replay as the arranger saved it (RUN_DIR/arranger/snapshot.npz), sampling uniformly or, with
+`--prioritized`, as the run's arranger did (priority^alpha, importance weights at beta 0.4, priorities
+updated from each step), and prints the goal's reward and the values beside it every STEPS/6 steps: the
+same data, the same learner, the sampling alone changed (bench/RESULTS.md, "Exploration on MiniGrid").
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from zenzero.tools.eval import load_for_eval
+
+HEADINGS = ("right", "down", "left", "up")
+FORWARD = 2  # MiniGrid's action 2
+BETA = 0.4  # the arranger's importance-weight exponent at the start (arranger.priority_beta)
+
+
+class Grid:
+    """Places the agent anywhere in the env's (fixed) layout and returns its observation there."""
+
+    def __init__(self, config):
+        from zenzero.envs.adapters import make_env
+
+        if not config.env.id.startswith("MiniGrid-Empty"):
+            raise SystemExit(f"{config.env.id}: this probe reads MiniGrid-Empty layouts only")
+        self.env = make_env(config.env, training=False)
+        self.env.reset(seed=0)
+        self.world = self.env.env.unwrapped
+        self.inner = self.world.width - 2
+        self.goal = (self.inner, self.inner)
+
+    def obs(self, x: int, y: int, heading: int) -> np.ndarray:
+        self.world.agent_pos, self.world.agent_dir = np.array([x, y]), heading
+        return self.env._obs(self.world.gen_obs())[None]
+
+    def beside_goal(self):
+        """The two (x, y, heading) from which `forward` enters the goal."""
+        return (self.goal[0] - 1, self.goal[1], 0), (self.goal[0], self.goal[1] - 1, 1)
+
+
+def goal_reward(model, grid: Grid) -> list[float]:
+    out = []
+    for x, y, heading in grid.beside_goal():
+        root = model.initial(grid.obs(x, y, heading))
+        out.append(float(model.recurrent(root.latent, np.array([FORWARD])).reward[0]))
+    return out
+
+
+def print_map(model, grid: Grid) -> None:
+    spread = []
+    for heading, name in enumerate(HEADINGS):
+        values = np.full((grid.inner, grid.inner), np.nan)
+        for x in range(1, grid.inner + 1):
+            for y in range(1, grid.inner + 1):
+                if (x, y) != grid.goal:
+                    values[y - 1, x - 1] = model.initial(grid.obs(x, y, heading)).value[0]
+        spread.append(np.nanmax(values) - np.nanmin(values))
+        print(f"value facing {name}:")
+        print(np.array2string(values, precision=2, suppress_small=True))
+    for (x, y, heading), reward in zip(grid.beside_goal(), goal_reward(model, grid)):
+        print(f"reward for forward onto the goal from ({x}, {y}) facing {HEADINGS[heading]}: {reward:.3f}")
+    print(f"value spread (max - min over the cells) per heading: {', '.join(f'{s:.2f}' for s in spread)}")
+
+
+def retrain(run: Path, config, grid: Grid, steps: int, prioritized: bool, resume: bool) -> None:
+    from zenzero.bus.messages import DataSpec
+    from zenzero.envs.adapters import env_spec
+    from zenzero.learning.checkpoint import read_checkpoint
+    from zenzero.learning.trainer import Trainer
+    from zenzero.models.inference import InferenceModel
+    from zenzero.replay.replay import Replay
+
+    algo, acfg = config.algorithm, config.arranger
+    spec = DataSpec.of(env_spec(config.env), config)
+    with np.load(run / "arranger" / "snapshot.npz", allow_pickle=False) as data:
+        snapshot = {name: data[name] for name in data.files}
+    meta = json.loads(str(snapshot.pop("meta")))
+    replay = Replay(spec, capacity=acfg.capacity, discount=algo.discount, unroll_steps=algo.unroll_steps,
+                    td_steps=algo.td_steps, rng=np.random.default_rng(0), prioritized=prioritized,
+                    alpha=acfg.priority_alpha, value_prefix_horizon=algo.value_prefix_horizon)
+    replay.load_state({**snapshot, **meta["replay"]})
+    trainer = Trainer(spec, config)
+    if resume:
+        trainer.load_state(read_checkpoint(run / "learner" / "checkpoint.pt"))
+    print(f"\nretraining {'the run learner' if resume else 'a fresh network'} on its replay "
+          f"({replay.num_positions:,} positions), {'prioritized' if prioritized else 'uniform'} sampling")
+    started = time.monotonic()
+    for step in range(1, steps + 1):
+        batch = replay.sample(config.learner.batch_size, step, "probe", beta=BETA, extras=trainer.extras)
+        _, priorities = trainer.train_step(batch)
+        replay.update_priorities(batch.positions, priorities)
+        if step % max(1, steps // 6) == 0 or step == steps:
+            model = InferenceModel(trainer.net)
+            beside = [model.initial(grid.obs(x, y, h)).value[0] for x, y, h in grid.beside_goal()]
+            print(f"step {step:5d} ({time.monotonic() - started:4.0f} s): goal reward "
+                  + " ".join(f"{r:.3f}" for r in goal_reward(model, grid))
+                  + ", value beside the goal " + " ".join(f"{v:.3f}" for v in beside), flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("run", type=Path, help="a run directory (weights_final.pt, config.yaml, arranger/)")
+    parser.add_argument("--retrain", type=int, default=0, metavar="STEPS")
+    parser.add_argument("--prioritized", action="store_true", help="retrain with the arranger's sampling")
+    parser.add_argument("--resume", action="store_true", help="retrain the run's learner, not a fresh network")
+    args = parser.parse_args()
+    from zenzero.models.registry import configure_torch
+
+    configure_torch()
+    _, config, _, model = load_for_eval(args.run / "weights_final.pt", None, [])
+    grid = Grid(config)
+    print(f"{args.run}: {config.env.id}, discount {config.algorithm.discount}, learner step {model.learner_step}")
+    print_map(model, grid)
+    if args.retrain:
+        retrain(args.run, config, grid, args.retrain, args.prioritized, args.resume)
+
+
+if __name__ == "__main__":
+    main()
