@@ -5,10 +5,12 @@ onto the goal; optionally, what a network trained offline on the same run's repl
 
 Reads RUN_DIR/weights_final.pt with the run's config.yaml and prints, per heading (right, down, left, up),
 the grid of the representation's values (rows y, columns x; the goal at the bottom right), the network's
-reward for `forward` from the two cells beside the goal facing it, and the spread of each grid. A network
+reward for `forward` from the two cells beside the goal facing it, the spread of each grid, and at three
+states the value its dynamics predicts after each move against its value of the real next observation. A network
 that has learned the task shows values rising along the path to the goal and a goal reward near the mean
 of the rewards paid there (MiniGrid pays 1 - 0.9 * steps / max_steps, and the step count is not in the
-observation); issue 13's failed runs show value maps flat to within a few hundredths and a goal reward near 0.
+observation) and dynamics whose values differ by move as the real next observations' do; issue 13's failed
+runs show value maps flat to within a few hundredths, a goal reward near 0 and dynamics that ignore the move.
 
 `--retrain STEPS` then trains a network (a fresh one, or the run's last learner state with `--resume`) on
 the run's replay as the arranger saved it (RUN_DIR/arranger/snapshot.npz), sampling uniformly or, with
@@ -62,6 +64,22 @@ def goal_reward(model, grid: Grid) -> list[float]:
         root = model.initial(grid.obs(x, y, heading))
         out.append(float(model.recurrent(root.latent, np.array([FORWARD])).reward[0]))
     return out
+
+
+def print_dynamics(model, grid: Grid) -> None:
+    """Per probe state: the value the dynamics predicts after each of the three moves, against the
+    representation's value of the observation the move really leads to. A model that ignores the action
+    predicts the same value after every move, and no search can then tell the moves apart."""
+    for x, y, heading in ((1, 1, 0), (grid.inner, 1, 0), (grid.inner, 2, 1)):
+        root = model.initial(grid.obs(x, y, heading))
+        after = model.recurrent(np.repeat(root.latent, 3, 0), np.arange(3))
+        real = []
+        for action in range(3):
+            grid.obs(x, y, heading)
+            real.append(model.initial(grid.env.step(np.int64(action)).obs[None]).value[0])
+        print(f"({x}, {y}) facing {HEADINGS[heading]}: value after left/right/forward, dynamics "
+              + " ".join(f"{v:.3f}" for v in after.value) + " | real next observation "
+              + " ".join(f"{v:.3f}" for v in real))
 
 
 def print_map(model, grid: Grid) -> None:
@@ -129,6 +147,7 @@ def main() -> None:
     grid = Grid(config)
     print(f"{args.run}: {config.env.id}, discount {config.algorithm.discount}, learner step {model.learner_step}")
     print_map(model, grid)
+    print_dynamics(model, grid)
     if args.retrain:
         retrain(args.run, config, grid, args.retrain, args.prioritized, args.resume)
 
