@@ -183,12 +183,13 @@ def test_stochastic_muzero_on_2048_end_to_end(tmp_path):
 def test_minigrid_with_rnd_and_epsilon_greedy_end_to_end(tmp_path):
     """MiniGrid's one-hot views travel as uint8 planes; the arranger sends the observations after each counted
     action and the targets' coefficients, the learner adds RND's intrinsic rewards and trains its predictor;
-    the collectors explore epsilon-greedily on the paper's temperature schedule."""
+    the collectors explore epsilon-greedily on the paper's temperature schedule; the MiniGrid configs train
+    MuZero with SSL, so the batches carry the unroll's observations too."""
     last = short_run(tmp_path, "configs/minigrid/empty8x8_intrinsic.yaml", "algorithm.num_simulations=8",
                      "algorithm.epsilon=0.1", "algorithm.hidden_size=32", "algorithm.rnd_hidden_size=32")
     learner = last["learner"]
     assert learner["learner_step"] >= 40
-    assert {"rnd_loss", "intrinsic_reward_mean", "intrinsic_return"} <= learner.keys()
+    assert {"rnd_loss", "intrinsic_reward_mean", "intrinsic_return", "consistency_loss"} <= learner.keys()
     assert 0 < learner["intrinsic_reward_mean"] <= 1 / 300
     assert last["collector-0"]["epsilon"] == 0.1 and last["collector-0"]["temperature"] == 1.0
     assert 0 <= last["evaluator"]["eval_return_mean"] <= 1

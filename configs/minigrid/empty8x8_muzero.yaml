@@ -1,4 +1,4 @@
-# MuZero on MiniGrid-Empty-8x8: the "Naive" strategy of the LightZero paper's exploration study (visit-count
+# MuZero with SSL on MiniGrid-Empty-8x8: the "Naive" strategy of the LightZero paper's exploration study (visit-count
 # temperature on the paper's schedule and root Dirichlet noise, nothing else). The other strategies of the
 # study are this config with one switch changed (base: this file):
 #   empty8x8_naive_double_simulation.yaml   100 simulations instead of 50
@@ -16,6 +16,11 @@
 # - the heads' last layers start at zero (zero_init_heads, LightZero's default): an untrained network then
 #   predicts reward 0, value 0 and a uniform policy, where a random one can prefer one action (seed 1 turned
 #   left on the spot for 50,000 env steps and never saw a reward; bench/RESULTS.md, "Exploration on MiniGrid");
+# - MuZero with SSL: EfficientZero's consistency loss at weight 2, as the paper's exploration study (MuZero
+#   w/ SSL) and LightZero's MiniGrid RND config; without it the dynamics learned to ignore the action (the
+#   value predicted after left, right and forward within 0.01-0.09 where the real next observations' differed
+#   by up to 0.5; bench/minigrid_values.py), so that search could not tell the moves apart: IntrinsicExploration
+#   reached 0.9 on none of 3 seeds without it, on 2 of 3 with it (bench/RESULTS.md, "Why the runs lose the goal");
 # - a replay ratio of 16 (one learner step per 16 env steps), so that strategies compare at equal env steps;
 #   the temperature schedule over the 3,000 learner steps of the study's budget (50,000 env steps);
 # - goal: a mean eval return of 0.9 (the issue's bar; the shortest path scores 0.967).
@@ -38,6 +43,7 @@ algorithm:
   unroll_steps: 5
   td_steps: 5
   value_bootstrap: target
+  consistency_loss_weight: 2.0
   zero_init_heads: true
   num_simulations: 50
   temperature_decay_steps: 3000
