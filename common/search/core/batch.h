@@ -243,7 +243,8 @@ class Batch {
     const double* prior = t.prior.data() + t.first_slot[node];
     return argmax_legal(t, node, [&](int a, int32_t c, int visits) {
       double score = pb_c / (double(visits) + 1.0) * prior[a];
-      return visits > 0 ? score + t.minmax.normalize(t.q(node, c, params_.discount), params_.q_range_floor) : score + unvisited;
+      if (visits == 0) return score + unvisited;
+      return score + t.minmax.normalize(t.q(node, c, params_.discount), params_.q_range_floor);
     });
   }
 
