@@ -22,7 +22,6 @@ same data, the same learner, the sampling alone changed (bench/RESULTS.md, "Expl
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
@@ -105,15 +104,12 @@ def retrain(run: Path, config, grid: Grid, steps: int, prioritized: bool, resume
     from zenzero.learning.trainer import Trainer
     from zenzero.models.inference import InferenceModel
     from zenzero.replay.replay import Replay
+    from zenzero.replay.store import read_snapshot
 
-    algo, acfg = config.algorithm, config.arranger
     spec = DataSpec.of(env_spec(config.env), config)
-    with np.load(run / "arranger" / "snapshot.npz", allow_pickle=False) as data:
-        snapshot = {name: data[name] for name in data.files}
-    meta = json.loads(str(snapshot.pop("meta")))
-    replay = Replay(spec, capacity=acfg.capacity, discount=algo.discount, unroll_steps=algo.unroll_steps,
-                    td_steps=algo.td_steps, rng=np.random.default_rng(0), prioritized=prioritized,
-                    alpha=acfg.priority_alpha, value_prefix_horizon=algo.value_prefix_horizon)
+    snapshot = read_snapshot(run / "arranger" / "snapshot.npz")
+    meta = snapshot.pop("meta")
+    replay = Replay.of_config(spec, config, np.random.default_rng(0), prioritized=prioritized)
     replay.load_state({**snapshot, **meta["replay"]})
     trainer = Trainer(spec, config)
     if resume:

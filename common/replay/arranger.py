@@ -57,15 +57,12 @@ class _Source:
 class Arranger:
     def __init__(self, spec: DataSpec, config: Config, store: ArrangerStore | None, *, log: logging.Logger,
                  rng: np.random.Generator):
-        acfg, algo = config.arranger, config.algorithm
+        acfg = config.arranger
         self.config = acfg
         self.log = log
         self.store = store
         self.batch_size = config.learner.batch_size
-        self.replay = Replay(spec, capacity=acfg.capacity, discount=algo.discount, unroll_steps=algo.unroll_steps,
-                             td_steps=algo.td_steps, rng=rng, prioritized=acfg.prioritized, alpha=acfg.priority_alpha,
-                             value_prefix_horizon=algo.value_prefix_horizon,
-                             off_policy_age=algo.off_policy_correction_age)
+        self.replay = Replay.of_config(spec, config, rng)
         self.limiter = build_limiter(config)
         self.sources: dict[tuple[str, int], _Source] = {}
         self.pending: deque[tuple[tuple[str, int], int, Segment, bytes]] = deque()

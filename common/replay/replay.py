@@ -29,7 +29,7 @@ from collections import deque
 import numpy as np
 
 from zenzero.bus.messages import BOOTSTRAPS, NEXT_OBS, UNROLL_OBS, Batch, DataSpec, Segment
-from zenzero.config import ConfigError
+from zenzero.config import Config, ConfigError
 from zenzero.replay.sumtree import MaxTree, SumTree
 
 PRIORITY_EPS = 1e-6
@@ -38,6 +38,17 @@ _ROW_FIELDS = ("obs", "actions", "rewards", "values", "policies", "sampled", "ch
 
 
 class Replay:
+    @classmethod
+    def of_config(cls, spec: DataSpec, config: Config, rng: np.random.Generator, *,
+                  prioritized: bool | None = None) -> "Replay":
+        """Returns the replay the arranger of `config` keeps (`prioritized` None: arranger.prioritized)."""
+        acfg, algo = config.arranger, config.algorithm
+        if prioritized is None:
+            prioritized = acfg.prioritized
+        return cls(spec, capacity=acfg.capacity, discount=algo.discount, unroll_steps=algo.unroll_steps,
+                   td_steps=algo.td_steps, rng=rng, prioritized=prioritized, alpha=acfg.priority_alpha,
+                   value_prefix_horizon=algo.value_prefix_horizon, off_policy_age=algo.off_policy_correction_age)
+
     def __init__(self, spec: DataSpec, *, capacity: int, discount: float, unroll_steps: int, td_steps: int,
                  rng: np.random.Generator, prioritized: bool = False, alpha: float = 0.6,
                  value_prefix_horizon: int = 0, off_policy_age: int = 0):

@@ -45,6 +45,19 @@ class StoreError(RuntimeError):
     """The arranger's checkpoint cannot be read; the message says which file and why."""
 
 
+def read_snapshot(path: Path) -> dict:
+    """Returns a snapshot's arrays by name, with its metadata parsed under "meta"; changes nothing on disk
+    (offline tools read a run's replay through it). Raises StoreError naming the file."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            snapshot = {name: data[name] for name in data.files}
+        snapshot["meta"] = json.loads(str(snapshot["meta"]))
+    except (OSError, ValueError, KeyError, json.JSONDecodeError) as exc:
+        raise StoreError(f"{path}: not a readable arranger snapshot ({exc}); move it away "
+                         "to start with an empty replay") from None
+    return snapshot
+
+
 class ArrangerStore:
     def __init__(self, directory: str | Path):
         self.dir = Path(directory)
@@ -63,13 +76,7 @@ class ArrangerStore:
         """Returns (the snapshot's arrays and metadata or None, the segment payloads logged after it)."""
         snapshot = None
         if self.snapshot_path.exists():
-            try:
-                with np.load(self.snapshot_path, allow_pickle=False) as data:
-                    snapshot = {name: data[name] for name in data.files}
-                snapshot["meta"] = json.loads(str(snapshot["meta"]))
-            except (OSError, ValueError, KeyError, json.JSONDecodeError) as exc:
-                raise StoreError(f"{self.snapshot_path}: not a readable arranger snapshot ({exc}); move it away "
-                                 "to start with an empty replay") from None
+            snapshot = read_snapshot(self.snapshot_path)
             self.generation = int(snapshot["meta"]["generation"])
         for stale in self.dir.glob("segments-*.log"):
             if stale != self._log_path(self.generation):
