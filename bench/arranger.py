@@ -43,9 +43,7 @@ def learner_rate(obs_shape: tuple, seconds: float) -> tuple[float, tuple[str, ..
     configure_torch()
     config = load_config(CONFIG if len(obs_shape) == 1 else ATARI)
     spec = data_spec(obs_shape, 2)
-    algo = config.algorithm
-    replay = Replay(spec, capacity=5000, discount=algo.discount, unroll_steps=algo.unroll_steps,
-                    td_steps=algo.td_steps, rng=np.random.default_rng(0))
+    replay = Replay.of_config(spec, config, np.random.default_rng(0), prioritized=False, capacity=5000)
     for seq in range(8):
         replay.insert(segment("c", 0, seq, 50, obs_shape, 2))
     trainer = Trainer(spec, config)

@@ -46,9 +46,8 @@ def main() -> None:
     default = ROOT / "configs" / "cartpole_muzero.yaml"
     config = load_config(args.checkpoint.parent.parent / "config.yaml" if args.checkpoint else default)
     spec = DataSpec.of(EnvSpec.discrete((4,), 2), config)
-    algo = config.algorithm  # the batches' shapes follow the config (a checkpoint's may unroll further)
-    replay = Replay(spec, capacity=20_000, discount=algo.discount, unroll_steps=algo.unroll_steps,
-                    td_steps=algo.td_steps, rng=np.random.default_rng(0))
+    # the batches' shapes follow the config (a checkpoint's may unroll further)
+    replay = Replay.of_config(spec, config, np.random.default_rng(0), prioritized=False, capacity=20_000)
     for seq in range(50):
         replay.insert(segment(spec, 200, seq=seq, rng=np.random.default_rng(seq)))
     batches = [replay.sample(256, i, "bench") for i in range(16)]

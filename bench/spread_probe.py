@@ -39,9 +39,7 @@ def random_replay(config, spec: DataSpec, episodes: int) -> Replay:
     batch = EnvBatch.make(config.env, 8, seed=0)
     player = make_baseline("random", spec.action, {}, np.random.default_rng(0))
     builder = SegmentBuilder("probe", spec, len(batch), 25, algo.unroll_steps + algo.td_steps)
-    replay = Replay(spec, capacity=200_000, discount=algo.discount, unroll_steps=algo.unroll_steps,
-                    td_steps=algo.td_steps, rng=np.random.default_rng(0),
-                    value_prefix_horizon=algo.value_prefix_horizon)
+    replay = Replay.of_config(spec, config, np.random.default_rng(0), prioritized=False, capacity=200_000)
     for _ in range(25 * episodes // 8):
         rows = batch.active
         observed = batch.observe(rows)

@@ -40,14 +40,15 @@ _ROW_FIELDS = ("obs", "actions", "rewards", "values", "policies", "sampled", "ch
 class Replay:
     @classmethod
     def of_config(cls, spec: DataSpec, config: Config, rng: np.random.Generator, *,
-                  prioritized: bool | None = None) -> "Replay":
-        """Returns the replay the arranger of `config` keeps (`prioritized` None: arranger.prioritized)."""
+                  prioritized: bool | None = None, capacity: int | None = None) -> "Replay":
+        """Returns the replay the arranger of `config` keeps (`prioritized`, `capacity` None: the arranger's)."""
         acfg, algo = config.arranger, config.algorithm
         if prioritized is None:
             prioritized = acfg.prioritized
-        return cls(spec, capacity=acfg.capacity, discount=algo.discount, unroll_steps=algo.unroll_steps,
-                   td_steps=algo.td_steps, rng=rng, prioritized=prioritized, alpha=acfg.priority_alpha,
-                   value_prefix_horizon=algo.value_prefix_horizon, off_policy_age=algo.off_policy_correction_age)
+        return cls(spec, capacity=acfg.capacity if capacity is None else capacity, discount=algo.discount,
+                   unroll_steps=algo.unroll_steps, td_steps=algo.td_steps, rng=rng, prioritized=prioritized,
+                   alpha=acfg.priority_alpha, value_prefix_horizon=algo.value_prefix_horizon,
+                   off_policy_age=algo.off_policy_correction_age)
 
     def __init__(self, spec: DataSpec, *, capacity: int, discount: float, unroll_steps: int, td_steps: int,
                  rng: np.random.Generator, prioritized: bool = False, alpha: float = 0.6,
