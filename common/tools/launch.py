@@ -218,7 +218,7 @@ class Launcher:
         p.goal_reached_at = {"wall_s": time.monotonic() - p.started, "env_steps": p.env_steps,
                              "learner_step": p.learner_step, "eval_return": p.eval_return,
                              "weights_version": p.eval_version, "weights_env_steps": p.steps.at_version(p.eval_version)}
-        return f"goal reached: eval return {p.eval_return:.1f} >= {self.config.run.goal_return}"
+        return f"goal reached: eval return {p.eval_return:.4g} >= {self.config.run.goal_return}"
 
     def _supervise(self) -> tuple[int, str] | None:
         """Restarts the services that died, under the run's restart policy; returns (exit status, why) when the
