@@ -59,6 +59,12 @@ MAX_BACKOFF_S = 30.0
 STABLE_S = 60.0  # a service that ran this long before it died is restarted after the first backoff again
 
 
+def _return_text(value: float) -> str:
+    """An eval return as the launcher prints it: one decimal, or three significant digits below 10 (so that
+    MiniGrid's 0.967 does not read 1.0)."""
+    return f"{value:.1f}" if abs(value) >= 10 else f"{value:.3g}"
+
+
 @dataclasses.dataclass
 class Progress:
     """What the launcher knows of the run from the metrics topic."""
@@ -101,7 +107,8 @@ class Progress:
         rate = 0.0
         if len(self.history) == 2 and self.history[1][0] > self.history[0][0]:
             rate = (self.history[1][1] - self.history[0][1]) / (self.history[1][0] - self.history[0][0])
-        evaluation = "-" if self.eval_return is None else f"{self.eval_return:.1f} (weights v{self.eval_version})"
+        evaluation = ("-" if self.eval_return is None
+                      else f"{_return_text(self.eval_return)} (weights v{self.eval_version})")
         restarts = f" | restarts {self.restarts}" if self.restarts else ""
         return (f"[{now - self.started:6.0f} s] env steps {self.env_steps:,} ({rate:,.0f}/s) | "
                 f"learner step {self.learner_step:,} ({self.learner_rate:.1f}/s) | "
@@ -218,7 +225,7 @@ class Launcher:
         p.goal_reached_at = {"wall_s": time.monotonic() - p.started, "env_steps": p.env_steps,
                              "learner_step": p.learner_step, "eval_return": p.eval_return,
                              "weights_version": p.eval_version, "weights_env_steps": p.steps.at_version(p.eval_version)}
-        return f"goal reached: eval return {p.eval_return:.4g} >= {self.config.run.goal_return}"
+        return f"goal reached: eval return {_return_text(p.eval_return)} >= {self.config.run.goal_return}"
 
     def _supervise(self) -> tuple[int, str] | None:
         """Restarts the services that died, under the run's restart policy; returns (exit status, why) when the
@@ -383,7 +390,7 @@ def _final_evaluation(children: list[Child], control, progress: Progress, drain_
         drain_metrics()
         time.sleep(0.05)
     if final is not None and progress.eval_version is not None and progress.eval_version >= final:
-        print(f"final weights v{final}: eval return {progress.eval_return:.1f}", flush=True)
+        print(f"final weights v{final}: eval return {_return_text(progress.eval_return)}", flush=True)
     else:
         print("no evaluation of the final weights before stopping", flush=True)
 
