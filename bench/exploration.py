@@ -11,8 +11,9 @@ every run has the same budget), one after the other, seed-major; a run already f
 with a summary) is kept, so a study that was stopped goes on where it was. `--collect DIR` reads the runs of an
 earlier `--out DIR` (or of `bench/study.py --out DIR` with the same cell names) without running anything.
 The curves: the collectors' mean return over their last 20 episodes (`train_return_mean`, extrinsic only)
-against the run's env steps, mean over seeds with a +-1 std band. The table: per run the final collection
-return, the evaluator's final and best mean return and the env steps at which its return first reached 0.9.
+against the run's env steps, mean over seeds with a +-1 std band. The table (bench/RESULTS.md's): per run the final
+and highest collection return, the evaluator's final and best mean return, how many of its evaluations reached
+0.9 and the env steps of the first that did.
 Compare strategies by env steps, not wall-clock, when anything else shares the machine. `--worlds` draws the
 collection and eval returns of any runs (DoorKey, KeyCorridor) side by side and prints their final returns.
 """
@@ -66,19 +67,23 @@ def collect(out: Path) -> list[dict]:
 
 
 def report(runs: list[dict]) -> str:
-    lines = [f"{'strategy':<34} {'seed':>4} {'collect':>8} {'eval':>6} {'best':>6} {'env steps':>10} "
-             f"{'eval>=0.9 at':>13}"]
+    """The table of bench/RESULTS.md: per run the final (and highest) collection return, the final and best
+    eval return, how many evaluations reached SOLVED, the env steps made and those of the first that did."""
+    lines = [f"{'strategy':<34} {'seed':>4} {'collect (highest)':>17} {'eval':>6} {'best':>6} {'evals>=0.9':>10} "
+             f"{'env steps':>10} {'eval>=0.9 at':>13}"]
     for strategy in STRATEGIES:
         mine = [r for r in runs if r["strategy"] == strategy]
         for r in mine:
             (cx, cy), (_, ey) = r["collection"], r["eval"]
+            collection = f"{cy[-1]:.3f} ({max(cy):.3f})" if cy else "-"
+            final, best = (f"{ey[-1]:.3f}", f"{max(ey):.3f}") if ey else ("-", "-")
+            evals = f"{sum(y >= SOLVED for y in ey)} of {len(ey)}"
             solved = "-" if r["solved_at"] is None else f"{r['solved_at']:,}"
-            lines.append(f"{strategy:<34} {r['seed']:>4} {cy[-1] if cy else float('nan'):>8.3f} "
-                         f"{ey[-1] if ey else float('nan'):>6.3f} {max(ey) if ey else float('nan'):>6.3f} "
+            lines.append(f"{strategy:<34} {r['seed']:>4} {collection:>17} {final:>6} {best:>6} {evals:>10} "
                          f"{int(cx[-1]) if cx else 0:>10,} {solved:>13}")
         finals = [r["eval"][1][-1] for r in mine if r["eval"][1]]
         if len(finals) > 1:
-            lines.append(f"{strategy:<34} {'mean':>4} {'':>8} {statistics.mean(finals):>6.3f}  "
+            lines.append(f"{strategy:<34} {'mean':>4} {'':>17} {statistics.mean(finals):>6.3f}  "
                          f"std {statistics.pstdev(finals):.3f}, solved {sum(r['solved_at'] is not None for r in mine)}"
                          f" of {len(mine)}")
     return "\n".join(lines)

@@ -42,7 +42,8 @@ def read_records(path: Path) -> tuple[list[bytes], int]:
 
 
 class StoreError(RuntimeError):
-    """The arranger's checkpoint cannot be read; the message says which file and why."""
+    """An arranger snapshot cannot be read; the message says which file and why (what to do about
+    it is the reader's to say: the arranger says to move it away)."""
 
 
 def read_snapshot(path: Path) -> dict:
@@ -53,8 +54,7 @@ def read_snapshot(path: Path) -> dict:
             snapshot = {name: data[name] for name in data.files}
         snapshot["meta"] = json.loads(str(snapshot["meta"]))
     except (OSError, ValueError, KeyError, json.JSONDecodeError) as exc:
-        raise StoreError(f"{path}: not a readable arranger snapshot ({exc}); move it away "
-                         "to start with an empty replay") from None
+        raise StoreError(f"{path}: not a readable arranger snapshot ({exc})") from None
     return snapshot
 
 
