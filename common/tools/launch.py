@@ -175,8 +175,10 @@ def _prepare_run_dir(config: Config, config_path: str | None, resume: str | None
     (run_dir / "config.yaml").write_text(yaml.safe_dump(dataclasses.asdict(config), sort_keys=False))
     if resume:
         previous = _read_summary(run_dir)
+        last = previous.get("eval_return")
+        last = _return_text(last) if isinstance(last, (int, float)) and not isinstance(last, bool) else "-"
         print(f"zenzero: resuming run {config.run.name} in {run_dir} (stopped at learner step "
-              f"{previous.get('learner_step', '?')}, eval return {previous.get('eval_return', '?')})", flush=True)
+              f"{previous.get('learner_step', '?')}, eval return {last})", flush=True)
     else:
         print(f"zenzero: run {config.run.name} in {run_dir} (config {config_path or 'defaults'})", flush=True)
     return run_dir
