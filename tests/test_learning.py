@@ -114,15 +114,14 @@ def test_the_consistency_loss_is_minus_the_cosine_of_the_projections_inside_the_
     net = trainer.net
     steps = unroll(net, data.obs, data.actions)
     loss = term(steps, data)
-    with torch.no_grad():  # the heads normalise over the batch: project whole batches, compare row by row
-        reached = net.project(net.initial(data.unroll_obs.flatten(0, 1)).latent, with_prediction=False).reshape(3, 2, -1)
+    with torch.no_grad():
         expected = np.zeros(3)
-        for k in (1, 2):
-            predicted = net.project(steps[k].latent, with_prediction=True)
-            for i in range(3):
+        for i in range(3):
+            for k in (1, 2):
                 if batch.policy_weights[i, k]:
-                    p, t = predicted[i], reached[i, k - 1]
-                    expected[i] -= float(p @ t / (p.norm() * t.norm())) / 2
+                    predicted = net.project(steps[k].latent[i:i + 1], with_prediction=True)[0]
+                    target = net.project(net.initial(data.unroll_obs[i:i + 1, k - 1]).latent, with_prediction=False)[0]
+                    expected[i] -= float(predicted @ target / (predicted.norm() * target.norm())) / 2
     assert batch.policy_weights.tolist() == [[1, 1, 1], [1, 1, 0], [1, 0, 0]]
     assert np.allclose(loss.detach().numpy(), expected, atol=1e-5)
     # no gradient reaches the target branch: the loss moves the representation only through the unroll
@@ -137,24 +136,6 @@ def test_the_consistency_loss_is_minus_the_cosine_of_the_projections_inside_the_
     assert torch.allclose(before, net.project(net.initial(obs).latent, with_prediction=False))
 
 
-def test_the_projection_of_a_latent_that_ignores_the_observation_is_zero():
-    # the heads normalise over the batch: a representation collapsed to one latent for every observation
-    # projects to (numerically) zero, with no direction to agree on, where per-sample (LayerNorm) heads gave
-    # every row the same unit-scale vector and so the consistency loss its minimum of -1
-    net = Trainer(SPEC, load_config(CARTPOLE, CONSISTENT)).net
-    obs = torch.as_tensor(np.random.default_rng(0).normal(size=(16, *SPEC.env.obs_shape)), dtype=torch.float32)
-    with torch.no_grad():
-        varied = net.project(net.initial(obs).latent, with_prediction=False)
-        last = [m for m in net.representation.modules() if isinstance(m, torch.nn.Linear)][-1]
-        last.weight.zero_()
-        last.bias.fill_(0.5)
-        collapsed = net.initial(obs).latent
-        assert torch.equal(collapsed, collapsed[:1].expand_as(collapsed))
-        projected = net.project(collapsed, with_prediction=False)
-    assert varied.norm(dim=1).min() > 1.0  # unit variance per feature over the batch: norms near sqrt(8)
-    assert projected.norm(dim=1).max() < 1e-4
-
-
 def test_training_on_consistency_makes_the_dynamics_predict_the_next_representation():
     trainer = Trainer(SPEC, load_config(CARTPOLE, [*CONSISTENT, "algorithm.policy_loss_weight=0",
                                                    "algorithm.value_loss_weight=0", "algorithm.reward_loss_weight=0"]))
@@ -165,9 +146,7 @@ def test_training_on_consistency_makes_the_dynamics_predict_the_next_representat
     first = trainer.train_step(batch)[0]["consistency_loss"]
     for _ in range(200):
         last = trainer.train_step(batch)[0]["consistency_loss"]
-    # cosine similarity towards 1 (-0.91 here after 200 steps; before the heads normalised over the batch it
-    # reached -0.95, partly by the collapse the normalisation rules out)
-    assert first > -0.5 and last < -0.85
+    assert first > -0.9 and last < -0.95  # cosine similarity towards 1
 
 
 def test_the_consistency_loss_needs_projection_heads():

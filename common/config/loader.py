@@ -185,9 +185,6 @@ def _check_consistency(config: Config) -> None:
     if algo.value_prefix_horizon and algo.search not in ("muzero", "gumbel", "sampled"):
         raise ConfigError(f"algorithm.value_prefix_horizon: the {algo.search!r} search does not take a value prefix "
                           "(muzero, gumbel and sampled do)")
-    if algo.consistency_loss_weight > 0 and config.learner.batch_size < 2:
-        raise ConfigError("learner.batch_size: the consistency loss (algorithm.consistency_loss_weight > 0) "
-                          "normalises its projections over the batch, so it needs at least 2, got 1")
     if config.arranger.min_size > config.arranger.capacity:
         raise ConfigError(f"arranger.min_size: {config.arranger.min_size} is above arranger.capacity "
                           f"{config.arranger.capacity}; sampling would never start")

@@ -102,27 +102,12 @@ class RunningNorm(nn.Module):
 
 class ProjectionHeads(nn.Module):
     """EfficientZero's SimSiam-style heads for the consistency loss: a projection of the (flattened) latent,
-    and a prediction head on top of it that only the dynamics' branch goes through; BatchNorm after every
-    layer of the projection and inside the prediction head, as EfficientZero's (and SimSiam's) heads have it.
-
-    The BatchNorm is what keeps the representation from collapsing. A latent that is the same for every
-    observation makes the two branches agree perfectly (a loss of -1, the minimum), and with LayerNorm heads
-    that is where MiniGrid's runs went: after 5,000 learner steps one network's latent ignored its input (its
-    value 0.26 on every cell and heading, the consistency loss at -0.97, the policy at the uniform one;
-    bench/RESULTS.md, "Why the representation collapsed"). Normalised over the batch, a constant latent
-    projects to zeros, whose cosine with anything is 0: agreement has to come from latents that differ.
-    Training batches therefore need at least 2 rows (the schema asks for it when the term is on); in eval
-    mode the heads use their running statistics."""
+    and a prediction head on top of it that only the dynamics' branch goes through."""
 
     def __init__(self, latent_size: int, hidden: int):
         super().__init__()
-        self.projection = nn.Sequential(
-            nn.Linear(latent_size, hidden), nn.BatchNorm1d(hidden), nn.ReLU(),
-            nn.Linear(hidden, hidden), nn.BatchNorm1d(hidden), nn.ReLU(),
-            nn.Linear(hidden, hidden), nn.BatchNorm1d(hidden))
-        middle = max(1, hidden // 2)
-        self.prediction = nn.Sequential(nn.Linear(hidden, middle), nn.BatchNorm1d(middle), nn.ReLU(),
-                                        nn.Linear(middle, hidden))
+        self.projection = mlp([latent_size, hidden, hidden])
+        self.prediction = mlp([hidden, max(1, hidden // 2), hidden])
 
     def forward(self, latent: torch.Tensor, with_prediction: bool) -> torch.Tensor:
         projected = self.projection(latent.flatten(1))
