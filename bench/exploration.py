@@ -69,8 +69,8 @@ def collect(out: Path) -> list[dict]:
 def report(runs: list[dict]) -> str:
     """The table of bench/RESULTS.md: per run the final (and highest) collection return, the final and best
     eval return, how many evaluations reached SOLVED, the env steps made and those of the first that did."""
-    lines = [f"{'strategy':<34} {'seed':>4} {'collect (highest)':>17} {'eval':>6} {'best':>6} {'evals>=0.9':>10} "
-             f"{'env steps':>10} {'eval>=0.9 at':>13}"]
+    lines = [f"{'strategy':<34} {'seed':>4} {'collect (highest)':>17} {'eval':>6} {'best':>6} "
+             f"{f'evals>={SOLVED}':>10} {'env steps':>10} {f'eval>={SOLVED} at':>13}"]
     for strategy in STRATEGIES:
         mine = [r for r in runs if r["strategy"] == strategy]
         for r in mine:
