@@ -185,27 +185,30 @@ def plot(runs: list[Run], path: Path, env: str = "CartPole-v0") -> None:
     fig.savefig(path)
 
 
-def draw_curves(ax, runs: list[Run], title: str) -> None:
-    """Draws each system's runs on `ax`: the mean over seeds on a log grid of env steps, a +-1 std band, and
-    each seed's curve faint (before its first evaluation a run counts at its first return; after its last,
-    at its last)."""
+def draw_curves(ax, runs: list[Run], title: str, *, log_x: bool = True) -> None:
+    """Draws each system's runs on `ax`: the mean over seeds on a grid of env steps (logarithmic from 100, or
+    with `log_x` False linear from 0), a +-1 std band, and each seed's curve faint (before its first
+    evaluation a run counts at its first return; after its last, at its last)."""
     systems = list(dict.fromkeys(r.system for r in runs))
     for i, system in enumerate(systems):
         curves = [monotone(*r.curve) for r in runs if r.system == system and len(r.curve[0])]
         if not curves:
             continue
         top = max(x[-1] for x, _ in curves)
-        grid = np.geomspace(100.0, max(top, 200.0), 300)  # from 100 env steps: a run starts with an evaluation at 0
+        # from 100 env steps on the log axis: a run starts with an evaluation at 0
+        grid = np.geomspace(100.0, max(top, 200.0), 300) if log_x else np.linspace(0.0, top, 300)
         values = np.stack([np.interp(grid, x, y) for x, y in curves])
         mean, std = values.mean(0), values.std(0)
         color = f"C{i}"
         for x, y in curves:
             ax.plot(x, y, color=color, linewidth=0.6, alpha=0.3)
-        ax.plot(grid, mean, color=color, linewidth=2.0, label=f"{system} ({len(curves)} seeds)")
+        seeds = f"{len(curves)} seed{'' if len(curves) == 1 else 's'}"
+        ax.plot(grid, mean, color=color, linewidth=2.0, label=f"{system} ({seeds})")
         ax.fill_between(grid, mean - std, mean + std, color=color, alpha=0.2, linewidth=0)
-    ax.set_xscale("log")
-    ax.set_xlim(left=100.0)
-    ax.set_xlabel("env steps (log scale)")
+    if log_x:
+        ax.set_xscale("log")
+    ax.set_xlim(left=100.0 if log_x else 0.0)
+    ax.set_xlabel("env steps (log scale)" if log_x else "env steps")
     ax.set_ylabel("eval return (mean)")
     ax.set_title(title)
     ax.grid(alpha=0.3)

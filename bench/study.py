@@ -94,7 +94,8 @@ def main() -> int:
         from matplotlib.figure import Figure
 
         fig = Figure(figsize=(7, 4.5), dpi=100, layout="constrained")
-        draw_curves(fig.subplots(), runs, f"{args.title}: mean eval return over seeds, ±1 std".lstrip(": "))
+        title = f"{args.title}: mean eval return over seeds, ±1 std".lstrip(": ")
+        draw_curves(fig.subplots(), runs, title, log_x=False)
         fig.savefig(args.plot)
         print(f"plot: {args.plot}")
     return 0
