@@ -1,7 +1,7 @@
 """What a MiniGrid-Empty network believes: its value of every cell and heading, and its reward for stepping
 onto the goal; optionally, what a network trained offline on the same run's replay comes to believe.
 
-    python bench/minigrid_values.py RUN_DIR [--retrain STEPS [--prioritized] [--resume]]
+    python bench/minigrid_values.py RUN_DIR [--trace STEPS] [--retrain STEPS [--prioritized] [--resume]]
 
 Reads RUN_DIR/weights_final.pt with the run's config.yaml and prints, per heading (right, down, left, up),
 the grid of the representation's values (rows y, columns x; the goal at the bottom right), the network's
@@ -11,6 +11,11 @@ that has learned the task shows values rising along the path to the goal and a g
 of the rewards paid there (MiniGrid pays 1 - 0.9 * steps / max_steps, and the step count is not in the
 observation) and dynamics whose values differ by move as the real next observations' do; issue 13's failed
 runs show value maps flat to within a few hundredths, a goal reward near 0 and dynamics that ignore the move.
+
+`--trace STEPS` then plays the evaluator's first episode (its seed, no noise, the most visited action) for
+up to STEPS steps and prints each step: the agent's cell and heading, the action played, the network's prior,
+the search's visits and Q of each action; a state seen before is marked, so a greedy agent that loops (the
+evaluator's 0) shows where, and whether the prior or the Q values chose the looping action.
 
 `--retrain STEPS` then trains a network (a fresh one, or the run's last learner state with `--resume`) on
 the run's replay as the arranger saved it (RUN_DIR/arranger/snapshot.npz), sampling uniformly or, with
@@ -97,6 +102,41 @@ def print_map(model, grid: Grid) -> None:
     print(f"value spread (max - min over the cells) per heading: {', '.join(f'{s:.2f}' for s in spread)}")
 
 
+def trace(model, config, steps: int) -> None:
+    from zenzero.acting.agent import _choose  # the evaluator's choice: most visited, then highest Q
+    from zenzero.envs.adapters import make_env
+    from zenzero.search import SearchParams, muzero_search
+
+    if config.algorithm.search != "muzero":
+        raise SystemExit(f"--trace: reads pUCT searches (algorithm.search muzero), not {config.algorithm.search!r}")
+    simulations = config.evaluator.num_simulations or config.algorithm.num_simulations
+    params = SearchParams.from_config(config.algorithm, simulations)
+    env = make_env(config.env, training=False)
+    world = env.env.unwrapped
+    names = [a.name for a in world.actions]
+    seed = config.run.seed + 10_000  # the evaluator's first episode
+    step = env.reset(seed=seed)
+    legal = np.ones((1, len(names)), bool)
+    print(f"\ngreedy episode (seed {seed}, {simulations} simulations); prior / visits / Q per action "
+          f"({', '.join(names)}):")
+    seen: set[tuple[int, int, int]] = set()
+    for t in range(steps):
+        state = (int(world.agent_pos[0]), int(world.agent_pos[1]), int(world.agent_dir))
+        root = model.initial(step.obs[None])
+        prior = np.exp(root.policy_logits[0] - root.policy_logits[0].max())
+        prior /= prior.sum()
+        result = muzero_search(root, legal, model.recurrent, params, noise=None, to_play=np.zeros(1, np.int8))
+        action = int(_choose(None, result, legal, None)[0])
+        print(f"{t:3d} ({state[0]}, {state[1]}) {HEADINGS[state[2]]:>5} -> {names[action]:<7} prior "
+              + " ".join(f"{p:.2f}" for p in prior) + " | visits " + " ".join(f"{v:2d}" for v in result.visit_counts[0])
+              + " | Q " + " ".join(f"{v:.3f}" for v in result.q_values[0]) + (" (seen)" if state in seen else ""))
+        seen.add(state)
+        step = env.step(np.int64(action))
+        if step.terminated or step.truncated:
+            print(f"episode over after {t + 1} steps, reward {step.reward:.3f}")
+            return
+
+
 def retrain(run: Path, config, grid: Grid, steps: int, prioritized: bool, resume: bool) -> None:
     from zenzero.bus.messages import DataSpec
     from zenzero.envs.adapters import env_spec
@@ -132,6 +172,7 @@ def retrain(run: Path, config, grid: Grid, steps: int, prioritized: bool, resume
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("run", type=Path, help="a run directory (weights_final.pt, config.yaml, arranger/)")
+    parser.add_argument("--trace", type=int, default=0, metavar="STEPS", help="play the greedy episode, step by step")
     parser.add_argument("--retrain", type=int, default=0, metavar="STEPS")
     parser.add_argument("--prioritized", action="store_true", help="retrain with the arranger's sampling")
     parser.add_argument("--resume", action="store_true", help="retrain the run's learner, not a fresh network")
@@ -144,6 +185,8 @@ def main() -> None:
     print(f"{args.run}: {config.env.id}, discount {config.algorithm.discount}, learner step {model.learner_step}")
     print_map(model, grid)
     print_dynamics(model, grid)
+    if args.trace:
+        trace(model, config, args.trace)
     if args.retrain:
         retrain(args.run, config, grid, args.retrain, args.prioritized, args.resume)
 

@@ -10,7 +10,7 @@ from zenzero.acting.agent import make_agent
 from zenzero.acting.exploration import epsilon_at, epsilon_greedy, temperature_at, temperature_schedule
 from zenzero.bus.messages import NEXT_OBS, Batch, DataSpec, MessageError
 from zenzero.config import ConfigError, load_config
-from zenzero.envs.adapters import env_spec, make_env
+from zenzero.envs.adapters import EnvError, env_spec, make_env
 from zenzero.envs.batch import Observations
 from zenzero.envs.spec import ONE_PLAYER, ActionSpec, EnvSpec
 from zenzero.learning.rnd import IntrinsicReward, add_to_targets, min_max
@@ -232,6 +232,25 @@ def test_minigrid_symbolic_observations_and_reward():
     assert step.reward == pytest.approx(1 - 0.9 * 11 / 300)
     assert not step.truncated
     env.close()
+
+
+def test_minigrid_actions_masks_the_others_and_the_agent_never_plays_them():
+    config = load_config(EMPTY, ["env.minigrid_actions=[left, right, forward]", "algorithm.num_simulations=8"])
+    env = make_env(config.env)
+    navigation = np.array([True, True, True, False, False, False, False])
+    assert env.spec.num_actions == 7 and (env.reset(seed=0).legal == navigation).all()
+    assert (env.step(np.int64(2)).legal == navigation).all()
+    spec = env_spec(config.env)
+    agent = make_agent(make_inference_model(spec, config), config, spec.action, np.random.default_rng(0))
+    n = 64
+    obs = Observations(np.repeat(env.reset(seed=0).obs[None], n, 0), np.tile(navigation, (n, 1)),
+                       np.full(n, ONE_PLAYER, np.int8))
+    played = agent.act(obs, temperature=1.0, epsilon=0.5).actions  # an untrained network: a uniform prior
+    assert set(played.tolist()) == {0, 1, 2}
+    assert (agent.act(obs, temperature=None).actions < 3).all()
+    assert (make_env(load_config(EMPTY).env).reset(seed=0).legal).all()  # by default all seven
+    with pytest.raises(EnvError, match="'jump' not among MiniGrid's actions"):
+        make_env(load_config(EMPTY, ["env.minigrid_actions=[forward, jump]"]).env)
 
 
 def test_minigrid_truncates_at_max_steps_and_has_an_image_option():

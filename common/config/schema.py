@@ -81,6 +81,10 @@ class EnvConfig:
     minigrid_obs: str = option("symbolic", "MiniGrid: the agent's view one-hot encoded as planes [24, 7, 7] (symbolic) "
                                            "or rendered as RGB pixels [3, 56, 56] (image)",
                                choices=("symbolic", "image"))
+    minigrid_actions: list = option([], "MiniGrid: the actions the agent may play, by MiniGrid's names (left, right, "
+                                        "forward, pickup, drop, toggle, done), the others masked as illegal, e.g. "
+                                        "[left, right, forward] where the world uses no other (MiniGrid-Empty, "
+                                        "FourRooms); empty: all seven")
     # many agents (zenzero.envs.multiagent): PettingZoo parallel envs, e.g. mpe2.simple_spread_v4
     agent_id: bool = option(False, "many agents: a one-hot of the agent's slot appended to its observation (one shared "
                                    "network for agents of different roles)")

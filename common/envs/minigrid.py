@@ -11,6 +11,10 @@ per cell), the agent's `direction` and a `mission` string. `env.minigrid_obs` pi
 - `image`: the same view rendered as RGB pixels [3, 56, 56] uint8 (MiniGrid's `RGBImgPartialObsWrapper`,
   8 pixels a tile), for the ResNet.
 
+`env.minigrid_actions` names the actions the agent may play (the others are masked as illegal, so no
+search expands them): MiniGrid gives every world the same seven, and in the navigation worlds (Empty,
+FourRooms) four of them (pickup, drop, toggle, done) change nothing.
+
 The mission string is left out (every id configured here has one mission). The reward is MiniGrid's: 1 -
 0.9 * steps / max_steps on reaching the goal, else 0; `env.kwargs: {max_steps: N}` sets the episode's limit
 (the LightZero paper's: 300), which ends it as truncated.
@@ -52,8 +56,18 @@ class MiniGridEnv:
         self.sizes = (len(OBJECT_TO_IDX), len(COLOR_TO_IDX), len(STATE_TO_IDX))
         shape = (3, view[0], view[1]) if self.image else (sum(self.sizes) + 4, view[0], view[1])
         self.spec = EnvSpec(shape, action_spec_of(env.action_space, config.id), "uint8")
-        self.legal = np.ones(self.spec.num_actions, bool)
+        self.legal = self._legal(config.minigrid_actions, [a.name for a in env.unwrapped.actions])
         self._rows, self._cols = np.indices(view[:2])  # the cells of the view, for the one-hot planes
+
+    def _legal(self, allowed: list, names: list[str]) -> np.ndarray:
+        """The legal mask of `env.minigrid_actions` (all actions when it is empty)."""
+        if not allowed:
+            return np.ones(self.spec.num_actions, bool)
+        unknown = [a for a in allowed if a not in names]
+        if unknown:
+            raise EnvError(f"env.minigrid_actions: {', '.join(map(repr, unknown))} not among MiniGrid's actions "
+                           f"({', '.join(names)})")
+        return np.isin(names, allowed)
 
     def _obs(self, raw: dict) -> np.ndarray:
         image = np.asarray(raw["image"])
