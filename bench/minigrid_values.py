@@ -105,6 +105,7 @@ def print_map(model, grid: Grid) -> None:
 def trace(model, config, steps: int) -> None:
     from zenzero.acting.agent import _choose  # the evaluator's choice: most visited, then highest Q
     from zenzero.envs.adapters import make_env
+    from zenzero.envs.spec import ONE_PLAYER
     from zenzero.search import SearchParams, muzero_search
 
     if config.algorithm.search != "muzero":
@@ -116,7 +117,7 @@ def trace(model, config, steps: int) -> None:
     names = [a.name for a in world.actions]
     seed = config.run.seed + 10_000  # the evaluator's first episode
     step = env.reset(seed=seed)
-    legal = np.ones((1, len(names)), bool)
+    one_player = np.full(1, ONE_PLAYER, np.int8)
     print(f"\ngreedy episode (seed {seed}, {simulations} simulations); prior / visits / Q per action "
           f"({', '.join(names)}):")
     seen: set[tuple[int, int, int]] = set()
@@ -125,7 +126,8 @@ def trace(model, config, steps: int) -> None:
         root = model.initial(step.obs[None])
         prior = np.exp(root.policy_logits[0] - root.policy_logits[0].max())
         prior /= prior.sum()
-        result = muzero_search(root, legal, model.recurrent, params, noise=None, to_play=np.zeros(1, np.int8))
+        legal = np.asarray(step.legal, bool)[None]  # env.minigrid_actions may mask some
+        result = muzero_search(root, legal, model.recurrent, params, noise=None, to_play=one_player)
         action = int(_choose(None, result, legal, None)[0])
         print(f"{t:3d} ({state[0]}, {state[1]}) {HEADINGS[state[2]]:>5} -> {names[action]:<7} prior "
               + " ".join(f"{p:.2f}" for p in prior) + " | visits " + " ".join(f"{v:2d}" for v in result.visit_counts[0])
