@@ -5,12 +5,13 @@ onto the goal; optionally, what a network trained offline on the same run's repl
 
 Reads RUN_DIR/weights_final.pt with the run's config.yaml and prints, per heading (right, down, left, up),
 the grid of the representation's values (rows y, columns x; the goal at the bottom right), the network's
-reward for `forward` from the two cells beside the goal facing it, the spread of each grid, and at three
-states the value its dynamics predicts after each move against its value of the real next observation. A network
-that has learned the task shows values rising along the path to the goal and a goal reward near the mean
-of the rewards paid there (MiniGrid pays 1 - 0.9 * steps / max_steps, and the step count is not in the
-observation) and dynamics whose values differ by move as the real next observations' do; issue 13's failed
-runs show value maps flat to within a few hundredths, a goal reward near 0 and dynamics that ignore the move.
+reward for `forward` from the two cells beside the goal facing it, the spread of each grid, its mean reward
+for the moves that pay nothing, and at three states the value its dynamics predicts after each move against
+its value of the real next observation. A network that has learned the task shows values rising along the
+path to the goal, a goal reward near the mean of the rewards paid there (MiniGrid pays 1 - 0.9 * steps /
+max_steps, and the step count is not in the observation), a reward near 0 for every other move, and
+dynamics whose values differ by move as the real next observations' do; issue 13's failed runs show value
+maps flat to within a few hundredths, a goal reward near 0 and dynamics that ignore the move.
 
 `--trace STEPS` then plays the evaluator's first episode (its seed, no noise, the most visited action) for
 up to STEPS steps and prints each step: the agent's cell and heading, the action played, the network's prior,
@@ -100,6 +101,24 @@ def print_map(model, grid: Grid) -> None:
     for (x, y, heading), reward in zip(grid.beside_goal(), goal_reward(model, grid)):
         print(f"reward for forward onto the goal from ({x}, {y}) facing {HEADINGS[heading]}: {reward:.3f}")
     print(f"value spread (max - min over the cells) per heading: {', '.join(f'{s:.2f}' for s in spread)}")
+    print(f"reward for the moves that pay nothing (left, right, forward everywhere but onto the goal): "
+          f"mean {unpaid_reward(model, grid):.4f}")
+
+
+def unpaid_reward(model, grid: Grid) -> float:
+    """The mean reward the network predicts for turning or moving anywhere but onto the goal, moves that
+    pay 0: a bias the search adds up along every imagined path (MiniGrid's world pays only at the goal)."""
+    rewards = []
+    onto_goal = set(grid.beside_goal())
+    for x in range(1, grid.inner + 1):
+        for y in range(1, grid.inner + 1):
+            for heading in range(4):
+                if (x, y) == grid.goal:
+                    continue
+                root = model.initial(grid.obs(x, y, heading))
+                moved = model.recurrent(np.repeat(root.latent, 3, 0), np.arange(3)).reward
+                rewards += [moved[0], moved[1]] + ([] if (x, y, heading) in onto_goal else [moved[2]])
+    return float(np.mean(rewards))
 
 
 def trace(model, config, steps: int) -> None:
