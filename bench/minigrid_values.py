@@ -127,8 +127,9 @@ def trace(model, config, steps: int) -> None:
     from zenzero.envs.spec import ONE_PLAYER
     from zenzero.search import SearchParams, muzero_search
 
-    if config.algorithm.search != "muzero":
-        raise SystemExit(f"--trace: reads pUCT searches (algorithm.search muzero), not {config.algorithm.search!r}")
+    search = config.algorithm.search
+    if search not in ("muzero", "gumbel"):
+        raise SystemExit(f"--trace: reads the muzero and gumbel searches, not algorithm.search {search!r}")
     simulations = config.evaluator.num_simulations or config.algorithm.num_simulations
     params = SearchParams.from_config(config.algorithm, simulations)
     env = make_env(config.env, training=False)
@@ -146,8 +147,13 @@ def trace(model, config, steps: int) -> None:
         prior = np.exp(root.policy_logits[0] - root.policy_logits[0].max())
         prior /= prior.sum()
         legal = np.asarray(step.legal, bool)[None]  # env.minigrid_actions may mask some
-        result = muzero_search(root, legal, model.recurrent, params, noise=None, to_play=one_player)
-        action = int(_choose(None, result, legal, None)[0])
+        if search == "gumbel":  # evaluating: no Gumbel noise, the action sequential halving ends on
+            result = muzero_search(root, legal, model.recurrent, params, gumbel=np.zeros(legal.shape, np.float32),
+                                   to_play=one_player)
+            action = int(result.action[0])
+        else:
+            result = muzero_search(root, legal, model.recurrent, params, noise=None, to_play=one_player)
+            action = int(_choose(None, result, legal, None)[0])
         print(f"{t:3d} ({state[0]}, {state[1]}) {HEADINGS[state[2]]:>5} -> {names[action]:<7} prior "
               + " ".join(f"{p:.2f}" for p in prior) + " | visits " + " ".join(f"{v:2d}" for v in result.visit_counts[0])
               + " | Q " + " ".join(f"{v:.3f}" for v in result.q_values[0]) + (" (seen)" if state in seen else ""))
