@@ -108,57 +108,50 @@ def print_map(model, grid: Grid) -> None:
 def unpaid_reward(model, grid: Grid) -> float:
     """The mean reward the network predicts for turning or moving anywhere but onto the goal, moves that
     pay 0: a bias the search adds up along every imagined path (MiniGrid's world pays only at the goal)."""
-    rewards = []
-    onto_goal = set(grid.beside_goal())
-    for x in range(1, grid.inner + 1):
-        for y in range(1, grid.inner + 1):
-            for heading in range(4):
-                if (x, y) == grid.goal:
-                    continue
-                root = model.initial(grid.obs(x, y, heading))
-                moved = model.recurrent(np.repeat(root.latent, 3, 0), np.arange(3)).reward
-                rewards += [moved[0], moved[1]] + ([] if (x, y, heading) in onto_goal else [moved[2]])
-    return float(np.mean(rewards))
+    states = [(x, y, heading) for x in range(1, grid.inner + 1) for y in range(1, grid.inner + 1)
+              for heading in range(4) if (x, y) != grid.goal]
+    root = model.initial(np.concatenate([grid.obs(*state) for state in states]))
+    moves = np.tile(np.arange(3), len(states))  # left, right, forward from every state
+    rewards = model.recurrent(np.repeat(root.latent, 3, 0), moves).reward.reshape(len(states), 3)
+    paid = np.zeros_like(rewards, bool)
+    paid[[states.index(state) for state in grid.beside_goal()], FORWARD] = True
+    return float(rewards[~paid].mean())
 
 
-def trace(model, config, steps: int) -> None:
-    from zenzero.acting.agent import _choose  # the evaluator's choice: most visited, then highest Q
-    from zenzero.envs.adapters import make_env
+def trace(model, config, grid: Grid, steps: int) -> None:
+    from zenzero.envs.adapters import env_spec
+    from zenzero.envs.batch import Observations
     from zenzero.envs.spec import ONE_PLAYER
     from zenzero.search import SearchParams, muzero_search
+    from zenzero.tools.eval import evaluation_agent
 
     search = config.algorithm.search
     if search not in ("muzero", "gumbel"):
         raise SystemExit(f"--trace: reads the muzero and gumbel searches, not algorithm.search {search!r}")
-    simulations = config.evaluator.num_simulations or config.algorithm.num_simulations
-    params = SearchParams.from_config(config.algorithm, simulations)
-    env = make_env(config.env, training=False)
-    world = env.env.unwrapped
-    names = [a.name for a in world.actions]
     seed = config.run.seed + 10_000  # the evaluator's first episode
-    step = env.reset(seed=seed)
+    agent, simulations = evaluation_agent(config, env_spec(config.env), model, seed)
+    params = SearchParams.from_config(config.algorithm, simulations)
+    names = [a.name for a in grid.world.actions]
+    step = grid.env.reset(seed=seed)
     one_player = np.full(1, ONE_PLAYER, np.int8)
     print(f"\ngreedy episode (seed {seed}, {simulations} simulations); prior / visits / Q per action "
           f"({', '.join(names)}):")
     seen: set[tuple[int, int, int]] = set()
     for t in range(steps):
-        state = (int(world.agent_pos[0]), int(world.agent_pos[1]), int(world.agent_dir))
-        root = model.initial(step.obs[None])
+        state = (int(grid.world.agent_pos[0]), int(grid.world.agent_pos[1]), int(grid.world.agent_dir))
+        obs = Observations(step.obs[None], np.asarray(step.legal, bool)[None], one_player)
+        action = int(agent.act(obs, temperature=None).actions[0])  # as the evaluator plays
+        # the same search again (no noise, so the same tree) for its visits and Q, which a Decision leaves out
+        root = model.initial(obs.obs)
+        gumbel = np.zeros(obs.legal.shape, np.float32) if search == "gumbel" else None
+        result = muzero_search(root, obs.legal, model.recurrent, params, gumbel=gumbel, to_play=one_player)
         prior = np.exp(root.policy_logits[0] - root.policy_logits[0].max())
         prior /= prior.sum()
-        legal = np.asarray(step.legal, bool)[None]  # env.minigrid_actions may mask some
-        if search == "gumbel":  # evaluating: no Gumbel noise, the action sequential halving ends on
-            result = muzero_search(root, legal, model.recurrent, params, gumbel=np.zeros(legal.shape, np.float32),
-                                   to_play=one_player)
-            action = int(result.action[0])
-        else:
-            result = muzero_search(root, legal, model.recurrent, params, noise=None, to_play=one_player)
-            action = int(_choose(None, result, legal, None)[0])
         print(f"{t:3d} ({state[0]}, {state[1]}) {HEADINGS[state[2]]:>5} -> {names[action]:<7} prior "
               + " ".join(f"{p:.2f}" for p in prior) + " | visits " + " ".join(f"{v:2d}" for v in result.visit_counts[0])
               + " | Q " + " ".join(f"{v:.3f}" for v in result.q_values[0]) + (" (seen)" if state in seen else ""))
         seen.add(state)
-        step = env.step(np.int64(action))
+        step = grid.env.step(np.int64(action))
         if step.terminated or step.truncated:
             print(f"episode over after {t + 1} steps, reward {step.reward:.3f}")
             return
@@ -213,7 +206,7 @@ def main() -> None:
     print_map(model, grid)
     print_dynamics(model, grid)
     if args.trace:
-        trace(model, config, args.trace)
+        trace(model, config, grid, args.trace)
     if args.retrain:
         retrain(args.run, config, grid, args.retrain, args.prioritized, args.resume)
 

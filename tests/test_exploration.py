@@ -11,7 +11,7 @@ from zenzero.acting.exploration import epsilon_at, epsilon_greedy, temperature_a
 from zenzero.bus.messages import NEXT_OBS, Batch, DataSpec, MessageError
 from zenzero.config import ConfigError, load_config
 from zenzero.envs.adapters import EnvError, env_spec, make_env
-from zenzero.envs.batch import Observations
+from zenzero.envs.batch import EnvBatch, Observations
 from zenzero.envs.spec import ONE_PLAYER, ActionSpec, EnvSpec
 from zenzero.learning.rnd import IntrinsicReward, add_to_targets, min_max
 from zenzero.learning.trainer import Trainer
@@ -242,9 +242,8 @@ def test_minigrid_actions_masks_the_others_and_the_agent_never_plays_them():
     assert (env.step(np.int64(2)).legal == navigation).all()
     spec = env_spec(config.env)
     agent = make_agent(make_inference_model(spec, config), config, spec.action, np.random.default_rng(0))
-    n = 64
-    obs = Observations(np.repeat(env.reset(seed=0).obs[None], n, 0), np.tile(navigation, (n, 1)),
-                       np.full(n, ONE_PLAYER, np.int8))
+    obs = EnvBatch.make(config.env, 32, seed=0).observe()
+    assert (obs.legal == navigation).all()
     played = agent.act(obs, temperature=1.0, epsilon=0.5).actions  # an untrained network: a uniform prior
     assert set(played.tolist()) == {0, 1, 2}
     assert (agent.act(obs, temperature=None).actions < 3).all()

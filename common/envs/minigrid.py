@@ -33,6 +33,15 @@ OBSERVATIONS = ("symbolic", "image")
 _TILE = 8  # pixels per cell in the image observation
 
 
+def _legal_mask(allowed: list, names: list[str]) -> np.ndarray:
+    """The legal mask over MiniGrid's actions `names` of `env.minigrid_actions` (all of them when it is empty)."""
+    unknown = [a for a in allowed if a not in names]
+    if unknown:
+        raise EnvError(f"env.minigrid_actions: {', '.join(map(repr, unknown))} not among MiniGrid's actions "
+                       f"({', '.join(names)})")
+    return np.isin(names, allowed or names)
+
+
 class MiniGridEnv:
     """A MiniGrid env behind `Env` (see the module's doc)."""
 
@@ -56,18 +65,8 @@ class MiniGridEnv:
         self.sizes = (len(OBJECT_TO_IDX), len(COLOR_TO_IDX), len(STATE_TO_IDX))
         shape = (3, view[0], view[1]) if self.image else (sum(self.sizes) + 4, view[0], view[1])
         self.spec = EnvSpec(shape, action_spec_of(env.action_space, config.id), "uint8")
-        self.legal = self._legal(config.minigrid_actions, [a.name for a in env.unwrapped.actions])
+        self.legal = _legal_mask(config.minigrid_actions, [a.name for a in env.unwrapped.actions])
         self._rows, self._cols = np.indices(view[:2])  # the cells of the view, for the one-hot planes
-
-    def _legal(self, allowed: list, names: list[str]) -> np.ndarray:
-        """The legal mask of `env.minigrid_actions` (all actions when it is empty)."""
-        if not allowed:
-            return np.ones(self.spec.num_actions, bool)
-        unknown = [a for a in allowed if a not in names]
-        if unknown:
-            raise EnvError(f"env.minigrid_actions: {', '.join(map(repr, unknown))} not among MiniGrid's actions "
-                           f"({', '.join(names)})")
-        return np.isin(names, allowed)
 
     def _obs(self, raw: dict) -> np.ndarray:
         image = np.asarray(raw["image"])
