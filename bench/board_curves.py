@@ -1,5 +1,5 @@
 """A board-game run's evaluations as one PNG: win rates against the evaluator's opponent (overall, moving
-first, moving second) and the Elo-style ladder rating, against env steps.
+first, moving second) and, when the run had a ladder, the Elo-style ladder rating, against env steps.
 
     python bench/board_curves.py RUN_DIR --out PNG [--title TEXT]
 """
@@ -23,8 +23,9 @@ def main() -> int:
     from matplotlib.figure import Figure
 
     rows = read_jsonl(args.run_dir / "metrics.jsonl")
-    fig = Figure(figsize=(12, 4.2), dpi=100, layout="constrained")
-    rates, elo = fig.subplots(1, 2)
+    elo_x, elo_y = eval_curve(rows, "eval_elo")
+    fig = Figure(figsize=(12 if len(elo_x) else 6.5, 4.2), dpi=100, layout="constrained")
+    rates, elo = fig.subplots(1, 2) if len(elo_x) else (fig.subplots(), None)
     for metric, label in (("eval_win_rate", "all games"), ("eval_first_win_rate", "moving first"),
                           ("eval_second_win_rate", "moving second")):
         x, y = eval_curve(rows, metric)
@@ -35,22 +36,19 @@ def main() -> int:
     rates.grid(alpha=0.3)
     rates.legend()
     rates.set_title(args.title or args.run_dir.name)
-    x, y = eval_curve(rows, "eval_elo")
-    if len(x):
-        elo.plot(x, y, color="black", linewidth=2.0, label="agent")
+    if elo is not None:
+        elo.plot(elo_x, elo_y, color="black", linewidth=2.0, label="agent")
         log = (args.run_dir / "logs" / "evaluator.log")
         ladder = next((line.split(": ", 1)[1] for line in log.read_text().splitlines()
                        if "ladder rated from its round robin" in line), "") if log.exists() else ""
         for entry in filter(None, (e.strip() for e in ladder.split(","))):
             name, rating = entry.rsplit(" ", 1)
             elo.axhline(float(rating), linestyle="--", linewidth=0.8, color="grey")
-            elo.text(x[0], float(rating), f" {name}", va="bottom", fontsize=8, color="grey")
+            elo.text(elo_x[0], float(rating), f" {name}", va="bottom", fontsize=8, color="grey")
         elo.set_xlabel("env steps")
         elo.set_ylabel("Elo-style rating (ladder's first member at 0)")
         elo.grid(alpha=0.3)
         elo.set_title("rating on the evaluator's ladder")
-    else:
-        elo.set_axis_off()
     fig.savefig(args.out)
     print(f"plot: {args.out}")
     return 0
