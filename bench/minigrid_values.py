@@ -119,7 +119,6 @@ def unpaid_reward(model, grid: Grid) -> float:
 
 
 def trace(model, config, grid: Grid, steps: int) -> None:
-    from zenzero.envs.adapters import env_spec
     from zenzero.envs.batch import Observations
     from zenzero.envs.spec import ONE_PLAYER
     from zenzero.search import SearchParams, muzero_search
@@ -129,7 +128,7 @@ def trace(model, config, grid: Grid, steps: int) -> None:
     if search not in ("muzero", "gumbel"):
         raise SystemExit(f"--trace: reads the muzero and gumbel searches, not algorithm.search {search!r}")
     seed = config.run.seed + 10_000  # the evaluator's first episode
-    agent, simulations = evaluation_agent(config, env_spec(config.env), model, seed)
+    agent, simulations = evaluation_agent(config, grid.env.spec, model, seed)
     params = SearchParams.from_config(config.algorithm, simulations)
     names = [a.name for a in grid.world.actions]
     step = grid.env.reset(seed=seed)

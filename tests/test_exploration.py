@@ -240,9 +240,12 @@ def test_minigrid_actions_masks_the_others_and_the_agent_never_plays_them():
     navigation = np.array([True, True, True, False, False, False, False])
     assert env.spec.num_actions == 7 and (env.reset(seed=0).legal == navigation).all()
     assert (env.step(np.int64(2)).legal == navigation).all()
-    spec = env_spec(config.env)
+    env.close()
+    spec = env.spec
     agent = make_agent(make_inference_model(spec, config), config, spec.action, np.random.default_rng(0))
-    obs = EnvBatch.make(config.env, 32, seed=0).observe()
+    batch = EnvBatch.make(config.env, 32, seed=0)
+    obs = batch.observe()
+    batch.close()
     assert (obs.legal == navigation).all()
     played = agent.act(obs, temperature=1.0, epsilon=0.5).actions  # an untrained network: a uniform prior
     assert set(played.tolist()) == {0, 1, 2}
