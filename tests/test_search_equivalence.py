@@ -10,7 +10,7 @@ import pytest
 from zenzero.search import SearchParams, SearchTrees
 
 VARIANTS = ["muzero", "value_prefix", "gumbel", "sampled", "stochastic", "alphazero"]
-CASES = 1000
+CASES = 400  # seeded cases per variant, each up to 64 trees of up to 16 simulations (1,000 took 131 s of the suite)
 LEAF_FIELDS = ("leaf_parent", "leaf_slot", "new_node", "needs_eval", "parent_chance", "depth")
 
 
