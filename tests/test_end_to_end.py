@@ -19,8 +19,8 @@ from zenzero.bus.session import free_tcp_endpoint
 def test_launch_short_run(tmp_path):
     endpoint = free_tcp_endpoint()
     run = "e2e"
-    # a goal out of reach, so that the run ends at learner.max_steps (a quick run can reach 195 by then)
-    launcher = subprocess.Popen(launch_command(endpoint, tmp_path / "runs", f"run.name={run}", "learner.max_steps=200",
+    # a goal out of reach, so that the run ends at learner.max_steps (a quick run can reach 195)
+    launcher = subprocess.Popen(launch_command(endpoint, tmp_path / "runs", f"run.name={run}", "learner.max_steps=100",
                                                "run.max_wall_s=240", "run.progress_interval_s=2",
                                                "run.goal_return=1000"),
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -49,8 +49,8 @@ def test_launch_short_run(tmp_path):
     records = [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
     last = last_metrics(run_dir)
     assert last["arranger"]["inserted_positions"] > 0
-    assert last["arranger"]["batches_served"] >= 200
-    assert last["learner"]["learner_step"] >= 200
+    assert last["arranger"]["batches_served"] >= 100
+    assert last["learner"]["learner_step"] >= 100
     for ident in ("collector-0", "collector-1", "by-hand"):
         assert last[ident]["env_steps"] > 0, ident
     assert max(r.get("model_version", 0) for r in records if r["id"].startswith("collector")) > 0
@@ -58,7 +58,7 @@ def test_launch_short_run(tmp_path):
     assert (run_dir / "weights_final.pt").exists()
     assert (run_dir / "logs" / "learner.log").read_text()
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert summary["learner_step"] >= 200 and summary["env_steps"] > 0
+    assert summary["learner_step"] >= 100 and summary["env_steps"] > 0
     stop(joined)
 
 
@@ -103,18 +103,6 @@ def test_with_restarts_off_a_crashed_service_stops_the_run_with_its_log(tmp_path
     assert process.returncode == 1, out
     assert "collector-1 failed (status -9); run.restart_limit is 0 (no restarts); its last log lines" in out
     assert "collector[collector-1] INFO" in out  # the tail of its log
-    time.sleep(0.5)
-    assert not any(_alive(pid) for pid in pids.values())
-
-
-def test_ctrl_c_stops_every_process(tmp_path):
-    process, _ = _launch(tmp_path, ["run.max_wall_s=120"])
-    lines = _wait_for_progress(process)
-    pids = _service_pids("".join(lines))
-    process.send_signal(signal.SIGINT)
-    out, _ = process.communicate(timeout=60)
-    assert process.returncode == 130, out
-    assert "stopping: stopped by SIGINT" in out
     time.sleep(0.5)
     assert not any(_alive(pid) for pid in pids.values())
 

@@ -1,7 +1,7 @@
 """Faults during a run: services killed with SIGKILL are restarted by the launcher and the run goes on (the
 learner and the arranger from their checkpoints, the weight version never going back); a service that keeps
-crashing ends the run with a clear message; a killed launcher leaves no orphans; SIGHUP stops a run as
-cleanly as Ctrl-C."""
+crashing ends the run with a clear message; a killed launcher leaves no orphans; Ctrl-C (SIGINT) and SIGHUP stop
+every process of a run."""
 
 from __future__ import annotations
 
@@ -116,6 +116,7 @@ def test_killed_services_are_restarted_and_the_run_goes_on(tmp_path):
         run.close()
     out = run.output
     assert code == 130 and "stopping: stopped by SIGINT" in out, out[-3000:]
+    assert not [n for n, p in run.pids.items() if _alive(p)], "services outlived the run's Ctrl-C"
     for name in ("collector-0", "learner", "arranger", "evaluator"):
         assert f"{name} died (status -9); restarting" in out and f"restarted {name}" in out
     assert "| restarts 4" in out
