@@ -11,9 +11,15 @@ import sys
 import time
 
 import pytest
-from conftest import last_metrics, launch_command, short_run, start_service, stop
+from conftest import MetricsWatcher, last_metrics, launch_command, quick_config_file, short_run, start_service, stop
 
+from zenzero.bus import topics
+from zenzero.bus.messages import Control, Weights
 from zenzero.bus.session import free_tcp_endpoint
+from zenzero.config import load_config
+from zenzero.envs.adapters import env_spec
+from zenzero.models.params import export_params
+from zenzero.models.registry import make_model
 
 
 def test_launch_short_run(tmp_path):
@@ -119,6 +125,46 @@ def test_an_env_step_budget_ends_the_run_after_evaluating_its_final_weights(tmp_
     assert 2000 <= summary["env_steps"] < 2000 + 4000  # at most a few segments of the collectors' 16 envs on
     last = last_metrics(next(tmp_path.glob("runs/*")))
     assert "eval_return_mean" in last["evaluator"]
+
+
+def test_the_evaluator_turns_to_the_final_weights_when_the_launcher_asks(router, tmp_path):
+    """Control evaluate-final (sent by the launcher once the learner has stopped): an evaluator in a round on older
+    weights drops it, and one waiting out evaluator.min_interval_s stops waiting, to evaluate the final weights."""
+    endpoint, run, bus = router
+    evaluators = {"in-a-round": ["evaluator.episodes=16", "evaluator.num_simulations=3000"],  # minutes a round
+                  "waiting": ["evaluator.episodes=2", "evaluator.min_interval_s=600"]}
+    procs = {}
+    for ident, extra in evaluators.items():
+        (tmp_path / ident).mkdir()
+        config_path = quick_config_file(tmp_path / ident, run, endpoint, extra)
+        procs[ident] = start_service("evaluator", config_path, ident, tmp_path)
+    config = load_config(config_path)
+    params = export_params(make_model(env_spec(config.env), config, seed=0))
+    watcher = MetricsWatcher(bus)
+    weights = bus.publisher(topics.WEIGHTS, reliable=True)
+    control = bus.publisher(topics.CONTROL, reliable=True)
+    try:
+        # weights v0 until both are at work on them: one in its long round, the other done and waiting
+        deadline = time.monotonic() + 90
+        while not ("in-a-round" in watcher.latest and watcher.latest.get("waiting", {}).get("model_version") == 0):
+            assert time.monotonic() < deadline and all(p.poll() is None for p in procs.values()), watcher.latest
+            weights.put(Weights(sender="learner", version=0, learner_step=0, params=params).to_bytes())
+            watcher.wait(lambda m: False, 0.5)
+        weights.put(Weights(sender="learner", version=1, learner_step=10, params=params).to_bytes())
+        # newer weights alone change neither
+        assert not watcher.wait(lambda m: m["waiting"]["model_version"] == 1, 3)
+        control.put(Control(sender="launcher", command="evaluate-final", service="evaluator").to_bytes())
+        assert watcher.wait(lambda m: m["waiting"]["model_version"] == 1 and m["waiting"]["eval_rounds"] == 2, 30), \
+            watcher.latest["waiting"]
+        log = tmp_path / "in-a-round.log"
+        deadline = time.monotonic() + 30
+        while "dropped the round of weights v0 for the final weights" not in log.read_text():
+            assert time.monotonic() < deadline, log.read_text()[-2000:]
+            time.sleep(0.2)
+        assert "eval_return_mean" not in watcher.latest["in-a-round"]  # its round of v0 never finished
+    finally:
+        codes = {ident: stop(p) for ident, p in procs.items()}
+    assert codes == {"in-a-round": 0, "waiting": 0}, codes
 
 
 @pytest.mark.parametrize("search", ["alphazero", "sampled_alphazero"])

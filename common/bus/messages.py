@@ -498,7 +498,9 @@ class Metrics(Message):
                      f"values[{name}]: expected a number, got {value!r}")
 
 
-CONTROL_COMMANDS = ("stop",)
+# stop: the service stops; evaluate-final: the learner has stopped and published its final weights, so the
+# evaluator drops a round in progress on older weights (and its wait between rounds) to evaluate them
+CONTROL_COMMANDS = ("stop", "evaluate-final")
 
 
 @dataclass(frozen=True)

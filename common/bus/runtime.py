@@ -113,6 +113,7 @@ class ServiceRuntime:
         self.started = time.monotonic()
         self.parent_pid = parent_pid  # the launcher's: the service stops once it is gone
         self._stop_reason: str | None = None
+        self.requests: set[str] = set()  # control commands other than stop sent to this service, for it to act on
 
     @classmethod
     def open(cls, service: str, config: Config, *, ident: str | None = None, connect: list[str] | None = None,
@@ -193,8 +194,12 @@ class ServiceRuntime:
                 self.stop(f"a new launch of the run began ({launch}; this service joined launch {self.launch})")
         while (sample := self.control.try_recv()) is not None:
             control = self.receive(sample, Control)
-            if control is not None and control.command == "stop" and control.service in ("", self.service):
+            if control is None or control.service not in ("", self.service):
+                continue
+            if control.command == "stop":
                 self.stop(f"control stop from {control.sender}")
+            else:
+                self.requests.add(control.command)
         return self._stop_reason is None
 
     def receive(self, sample: zenoh.Sample, expected: type[M], spec: DataSpec | None = None) -> M | None:

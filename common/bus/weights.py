@@ -67,6 +67,7 @@ class WeightsFollower:
         self.model = model
         self.subscriber = runtime.bus.subscriber(topics.WEIGHTS, capacity=64, drop_oldest=True)  # the newest wins
         self.has_weights = False
+        self._pending: Weights | None = None  # the newest valid weights received and not loaded yet
 
     def _check(self, payload: bytes) -> Weights | None:
         weights = self.runtime.receive_payload(payload, Weights)
@@ -105,11 +106,19 @@ class WeightsFollower:
             time.sleep(0.2)
         return False
 
-    def poll(self) -> bool:
-        """Loads the newest valid weights received since the last call; returns whether it loaded any."""
-        newest = None
+    def _receive(self) -> None:
         while (sample := self.subscriber.try_recv()) is not None:
             weights = self._check(sample.payload.to_bytes())
-            if weights is not None and (newest is None or weights.version >= newest.version):
-                newest = weights
+            if weights is not None and (self._pending is None or weights.version >= self._pending.version):
+                self._pending = weights
+
+    def newer_waiting(self) -> bool:
+        """Returns whether weights newer than the model's were received (the next `poll` loads them)."""
+        self._receive()
+        return self._pending is not None and self._is_newer(self._pending)
+
+    def poll(self) -> bool:
+        """Loads the newest valid weights received since the last call; returns whether it loaded any."""
+        self._receive()
+        newest, self._pending = self._pending, None
         return self._load(newest)

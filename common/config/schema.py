@@ -37,7 +37,8 @@ class RunConfig:
     progress_interval_s: float = option(5.0, "seconds between the launcher's progress lines", min=0.1)
     final_eval_timeout_s: float = option(60.0, "on a stop before the goal, the launcher stops the learner first and "
                                          "waits up to this long for the evaluator to evaluate its final weights "
-                                         "(0: no final evaluation)", min=0.0)
+                                         "(a round in progress on older weights gives way to them; 0: no final "
+                                         "evaluation)", min=0.0)
     # supervision: what the launcher does when a service it started dies
     restart_limit: int = option(5, "restarts of one service within run.restart_window_s before the launcher gives up "
                                    "and ends the run with its log (0: never restart, a crash ends the run)", min=0)

@@ -387,6 +387,8 @@ def _final_evaluation(children: list[Child], control, progress: Progress, drain_
         time.sleep(0.05)
     drain_metrics()
     final = progress.learner_version
+    # the evaluator drops a round in progress on older weights (and its wait between rounds) for these
+    control.put(Control(sender="launcher", command="evaluate-final", service="evaluator").to_bytes())
     while (time.monotonic() < deadline and len(stop_requested) == signals and evaluator.process.poll() is None
            and final is not None and (progress.eval_version is None or progress.eval_version < final)):
         drain_metrics()

@@ -53,14 +53,22 @@ def run(runtime: ServiceRuntime) -> int:
     heartbeat = {"eval_rounds": 0}
     beat = runtime.every(ecfg.metrics_interval_s)
 
-    def go_on() -> bool:
-        """Publishes the latest round's results now and then, also during a long evaluation (for the
-        monitor); returns whether to go on."""
+    def publish_heartbeat() -> None:
+        """Publishes the latest round's results now and then, also during a long evaluation (for the monitor)."""
         if beat.due():
             runtime.publish_metrics(heartbeat)
-        return runtime.running
 
-    while go_on():
+    def final_waiting() -> bool:
+        """Whether the launcher asked for the final weights' evaluation and they came, newer than the model's."""
+        return "evaluate-final" in runtime.requests and follower.newer_waiting()
+
+    def go_on() -> bool:
+        """Returns whether to go on with a round (or a wait): not once stopped, nor once the final weights wait."""
+        publish_heartbeat()
+        return runtime.running and not final_waiting()
+
+    while runtime.running:
+        publish_heartbeat()
         follower.poll()
         if model.version == evaluated_version:
             time.sleep(0.1)
@@ -72,6 +80,9 @@ def run(runtime: ServiceRuntime) -> int:
         metrics = evaluation_round(config, agent, runtime.spec.env.num_players, seed, should_continue=go_on,
                                    ladder=ladder)
         if metrics is None:
+            if runtime.running:  # the final weights came: they are evaluated now, not after this round
+                runtime.log.info("dropped the round of weights v%d for the final weights", version)
+                continue
             break
         rounds += 1
         evaluated_version = version
@@ -82,6 +93,7 @@ def run(runtime: ServiceRuntime) -> int:
                                  "eval_rounds": rounds})
         heartbeat = {"eval_rounds": rounds, "last_eval_return_mean": metrics["eval_return_mean"],
                      "last_eval_version": version}
-        if ecfg.min_interval_s:
-            time.sleep(ecfg.min_interval_s)
+        resume_at = time.monotonic() + ecfg.min_interval_s
+        while time.monotonic() < resume_at and go_on() and "evaluate-final" not in runtime.requests:
+            time.sleep(0.1)
     return 0
