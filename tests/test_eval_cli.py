@@ -18,7 +18,7 @@ from zenzero import cli
 from zenzero.config import load_config
 from zenzero.envs.adapters import env_spec
 from zenzero.models.registry import make_model
-from zenzero.tools.eval import return_statistics
+from zenzero.tools.eval import ProgressLine, return_statistics
 
 CARTPOLE_FRAME = (600, 400)  # gymnasium's CartPole rgb_array rendering, width x height
 
@@ -72,6 +72,17 @@ def test_eval_prints_consistent_statistics_and_records_a_gif(run_dir):
         assert image.format == "GIF" and image.is_animated
         assert image.n_frames == frames
         assert image.size == CARTPOLE_FRAME
+
+
+def test_a_long_evaluation_prints_its_progress_to_stderr(capsys):
+    line = ProgressLine(interval_s=0.0)
+    line(3, 10)
+    line(7, 10)
+    out = capsys.readouterr()
+    assert out.out == "" and re.fullmatch(r"\[ +\d+ s\] 3 of 10 finished\n\[ +\d+ s\] 7 of 10 finished\n", out.err)
+    quiet = ProgressLine(interval_s=3600.0)
+    quiet(1, 10)
+    assert capsys.readouterr().err == ""
 
 
 def test_return_statistics():

@@ -227,8 +227,13 @@ def test_a_match_plays_half_the_games_as_each_side_and_counts_from_the_agents_vi
     config = load_config(CARTPOLE, ["algorithm.search=alphazero", "algorithm.num_simulations=200",
                                     "algorithm.discount=1.0"])
     agent = make_agent(UniformModel(), config, GameEnv("tictactoe").spec.action, np.random.default_rng(0))
-    results = play_match(EnvConfig(id="tictactoe"), agent, make_opponent("random"), 20, seed=0)
+    progress = []
+    results = play_match(EnvConfig(id="tictactoe"), agent, make_opponent("random"), 20, seed=0,
+                         progress=lambda finished, games: progress.append((finished, games)))
     assert [p for p, _ in results] == [0, 1] * 10
+    finished = [f for f, games in progress if games == 20]
+    assert len(finished) == len(progress) >= 5 and finished[0] == 0 and finished == sorted(finished)
+    assert 0 < finished[-1] < 20  # games end after 5 to 9 moves; it is called before each turn
     outcomes = np.array([o for _, o in results])
     assert set(outcomes) <= {-1.0, 0.0, 1.0} and (outcomes == 1).mean() > 0.6  # 200 rule-based simulations
     metrics = match_metrics(results)

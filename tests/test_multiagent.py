@@ -147,7 +147,9 @@ def test_all_agents_of_all_envs_are_searched_in_one_call():
 
 
 def test_evaluation_reports_each_agent_and_each_team():
-    played = evaluate(ARRIVALS, constant(1), episodes=2, seed=0)
+    progress = []
+    played = evaluate(ARRIVALS, constant(1), episodes=2, seed=0, progress=lambda *counts: progress.append(counts))
+    assert progress and set(progress) == {(0, 2)}  # (episodes finished, of): the two play out together
     assert played.agent_names == ("scout_0", "scout_1", "guard_0")
     np.testing.assert_array_equal(played.per_agent, [[3, 10, 6], [3, 10, 6]])
     assert played.totals == [19.0, 19.0]

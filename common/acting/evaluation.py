@@ -89,11 +89,13 @@ class EpisodeReturns:
 
 def evaluate(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
              should_continue: Callable[[], bool] = lambda: True, first_env: Env | None = None, *,
-             team: str | None = None, opponent: Agent | None = None) -> EpisodeReturns | None:
+             team: str | None = None, opponent: Agent | None = None,
+             progress: Callable[[int, int], None] | None = None) -> EpisodeReturns | None:
     """Returns the returns of `episodes` episodes played together (seeds seed, seed + 1, ...), or None if
     stopped first. `first_env` (a Recorder, say) plays the first episode instead of a new env. Every agent
     of a multi-agent env plays by `agent`, all of them searched in one batch; with `team`, only that team's
-    agents do, and the others play by `opponent` (a baseline, say).
+    agents do, and the others play by `opponent` (a baseline, say). `progress(finished, episodes)` is called
+    before each step.
 
     Only the episodes (and agents) still running are searched, so the batch shrinks as they end.
     """
@@ -105,6 +107,8 @@ def evaluate(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
         while len(active := batch.active):
             if not should_continue():
                 return None
+            if progress is not None:
+                progress(episodes - len(np.unique(active // batch.slots)), episodes)
             if mine is None:
                 batch.step(agent.act(batch.observe(active), temperature=None).actions, active)
                 continue
@@ -140,10 +144,12 @@ def return_metrics(returns: EpisodeReturns, prefix: str = "eval_") -> dict[str, 
 
 
 def play_match(env_config: EnvConfig, agent: Agent, opponent: Opponent, games: int, seed: int,
-               should_continue: Callable[[], bool] = lambda: True) -> list[tuple[int, float]] | None:
+               should_continue: Callable[[], bool] = lambda: True,
+               progress: Callable[[int, int], None] | None = None) -> list[tuple[int, float]] | None:
     """Plays `games` games of a board game against `opponent`, all together, the agent moving first (as
     player 0) in the even-numbered ones; returns per game (the agent's player, its outcome: 1 win, 0 draw,
-    -1 loss), or None if stopped first. The agent's moves are searched in one batch per turn."""
+    -1 loss), or None if stopped first. The agent's moves are searched in one batch per turn;
+    `progress(finished, games)` is called before each turn."""
     agent_player = np.arange(games) % 2
     rng = np.random.default_rng(seed)
     batch = EnvBatch([make_env(env_config, training=False) for _ in range(games)],
@@ -152,6 +158,8 @@ def play_match(env_config: EnvConfig, agent: Agent, opponent: Opponent, games: i
         while len(active := batch.active):
             if not should_continue():
                 return None
+            if progress is not None:
+                progress(games - len(active), games)
             observed = batch.observe(active)
             mine = observed.to_play == agent_player[active]
             if mine.any():

@@ -5,6 +5,8 @@ win, draw and loss rates."""
 
 from __future__ import annotations
 
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +22,20 @@ CVAR_LEVEL = 0.10  # CVaR 10%: the mean of the worst 10% of the returns
 
 class EvalError(ValueError):
     """Bad input to `zenzero eval`; the message names the file and what is wrong with it."""
+
+
+class ProgressLine:
+    """Prints how many episodes have finished to stderr every `interval_s` (a long evaluation is not silent)."""
+
+    def __init__(self, interval_s: float = 15.0):
+        self.interval_s = interval_s
+        self.started = self.printed = time.monotonic()
+
+    def __call__(self, finished: int, total: int) -> None:
+        now = time.monotonic()
+        if now - self.printed >= self.interval_s:
+            self.printed = now
+            print(f"[{now - self.started:5.0f} s] {finished} of {total} finished", file=sys.stderr, flush=True)
 
 
 def return_statistics(returns: list[float], cvar_level: float = CVAR_LEVEL) -> dict[str, float]:
@@ -126,8 +142,6 @@ def write_gif(frames: list[np.ndarray], path: Path, fps: int = 30) -> None:
 
 def main(args) -> int:
     """`zenzero eval`: prints the return statistics (and writes --record); returns 0, or 2 for bad input."""
-    import sys
-
     try:
         return _eval(args)
     except EvalError as exc:
@@ -152,7 +166,7 @@ def _eval(args) -> int:
     if spec.num_players == 2:
         return _match(config, agent, args)
     recorder = Recorder(make_render_env(config.env), frame_of) if record is not None else None
-    played = evaluate(config.env, agent, args.episodes, args.seed, first_env=recorder)
+    played = evaluate(config.env, agent, args.episodes, args.seed, first_env=recorder, progress=ProgressLine())
     returns = played.totals
     stats = return_statistics(returns)
     print("returns: " + " ".join(f"{r:g}" for r in returns))
@@ -183,7 +197,8 @@ def _match(config, agent, args) -> int:
         raise EvalError("--record: board games are not rendered as images")
     ecfg = config.evaluator
     opponent = make_opponent(ecfg.opponent, simulations=ecfg.opponent_simulations, seed=args.seed)
-    metrics = match_metrics(play_match(config.env, agent, opponent, args.episodes, args.seed))
+    metrics = match_metrics(play_match(config.env, agent, opponent, args.episodes, args.seed,
+                                       progress=ProgressLine()))
     print(f"against {opponent.name}: mean outcome {metrics['eval_return_mean']:.3f} (1 win, 0 draw, -1 loss)")
     for side, label in (("", "all games"), ("first_", "moving first"), ("second_", "moving second")):
         if f"eval_{side}win_rate" in metrics:
