@@ -6,10 +6,13 @@
 # - Dirichlet alpha 1.0 (AlphaZero scales alpha inversely with the number of legal moves: 0.03 for Go's 362,
 #   0.3 for chess's ~35; Connect Four has 7), td_steps 42 (the longest game);
 # - Adam at 0.001 and a replay ratio of 8;
+# - 48 games per collector (16 before): the network is most of a move's time and a batch of 48 costs less
+#   than twice one of 16 (bench/board_rules.py, on Gomoku: 14.5, 24.0, 34.4 env steps/s at 16, 32, 48);
 # - evaluation: 100 games against pure MCTS with 200 random-rollout simulations (issue 11's bar: at least
-#   70% won as each side); the run goes on to max_wall_s unless it wins 95% (mean outcome 0.9); and an
-#   Elo-style rating on a ladder of random, lookahead and pure MCTS with 200 and 1,000 simulations (random
-#   at 0), 20 games against each every round.
+#   70% won as each side), a round every 4 minutes at most; the run goes on to max_wall_s unless it wins 95%
+#   (mean outcome 0.9). No ladder: `--set evaluator.ladder=[random,lookahead,mcts200,mcts1000]` adds an
+#   Elo-style rating against those (random at 0), 20 games against each every round, at the cost of the
+#   collector's share of the cores (the 1,000-simulation games are most of it).
 run:
   name: connect-four-alphazero
   goal_return: 0.9
@@ -38,7 +41,7 @@ algorithm:
   value_loss_weight: 1.0
   policy_loss_weight: 1.0
 collector:
-  num_envs: 16
+  num_envs: 48
   segment_length: 42
 arranger:
   capacity: 200000
@@ -53,5 +56,5 @@ evaluator:
   episodes: 100
   opponent: mcts
   opponent_simulations: 200
-  ladder: [random, lookahead, mcts200, mcts1000]
-  ladder_games: 20
+  ladder: []
+  min_interval_s: 240
