@@ -146,10 +146,9 @@ def test_the_evaluator_turns_to_the_final_weights_when_the_launcher_asks(router,
     try:
         # weights v0 until both are at work on them: one in its long round, the other done and waiting
         deadline = time.monotonic() + 90
-        while not ("in-a-round" in watcher.latest and watcher.latest.get("waiting", {}).get("model_version") == 0):
+        while not watcher.wait(lambda m: "in-a-round" in m and m.get("waiting", {}).get("model_version") == 0, 0.5):
             assert time.monotonic() < deadline and all(p.poll() is None for p in procs.values()), watcher.latest
             weights.put(Weights(sender="learner", version=0, learner_step=0, params=params).to_bytes())
-            watcher.wait(lambda m: False, 0.5)
         weights.put(Weights(sender="learner", version=1, learner_step=10, params=params).to_bytes())
         # newer weights alone change neither
         assert not watcher.wait(lambda m: m["waiting"]["model_version"] == 1, 3)

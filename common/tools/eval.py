@@ -13,6 +13,7 @@ import numpy as np
 
 from zenzero.acting.agent import make_agent
 from zenzero.acting.evaluation import Recorder, evaluate, match_metrics, play_match
+from zenzero.bus.runtime import Timer
 from zenzero.config import EnvConfig
 from zenzero.envs.adapters import EnvError, make_env
 from zenzero.models.inference import InferenceModel
@@ -28,14 +29,13 @@ class ProgressLine:
     """Prints how many episodes have finished to stderr every `interval_s` (a long evaluation is not silent)."""
 
     def __init__(self, interval_s: float = 15.0):
-        self.interval_s = interval_s
-        self.started = self.printed = time.monotonic()
+        self.timer = Timer(interval_s)
+        self.started = time.monotonic()
 
     def __call__(self, finished: int, total: int) -> None:
-        now = time.monotonic()
-        if now - self.printed >= self.interval_s:
-            self.printed = now
-            print(f"[{now - self.started:5.0f} s] {finished} of {total} finished", file=sys.stderr, flush=True)
+        if self.timer.due():
+            print(f"[{time.monotonic() - self.started:5.0f} s] {finished} of {total} finished", file=sys.stderr,
+                  flush=True)
 
 
 def return_statistics(returns: list[float], cvar_level: float = CVAR_LEVEL) -> dict[str, float]:
