@@ -28,7 +28,9 @@ from zenzero.tools.run_log import read_jsonl
 CONFIG = ROOT / "configs" / "connect_four_alphazero.yaml"
 CELLS = {"gumbel_alphazero 16": ("gumbel_alphazero", 16), "alphazero 16": ("alphazero", 16),
          "alphazero 100": ("alphazero", 100)}
-SETTINGS = ["evaluator.opponent=lookahead", "evaluator.ladder=[]", "run.goal_return=2"]
+# a round every 15 s at most (the config's 4 minutes would give a 16-simulation run of 100,000 env steps, about
+# 4 minutes here, one or two points); goal_return 2 is never reached, so every cell runs its whole budget
+SETTINGS = ["evaluator.opponent=lookahead", "evaluator.ladder=[]", "evaluator.min_interval_s=15", "run.goal_return=2"]
 
 
 def win_rate_curve(run_dir: Path):

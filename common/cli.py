@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import inspect
 import signal
 import sys
 from pathlib import Path
@@ -100,7 +99,7 @@ def check_run_config(config: Config) -> None:
     from zenzero.envs.adapters import EnvError, env_spec
     from zenzero.games import GAMES
     from zenzero.games.opponents import make_opponent
-    from zenzero.models.registry import network_class
+    from zenzero.models.capabilities import AFTERSTATE, VALUE_PREFIX, network_capabilities
     from zenzero.replay.rate_limiter import LimiterError, build_limiter
 
     try:
@@ -108,11 +107,11 @@ def check_run_config(config: Config) -> None:
     except LimiterError as exc:
         raise ConfigError(f"arranger.error_buffer: {exc}") from None
     algo = config.algorithm
-    network = network_class(algo.network)
-    if algo.search == "stochastic" and not hasattr(network, "afterstate"):
+    can = network_capabilities(algo.network)
+    if algo.search == "stochastic" and AFTERSTATE not in can:
         raise ConfigError(f"algorithm.search 'stochastic': network {algo.network!r} has no afterstate and chance "
                           "steps (Stochastic MuZero needs a network with chance nodes)")
-    if algo.value_prefix_horizon and "reset" not in inspect.signature(network.recurrent).parameters:
+    if algo.value_prefix_horizon and VALUE_PREFIX not in can:
         raise ConfigError(f"algorithm.value_prefix_horizon: network {algo.network!r} has no value prefix (its "
                           "recurrent takes no reset); mlp and resnet have one")
     plans_with_rules = algo.search in ("alphazero", "gumbel_alphazero", "sampled_alphazero")

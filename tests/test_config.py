@@ -154,6 +154,18 @@ def test_settings_the_services_could_not_run_together_stop_launch_with_exit_2(ov
     assert message in capsys.readouterr().err
 
 
+def test_the_launchers_checks_of_built_in_networks_do_not_import_torch():
+    # five processes import torch once the run starts; the launcher itself need not (2.5 s and 190 MB)
+    code = ("import sys; from zenzero.cli import check_run_config; from zenzero.config import load_config; "
+            "[check_run_config(load_config(c)) for c in sys.argv[1:]]; print(sorted(m for m in sys.modules "
+            "if m.split('.')[0] == 'torch')[:1])")
+    configs = [CARTPOLE, "configs/game2048_stochastic_muzero.yaml", "configs/minatar/breakout_efficientzero.yaml",
+               "configs/connect_four_alphazero.yaml"]
+    result = subprocess.run([sys.executable, "-c", code, *map(str, configs)], capture_output=True, text=True,
+                            timeout=120, check=True)
+    assert result.stdout.strip() == "[]"
+
+
 def test_a_run_may_have_no_goal():
     assert load_config(CARTPOLE, ["run.goal_return=null"]).run.goal_return is None
     assert load_config("configs/mpe/simple_spread_muzero.yaml").run.goal_return is None

@@ -11,6 +11,7 @@ from zenzero.config import AlgorithmConfig, ConfigError, load_config
 from zenzero.envs.spec import ActionSpec, EnvSpec
 from zenzero.games import TicTacToe
 from zenzero.learning.losses import scale_gradient, unroll
+from zenzero.models.capabilities import AFTERSTATE, BUILT_IN, VALUE_PREFIX, capabilities_of, network_capabilities
 from zenzero.models.inference import InferenceModel
 from zenzero.models.mlp import MLPNetwork
 from zenzero.models.params import ParamsError, export_params
@@ -40,6 +41,12 @@ def _obs(spec: EnvSpec) -> torch.Tensor:
 
 def test_every_registered_network_has_a_shape_case():
     assert set(NETWORKS) == set(CASES)
+
+
+def test_the_launchers_table_of_what_each_network_can_do_is_what_its_class_does():
+    assert {name: capabilities_of(cls) for name, cls in NETWORKS.items()} == BUILT_IN
+    assert network_capabilities("zenzero.testing.fakes:FakeNetwork") == frozenset()  # read from the class
+    assert network_capabilities("mlp") == {AFTERSTATE, VALUE_PREFIX}
 
 
 @pytest.mark.parametrize("network", sorted(CASES))
