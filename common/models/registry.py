@@ -2,8 +2,8 @@
 
 `algorithm.network` names a network of `NETWORKS` or a `module:Class` of your own; either is a class
 taking (EnvSpec, AlgorithmConfig) that implements `zenzero.models.protocol.Network`. A new network is one
-file, one line here and one in
-`capabilities.BUILT_IN` (what it can do, for the launcher's checks; a test holds the two together).
+file, one line here and one in `capabilities.BUILT_IN` (what it can do, for the launcher's checks; a test
+holds the two together).
 """
 
 from __future__ import annotations
