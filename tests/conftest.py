@@ -100,6 +100,18 @@ def stop(process: subprocess.Popen, timeout: float = 15.0) -> int:
         return process.wait()
 
 
+def alive(pid: int) -> bool:
+    """Whether a process of this machine is running (a zombie, exited but not yet reaped, is not)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] != "Z"
+    except (OSError, IndexError):
+        return False
+
+
 class MetricsWatcher:
     """Keeps the latest metrics values of every sender of a run."""
 

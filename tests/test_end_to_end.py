@@ -11,7 +11,16 @@ import sys
 import time
 
 import pytest
-from conftest import MetricsWatcher, last_metrics, launch_command, quick_config_file, short_run, start_service, stop
+from conftest import (
+    MetricsWatcher,
+    alive,
+    last_metrics,
+    launch_command,
+    quick_config_file,
+    short_run,
+    start_service,
+    stop,
+)
 
 from zenzero.bus import topics
 from zenzero.bus.messages import Control, Weights
@@ -91,14 +100,6 @@ def _service_pids(out: str) -> dict[str, int]:
             for part in started[len("started "):].split(", ")}
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
-
-
 def test_with_restarts_off_a_crashed_service_stops_the_run_with_its_log(tmp_path):
     process, _ = _launch(tmp_path, ["run.max_wall_s=120", "run.restart_limit=0"])
     lines = _wait_for_progress(process, collecting=True)
@@ -110,7 +111,7 @@ def test_with_restarts_off_a_crashed_service_stops_the_run_with_its_log(tmp_path
     assert "collector-1 failed (status -9); run.restart_limit is 0 (no restarts); its last log lines" in out
     assert "collector[collector-1] INFO" in out  # the tail of its log
     time.sleep(0.5)
-    assert not any(_alive(pid) for pid in pids.values())
+    assert not any(alive(pid) for pid in pids.values())
 
 
 def test_an_env_step_budget_ends_the_run_after_evaluating_its_final_weights(tmp_path):

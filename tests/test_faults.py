@@ -15,7 +15,7 @@ import threading
 import time
 from pathlib import Path
 
-from conftest import launch_command
+from conftest import alive, launch_command
 
 from zenzero.bus.session import free_tcp_endpoint
 from zenzero.tools.run_log import read_jsonl
@@ -82,17 +82,6 @@ class Launch:
         self.process.wait(timeout=60)
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    try:  # a zombie (exited, not yet reaped by its parent) is not alive
-        return Path(f"/proc/{pid}/stat").read_text().split(") ")[1][0] != "Z"
-    except (OSError, IndexError):
-        return False
-
-
 def test_killed_services_are_restarted_and_the_run_goes_on(tmp_path):
     run = Launch(tmp_path, "learner.max_steps=100000", "learner.checkpoint_interval=10", "run.max_wall_s=300")
     try:
@@ -116,7 +105,7 @@ def test_killed_services_are_restarted_and_the_run_goes_on(tmp_path):
         run.close()
     out = run.output
     assert code == 130 and "stopping: stopped by SIGINT" in out, out[-3000:]
-    assert not [n for n, p in run.pids.items() if _alive(p)], "services outlived the run's Ctrl-C"
+    assert not [n for n, p in run.pids.items() if alive(p)], "services outlived the run's Ctrl-C"
     for name in ("collector-0", "learner", "arranger", "evaluator"):
         assert f"{name} died (status -9); restarting" in out and f"restarted {name}" in out
     assert "| restarts 4" in out
@@ -141,7 +130,7 @@ def test_a_service_that_keeps_crashing_ends_the_run(tmp_path):
     try:
         run.wait_for("the collector to play", lambda: run.latest("collector-0").get("env_steps", 0) > 0)
         run.kill("collector-0")
-        run.wait_for("the restarted collector to start", lambda: _alive(run.pids["collector-0"]))
+        run.wait_for("the restarted collector to start", lambda: alive(run.pids["collector-0"]))
         time.sleep(1.0)
         os.kill(run.pids["collector-0"], signal.SIGKILL)
         code = run.process.wait(timeout=120)
@@ -160,9 +149,9 @@ def test_a_killed_launcher_leaves_no_orphans_and_sighup_stops_cleanly(tmp_path):
         first.process.send_signal(signal.SIGKILL)
         first.process.wait(timeout=30)
         deadline = time.monotonic() + 30
-        while time.monotonic() < deadline and any(_alive(p) for p in services.values()):
+        while time.monotonic() < deadline and any(alive(p) for p in services.values()):
             time.sleep(0.2)
-        assert not [n for n, p in services.items() if _alive(p)], "services outlived their killed launcher"
+        assert not [n for n, p in services.items() if alive(p)], "services outlived their killed launcher"
     finally:
         first.close()
     second = Launch(tmp_path / "b", "run.max_wall_s=200", "learner.max_steps=100000")
@@ -175,7 +164,7 @@ def test_a_killed_launcher_leaves_no_orphans_and_sighup_stops_cleanly(tmp_path):
     assert code == 130 and "stopping: stopped by SIGHUP" in second.output, second.output[-3000:]
     summary = json.loads((second.run_dir() / "summary.json").read_text())
     assert summary["reason"] == "stopped by SIGHUP"
-    assert not [n for n, p in second.pids.items() if _alive(p)]
+    assert not [n for n, p in second.pids.items() if alive(p)]
 
 
 def test_an_unwritable_run_directory_is_one_clear_error(tmp_path):
