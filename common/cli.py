@@ -99,7 +99,7 @@ def check_run_config(config: Config) -> None:
     from zenzero.envs.adapters import EnvError, env_spec
     from zenzero.games import GAMES
     from zenzero.games.opponents import make_opponent
-    from zenzero.models.capabilities import AFTERSTATE, VALUE_PREFIX, network_capabilities
+    from zenzero.models.capabilities import AFTERSTATE, VALUE_PREFIX, built_in_with, network_capabilities
     from zenzero.replay.rate_limiter import LimiterError, build_limiter
 
     try:
@@ -110,10 +110,11 @@ def check_run_config(config: Config) -> None:
     can = network_capabilities(algo.network)
     if algo.search == "stochastic" and AFTERSTATE not in can:
         raise ConfigError(f"algorithm.search 'stochastic': network {algo.network!r} has no afterstate and chance "
-                          "steps (Stochastic MuZero needs a network with chance nodes)")
+                          f"steps (Stochastic MuZero needs a network with chance nodes); {built_in_with(AFTERSTATE)} "
+                          "have them")
     if algo.value_prefix_horizon and VALUE_PREFIX not in can:
         raise ConfigError(f"algorithm.value_prefix_horizon: network {algo.network!r} has no value prefix (its "
-                          "recurrent takes no reset); mlp and resnet have one")
+                          f"recurrent takes no reset); {built_in_with(VALUE_PREFIX)} have one")
     plans_with_rules = algo.search in ("alphazero", "gumbel_alphazero", "sampled_alphazero")
     # the environment is made once here, before any service starts: an env that cannot be made is one line
     # and exit 2, not five processes that each fail

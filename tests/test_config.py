@@ -134,7 +134,8 @@ def test_temperature_schedule():
 
 @pytest.mark.parametrize("overrides, message", [
     (["algorithm.search=stochastic", "algorithm.network=zenzero.testing.fakes:FakeNetwork"],
-     "network 'zenzero.testing.fakes:FakeNetwork' has no afterstate and chance steps"),
+     "network 'zenzero.testing.fakes:FakeNetwork' has no afterstate and chance steps (Stochastic MuZero needs a "
+     "network with chance nodes); mlp and set have them"),
     (["env.id=Pendulum-v1"], "algorithm.search 'muzero' searches over every action"),
     (["algorithm.search=alphazero"], "env.id must be one of tictactoe, connect_four, gomoku, go, got 'CartPole-v0'"),
     (["algorithm.unroll_steps=0"], "unroll_steps: 0 trains no dynamics, which search 'muzero' plans with"),
@@ -144,7 +145,8 @@ def test_temperature_schedule():
      "AlphaZero's reanalyze would need the games' states"),
     (["algorithm.network=nowhere:Net"], "algorithm.network: cannot import 'nowhere:Net'"),
     (["algorithm.network=zenzero.testing.fakes:FakeNetwork", "algorithm.value_prefix_horizon=5"],
-     "network 'zenzero.testing.fakes:FakeNetwork' has no value prefix"),
+     "network 'zenzero.testing.fakes:FakeNetwork' has no value prefix (its recurrent takes no reset); mlp, resnet "
+     "and set have one"),
 ])
 def test_settings_the_services_could_not_run_together_stop_launch_with_exit_2(overrides, message, capsys):
     from zenzero import cli

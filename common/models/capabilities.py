@@ -31,6 +31,14 @@ def capabilities_of(cls: type) -> frozenset[str]:
     return frozenset(found)
 
 
+def built_in_with(capability: str) -> str:
+    """Names the built-in networks that can do `capability`, for an error message: 'mlp and set'."""
+    names = [name for name, can in BUILT_IN.items() if capability in can]
+    if not names:
+        return "no built-in network"
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+
+
 def network_capabilities(name: str) -> frozenset[str]:
     """Returns what the network `algorithm.network` names can do; raises ConfigError if it names none."""
     if name in BUILT_IN:
