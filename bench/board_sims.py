@@ -2,13 +2,15 @@
 env-step budget: the lookahead bot's loss rate over training (issue 11; the paper's O7 for the rule-based
 family).
 
-    python bench/board_sims.py [--budget 100000] [--seeds 1] [--out DIR] [--json FILE] [--from-json FILE ...]
-                               [--plot PNG]
+    python bench/board_sims.py [--budget 100000] [--seeds 1] [--first-seed 0] [--cells NAME ...] [--out DIR]
+                               [--json FILE] [--from-json FILE ...] [--plot PNG]
 
 Each cell is `zenzero launch configs/connect_four_alphazero.yaml` with its search and simulations, the
 evaluator playing the lookahead bot (100 games a round, half as each side) and no ladder, to
-`run.max_env_steps`. Prints each cell's final win rate against the bot (the evaluator's, on the last
-weights), and with --plot its win rate against env steps, the mean over seeds with a +-1 std band.
+`run.max_env_steps`. --cells and --first-seed run part of the study (one JSON per part, merged with
+--from-json): a cell of 100 simulations takes about 20 minutes here, one of 16 about 7. Prints each cell's
+final win rate against the bot (the evaluator's, on the last weights), and with --plot its win rate against
+env steps, the mean over seeds with a +-1 std band.
 """
 
 from __future__ import annotations
@@ -41,6 +43,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--budget", type=int, default=100_000, help="env steps per run")
     parser.add_argument("--seeds", type=int, default=1)
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--cells", nargs="+", choices=list(CELLS), default=list(CELLS), metavar="CELL",
+                        help=f"which cells to run (default all: {', '.join(map(repr, CELLS))})")
     parser.add_argument("--max-wall-s", type=float, default=3 * 3600.0)
     add_study_args(parser)
     args = parser.parse_args()
@@ -49,8 +54,9 @@ def main() -> int:
     else:
         out = args.out or Path(tempfile.mkdtemp(prefix="zenzero-board-sims-"))
         runs: list[Run] = []
-        for name, (search, sims) in CELLS.items():
-            for seed in range(args.seeds):
+        for name in args.cells:
+            search, sims = CELLS[name]
+            for seed in range(args.first_seed, args.first_seed + args.seeds):
                 extra = [*SETTINGS, f"algorithm.search={search}", f"algorithm.num_simulations={sims}",
                          f"run.max_env_steps={args.budget}"]
                 cell_out = out / name.replace(" ", "-")
