@@ -9,8 +9,8 @@ Each cell is `zenzero launch configs/connect_four_alphazero.yaml` with its searc
 evaluator playing the lookahead bot (100 games a round, half as each side) and no ladder, to
 `run.max_env_steps`. --cells and --first-seed run part of the study (one JSON per part, merged with
 --from-json): a cell of 100 simulations takes about 20 minutes here, one of 16 about 7. Prints each cell's
-final win rate against the bot (the evaluator's, on the last weights), and with --plot its win rate against
-env steps, the mean over seeds with a +-1 std band.
+final win rate against the bot (the evaluator's, on the last weights) and the mean of its last three rounds,
+and with --plot its win rate against env steps, the mean over seeds with a +-1 std band.
 """
 
 from __future__ import annotations
@@ -66,12 +66,18 @@ def main() -> int:
                 runs.append(dataclasses.replace(run, system=name, curve=curve))
                 if args.json:
                     write_json(runs, args.json)
-    print(f"{'cell':<22} {'seeds':>5} {'final win rate against lookahead':<34}")
+    # the last round is 100 games (a binomial standard error of about 5 points); the mean of the last three
+    # rounds, on three successive weights, is steadier
+    print(f"{'cell':<22} {'seeds':>5} {'final round against lookahead':<30} {'last 3 rounds':<24}")
     for name in dict.fromkeys(r.system for r in runs):
-        finals = [float(r.curve[1][-1]) for r in runs if r.system == name and len(r.curve[1])]
+        curves = [r.curve[1] for r in runs if r.system == name and len(r.curve[1])]
+        finals = [float(c[-1]) for c in curves]
+        lasts = [statistics.mean(map(float, c[-3:])) for c in curves]
         shown = ", ".join(f"{f:.0%}" for f in finals) or "-"
         mean = f"mean {statistics.mean(finals):.0%}" if finals else ""
-        print(f"{name:<22} {len(finals):>5} {shown:<20} {mean}")
+        shown_lasts = ", ".join(f"{f:.0%}" for f in lasts) or "-"
+        mean_lasts = f"mean {statistics.mean(lasts):.0%}" if lasts else ""
+        print(f"{name:<22} {len(finals):>5} {shown:<16} {mean:<13} {shown_lasts:<12} {mean_lasts}")
     if args.plot:
         from matplotlib.figure import Figure
 
