@@ -83,7 +83,7 @@ def main() -> int:
 
         fig = Figure(figsize=(8, 4.5), dpi=100, layout="constrained")
         ax = fig.subplots()
-        draw_curves(ax, runs, "Connect Four: win rate against the lookahead bot, mean over seeds")
+        draw_curves(ax, runs, "Connect Four: win rate against the lookahead bot, mean over seeds", log_x=False)
         ax.set_ylabel("win rate against lookahead")
         fig.savefig(args.plot)
         print(f"plot: {args.plot}")
