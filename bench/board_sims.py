@@ -39,6 +39,13 @@ def win_rate_curve(run_dir: Path):
     return eval_curve(read_jsonl(run_dir / "metrics.jsonl"), "eval_win_rate")
 
 
+def seed_rates(rates: list[float]) -> str:
+    """Each seed's rate and their mean: '50%, 63%  mean 56%' ('-' for none)."""
+    if not rates:
+        return "-"
+    return f"{', '.join(f'{r:.0%}' for r in rates):<16} mean {statistics.mean(rates):.0%}"
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--budget", type=int, default=100_000, help="env steps per run")
@@ -73,11 +80,7 @@ def main() -> int:
         curves = [r.curve[1] for r in runs if r.system == name and len(r.curve[1])]
         finals = [float(c[-1]) for c in curves]
         lasts = [statistics.mean(map(float, c[-3:])) for c in curves]
-        shown = ", ".join(f"{f:.0%}" for f in finals) or "-"
-        mean = f"mean {statistics.mean(finals):.0%}" if finals else ""
-        shown_lasts = ", ".join(f"{f:.0%}" for f in lasts) or "-"
-        mean_lasts = f"mean {statistics.mean(lasts):.0%}" if lasts else ""
-        print(f"{name:<22} {len(finals):>5} {shown:<16} {mean:<13} {shown_lasts:<12} {mean_lasts}")
+        print(f"{name:<22} {len(finals):>5} {seed_rates(finals):<30} {seed_rates(lasts)}")
     if args.plot:
         from matplotlib.figure import Figure
 
