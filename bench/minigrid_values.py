@@ -1,7 +1,8 @@
 """What a MiniGrid-Empty network believes: its value of every cell and heading, and its reward for stepping
 onto the goal; optionally, what a network trained offline on the same run's replay comes to believe.
 
-    python bench/minigrid_values.py RUN_DIR [--trace STEPS] [--retrain STEPS [--prioritized] [--resume]]
+    python bench/minigrid_values.py RUN_DIR [--trace STEPS] [--imagine STEPS] [--retrain STEPS [--prioritized]
+        [--resume]]
 
 Reads RUN_DIR/weights_final.pt with the run's config.yaml and prints, per heading (right, down, left, up),
 the grid of the representation's values (rows y, columns x; the goal at the bottom right), the network's
@@ -17,6 +18,11 @@ maps flat to within a few hundredths, a goal reward near 0 and dynamics that ign
 up to STEPS steps and prints each step: the agent's cell and heading, the action played, the network's prior,
 the search's visits and Q of each action; a state seen before is marked, so a greedy agent that loops (the
 evaluator's 0) shows where, and whether the prior or the Q values chose the looping action.
+
+`--imagine STEPS` then prints what the model promises from the start: the search's Q there after 50 to 400
+simulations, and the imagined path that takes the action of highest reward + discount x value for STEPS
+steps. Empty-8x8 pays at most 0.967 in an episode, so anything above is a return the world cannot give (a
+reward pump: a latent the dynamics return to, where the reward head pays every step).
 
 `--retrain STEPS` then trains a network (a fresh one, or the run's last learner state with `--resume`) on
 the run's replay as the arranger saved it (RUN_DIR/arranger/snapshot.npz), sampling uniformly or, with
@@ -156,6 +162,40 @@ def trace(model, config, grid: Grid, steps: int) -> None:
             return
 
 
+def imagine(model, config, grid: Grid, steps: int) -> None:
+    """Prints what the model promises from the start cell (1, 1) facing right: the root's Q after 50 to 400
+    simulations of the run's search (no noise), and the path that picks, one step at a time, the action of
+    highest predicted reward + discount x value, with each step's reward and value and the discounted sum.
+    Empty-8x8 pays at most 0.967 in all (once, at the goal, which ends the episode), so a Q or an imagined
+    return above that is the model promising what the world cannot give."""
+    from zenzero.envs.spec import ONE_PLAYER
+    from zenzero.search import SearchParams, muzero_search
+
+    obs = grid.obs(1, 1, 0)
+    names = [a.name for a in grid.world.actions]
+    legal = np.ones((1, len(names)), bool)
+    print("\nfrom (1, 1) facing right, the search's most visited action by simulations:")
+    for simulations in (50, 100, 200, 400):
+        params = SearchParams.from_config(config.algorithm, simulations)
+        result = muzero_search(model.initial(obs), legal, model.recurrent, params,
+                               to_play=np.full(1, ONE_PLAYER, np.int8))
+        best = int(result.visit_counts[0].argmax())
+        print(f"  {simulations:3d}: {names[best]} (visits {result.visit_counts[0][best]}, "
+              f"Q {result.q_values[0][best]:.3f}), root value {result.root_values[0]:.3f}")
+    discount, latent, total, scale = config.algorithm.discount, model.initial(obs).latent, 0.0, 1.0
+    width = legal.shape[1]
+    print(f"the model's one-step greedy path from there ({steps} steps):")
+    for depth in range(1, steps + 1):
+        out = model.recurrent(np.repeat(latent, width, 0), np.arange(width))
+        action = int((np.asarray(out.reward) + discount * np.asarray(out.value)).argmax())
+        total += scale * float(out.reward[action])
+        scale *= discount
+        latent = out.latent[action:action + 1]
+        if depth <= 12 or depth % 10 == 0:
+            print(f"  {depth:3d} {names[action]:<7} reward {float(out.reward[action]):.4f} value "
+                  f"{float(out.value[action]):.3f} discounted rewards so far {total:.3f}")
+
+
 def retrain(run: Path, config, grid: Grid, steps: int, prioritized: bool, resume: bool) -> None:
     from zenzero.bus.messages import DataSpec
     from zenzero.envs.adapters import env_spec
@@ -192,6 +232,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("run", type=Path, help="a run directory (weights_final.pt, config.yaml, arranger/)")
     parser.add_argument("--trace", type=int, default=0, metavar="STEPS", help="play the greedy episode, step by step")
+    parser.add_argument("--imagine", type=int, default=0, metavar="STEPS",
+                        help="the search's Q at the start by simulations, and the model's greedy imagined path")
     parser.add_argument("--retrain", type=int, default=0, metavar="STEPS")
     parser.add_argument("--prioritized", action="store_true", help="retrain with the arranger's sampling")
     parser.add_argument("--resume", action="store_true", help="retrain the run's learner, not a fresh network")
@@ -206,6 +248,8 @@ def main() -> None:
     print_dynamics(model, grid)
     if args.trace:
         trace(model, config, grid, args.trace)
+    if args.imagine:
+        imagine(model, config, grid, args.imagine)
     if args.retrain:
         retrain(args.run, config, grid, args.retrain, args.prioritized, args.resume)
 
