@@ -237,3 +237,30 @@ def test_an_mpe_world_trains_end_to_end(tmp_path, config):
         assert curves.baselines.keys() == {"random", "random: adversary", "random: agent"}
         assert dict(eval_sides(record)) == {"adversary": record["eval_team_return_adversary"],
                                             "agent": record["eval_team_return_agent"]}
+
+
+def test_evaluation_plays_its_episodes_in_rounds_of_num_envs_in_seed_order(monkeypatch):
+    import zenzero.acting.evaluation as evaluation
+
+    cartpole = EnvConfig(id="CartPole-v1")  # a constant push: each seed's start decides when the pole falls
+    together = evaluate(cartpole, constant(0), episodes=5, seed=3)
+    assert len(set(together.totals)) > 1  # the seeds' returns differ, so their order is visible
+    open_now, most_open = [0], [0]
+
+    def counted(*args, **kwargs):  # the real env, its opening and closing counted
+        env = make_env(*args, **kwargs)
+        close = env.close
+        env.close = lambda: open_now.__setitem__(0, open_now[0] - 1) or close()
+        open_now[0] += 1
+        most_open[0] = max(most_open[0], open_now[0])
+        return env
+
+    monkeypatch.setattr(evaluation, "make_env", counted)
+    progress = []
+    rounds = evaluate(cartpole, constant(0), episodes=5, seed=3, num_envs=2,
+                      progress=lambda *counts: progress.append(counts))
+    assert rounds.totals == together.totals  # the same seeds, in order
+    assert most_open[0] == 2 and open_now[0] == 0  # never more than num_envs at once, all closed
+    assert {finished for finished, _ in progress} >= {0, 2, 4} and {of for _, of in progress} == {5}
+    with pytest.raises(ValueError, match="num_envs"):
+        evaluate(cartpole, constant(0), episodes=1, seed=0, num_envs=0)

@@ -7,6 +7,7 @@ fixed opponent of `zenzero.games.opponents`, half the games as each side) serve 
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Callable
 
@@ -90,15 +91,40 @@ class EpisodeReturns:
 def evaluate(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
              should_continue: Callable[[], bool] = lambda: True, first_env: Env | None = None, *,
              team: str | None = None, opponent: Agent | None = None,
-             progress: Callable[[int, int], None] | None = None) -> EpisodeReturns | None:
-    """Returns the returns of `episodes` episodes played together (seeds seed, seed + 1, ...), or None if
-    stopped first. `first_env` (a Recorder, say) plays the first episode instead of a new env. Every agent
-    of a multi-agent env plays by `agent`, all of them searched in one batch; with `team`, only that team's
-    agents do, and the others play by `opponent` (a baseline, say). `progress(finished, episodes)` is called
-    before each step.
+             progress: Callable[[int, int], None] | None = None, num_envs: int = 32) -> EpisodeReturns | None:
+    """Returns the returns of `episodes` episodes (seeds seed, seed + 1, ...), or None if stopped first.
+    They are played `num_envs` at a time (`evaluator.num_envs`: only so many envs are open at once, and
+    their searches are one batch), in seed order. `first_env` (a Recorder, say) plays the first episode
+    instead of a new env. Every agent of a multi-agent env plays by `agent`, all of them searched in one
+    batch; with `team`, only that team's agents do, and the others play by `opponent` (a baseline, say).
+    `progress(finished, episodes)` is called before each step.
 
     Only the episodes (and agents) still running are searched, so the batch shrinks as they end.
     """
+    if num_envs < 1:
+        raise ValueError(f"num_envs: expected at least 1, got {num_envs}")
+    rounds = []
+    for start in range(0, episodes, num_envs):
+        count = min(num_envs, episodes - start)
+        played = _evaluate_together(
+            env_config, agent, count, seed + start, should_continue, first_env if start == 0 else None,
+            team=team, opponent=opponent,
+            progress=None if progress is None else functools.partial(_offset_progress, progress, start, episodes))
+        if played is None:
+            return None
+        rounds.append(played)
+    return EpisodeReturns(np.concatenate([r.per_agent for r in rounds]), rounds[0].agent_names)
+
+
+def _offset_progress(progress: Callable[[int, int], None], before: int, episodes: int, finished: int, _: int) -> None:
+    """Reports a round's progress as the whole evaluation's: `before` episodes were played in earlier rounds."""
+    progress(before + finished, episodes)
+
+
+def _evaluate_together(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
+                       should_continue: Callable[[], bool], first_env: Env | None, *, team: str | None,
+                       opponent: Agent | None, progress: Callable[[int, int], None] | None) -> EpisodeReturns | None:
+    """`evaluate` for episodes all played at once."""
     envs = [first_env if first_env is not None and i == 0 else make_env(env_config, training=False)
             for i in range(episodes)]
     batch = EnvBatch(envs, [seed + i for i in range(episodes)], auto_reset=False)
@@ -234,7 +260,7 @@ def evaluation_round(config: Config, agent: Agent, num_players: int, seed: int,
             return None
         rated = ladder.rate(agent, should_continue) if ladder is not None else {}
         return None if rated is None else {**match_metrics(results), **rated}
-    returns = evaluate(config.env, agent, ecfg.episodes, seed, should_continue)
+    returns = evaluate(config.env, agent, ecfg.episodes, seed, should_continue, num_envs=ecfg.num_envs)
     if returns is None:
         return None
     metrics = return_metrics(returns)
@@ -242,7 +268,8 @@ def evaluation_round(config: Config, agent: Agent, num_players: int, seed: int,
     for name in ecfg.versus if len(teams) > 1 else ():
         for team in teams:
             baseline = make_baseline(name, agent.action, config.env.kwargs, np.random.default_rng(seed))
-            played = evaluate(config.env, agent, ecfg.episodes, seed, should_continue, team=team, opponent=baseline)
+            played = evaluate(config.env, agent, ecfg.episodes, seed, should_continue, team=team, opponent=baseline,
+                              num_envs=ecfg.num_envs)
             if played is None:
                 return None
             metrics[f"eval_vs_{name}_team_return_{team}"] = float(np.mean(played.teams()[team]))

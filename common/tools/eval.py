@@ -166,7 +166,8 @@ def _eval(args) -> int:
     if spec.num_players == 2:
         return _match(config, agent, args)
     recorder = Recorder(make_render_env(config.env), frame_of) if record is not None else None
-    played = evaluate(config.env, agent, args.episodes, args.seed, first_env=recorder, progress=ProgressLine())
+    played = evaluate(config.env, agent, args.episodes, args.seed, first_env=recorder, progress=ProgressLine(),
+                      num_envs=config.evaluator.num_envs)
     returns = played.totals
     stats = return_statistics(returns)
     print("returns: " + " ".join(f"{r:g}" for r in returns))

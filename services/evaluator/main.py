@@ -43,7 +43,7 @@ def run(runtime: ServiceRuntime) -> int:
     for name in ecfg.baselines:  # once: their returns do not change
         played = evaluate(config.env, make_baseline(name, runtime.spec.action, config.env.kwargs,
                                                     np.random.default_rng(seed)),
-                          ecfg.episodes, seed, should_continue=lambda: runtime.running)
+                          ecfg.episodes, seed, should_continue=lambda: runtime.running, num_envs=ecfg.num_envs)
         if played is None:
             return 0
         baselines.update(return_metrics(played, prefix=f"baseline_{name}_"))
