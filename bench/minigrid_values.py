@@ -17,7 +17,9 @@ maps flat to within a few hundredths, a goal reward near 0 and dynamics that ign
 `--trace STEPS` then plays the evaluator's first episode (its seed, no noise, the most visited action) for
 up to STEPS steps and prints each step: the agent's cell and heading, the action played, the network's prior,
 the search's visits and Q of each action; a state seen before is marked, so a greedy agent that loops (the
-evaluator's 0) shows where, and whether the prior or the Q values chose the looping action.
+evaluator's 0) shows where, and whether the prior or the Q values chose the looping action. With `--by-q` it
+plays the visited action of highest Q instead (MCTS's "max child"), to see whether the search knew better than
+its visit counts.
 
 `--imagine STEPS` then prints what the model promises from the start: the search's Q there after 50 to 400
 simulations, and the imagined path that takes the action of highest reward + discount x value for STEPS
@@ -124,7 +126,7 @@ def unpaid_reward(model, grid: Grid) -> float:
     return float(rewards[~paid].mean())
 
 
-def trace(model, config, grid: Grid, steps: int) -> None:
+def trace(model, config, grid: Grid, steps: int, by_q: bool = False) -> None:
     from zenzero.envs.batch import Observations
     from zenzero.envs.spec import ONE_PLAYER
     from zenzero.search import SearchParams, muzero_search
@@ -139,7 +141,8 @@ def trace(model, config, grid: Grid, steps: int) -> None:
     names = [a.name for a in grid.world.actions]
     step = grid.env.reset(seed=seed)
     one_player = np.full(1, ONE_PLAYER, np.int8)
-    print(f"\ngreedy episode (seed {seed}, {simulations} simulations); prior / visits / Q per action "
+    rule = "the visited action of highest Q" if by_q else "the most visited action"
+    print(f"\ngreedy episode (seed {seed}, {simulations} simulations, {rule}); prior / visits / Q per action "
           f"({', '.join(names)}):")
     seen: set[tuple[int, int, int]] = set()
     for t in range(steps):
@@ -150,6 +153,8 @@ def trace(model, config, grid: Grid, steps: int) -> None:
         root = model.initial(obs.obs)
         gumbel = np.zeros(obs.legal.shape, np.float32) if search == "gumbel" else None
         result = muzero_search(root, obs.legal, model.recurrent, params, gumbel=gumbel, to_play=one_player)
+        if by_q:  # the visited action of highest Q instead (MCTS's "max child")
+            action = int(np.where(result.visit_counts[0] > 0, result.q_values[0], -np.inf).argmax())
         prior = np.exp(root.policy_logits[0] - root.policy_logits[0].max())
         prior /= prior.sum()
         print(f"{t:3d} ({state[0]}, {state[1]}) {HEADINGS[state[2]]:>5} -> {names[action]:<7} prior "
@@ -232,6 +237,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("run", type=Path, help="a run directory (weights_final.pt, config.yaml, arranger/)")
     parser.add_argument("--trace", type=int, default=0, metavar="STEPS", help="play the greedy episode, step by step")
+    parser.add_argument("--by-q", action="store_true", help="--trace plays the visited action of highest Q")
     parser.add_argument("--imagine", type=int, default=0, metavar="STEPS",
                         help="the search's Q at the start by simulations, and the model's greedy imagined path")
     parser.add_argument("--retrain", type=int, default=0, metavar="STEPS")
@@ -247,7 +253,7 @@ def main() -> None:
     print_map(model, grid)
     print_dynamics(model, grid)
     if args.trace:
-        trace(model, config, grid, args.trace)
+        trace(model, config, grid, args.trace, args.by_q)
     if args.imagine:
         imagine(model, config, grid, args.imagine)
     if args.retrain:
