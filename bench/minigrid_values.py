@@ -148,13 +148,14 @@ def trace(model, config, grid: Grid, steps: int, by_q: bool = False) -> None:
     for t in range(steps):
         state = (int(grid.world.agent_pos[0]), int(grid.world.agent_pos[1]), int(grid.world.agent_dir))
         obs = Observations(step.obs[None], np.asarray(step.legal, bool)[None], one_player)
-        action = int(agent.act(obs, temperature=None).actions[0])  # as the evaluator plays
-        # the same search again (no noise, so the same tree) for its visits and Q, which a Decision leaves out
+        # the evaluator's search again (no noise, so the same tree) for its visits and Q, which a Decision leaves out
         root = model.initial(obs.obs)
         gumbel = np.zeros(obs.legal.shape, np.float32) if search == "gumbel" else None
         result = muzero_search(root, obs.legal, model.recurrent, params, gumbel=gumbel, to_play=one_player)
         if by_q:  # the visited action of highest Q instead (MCTS's "max child")
             action = int(np.where(result.visit_counts[0] > 0, result.q_values[0], -np.inf).argmax())
+        else:
+            action = int(agent.act(obs, temperature=None).actions[0])  # as the evaluator plays
         prior = np.exp(root.policy_logits[0] - root.policy_logits[0].max())
         prior /= prior.sum()
         print(f"{t:3d} ({state[0]}, {state[1]}) {HEADINGS[state[2]]:>5} -> {names[action]:<7} prior "
@@ -176,19 +177,18 @@ def imagine(model, config, grid: Grid, steps: int) -> None:
     from zenzero.envs.spec import ONE_PLAYER
     from zenzero.search import SearchParams, muzero_search
 
-    obs = grid.obs(1, 1, 0)
+    root = model.initial(grid.obs(1, 1, 0))
     names = [a.name for a in grid.world.actions]
-    legal = np.ones((1, len(names)), bool)
+    width = len(names)
+    legal, one_player = np.ones((1, width), bool), np.full(1, ONE_PLAYER, np.int8)
     print("\nfrom (1, 1) facing right, the search's most visited action by simulations:")
     for simulations in (50, 100, 200, 400):
         params = SearchParams.from_config(config.algorithm, simulations)
-        result = muzero_search(model.initial(obs), legal, model.recurrent, params,
-                               to_play=np.full(1, ONE_PLAYER, np.int8))
+        result = muzero_search(root, legal, model.recurrent, params, to_play=one_player)
         best = int(result.visit_counts[0].argmax())
         print(f"  {simulations:3d}: {names[best]} (visits {result.visit_counts[0][best]}, "
               f"Q {result.q_values[0][best]:.3f}), root value {result.root_values[0]:.3f}")
-    discount, latent, total, scale = config.algorithm.discount, model.initial(obs).latent, 0.0, 1.0
-    width = legal.shape[1]
+    discount, latent, total, scale = config.algorithm.discount, root.latent, 0.0, 1.0
     print(f"the model's one-step greedy path from there ({steps} steps):")
     for depth in range(1, steps + 1):
         out = model.recurrent(np.repeat(latent, width, 0), np.arange(width))

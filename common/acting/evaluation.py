@@ -7,7 +7,6 @@ fixed opponent of `zenzero.games.opponents`, half the games as each side) serve 
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 from typing import Callable
 
@@ -16,7 +15,7 @@ import numpy as np
 from zenzero.acting.agent import Agent
 from zenzero.acting.baselines import make_baseline
 from zenzero.acting.rating import ladder_ratings, rate
-from zenzero.config import Config, EnvConfig
+from zenzero.config import Config, EnvConfig, EvaluatorConfig
 from zenzero.envs.adapters import Env, make_env
 from zenzero.envs.batch import EnvBatch
 from zenzero.envs.multiagent import AgentSteps, team_of
@@ -91,7 +90,8 @@ class EpisodeReturns:
 def evaluate(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
              should_continue: Callable[[], bool] = lambda: True, first_env: Env | None = None, *,
              team: str | None = None, opponent: Agent | None = None,
-             progress: Callable[[int, int], None] | None = None, num_envs: int = 32) -> EpisodeReturns | None:
+             progress: Callable[[int, int], None] | None = None,
+             num_envs: int = EvaluatorConfig.num_envs) -> EpisodeReturns | None:
     """Returns the returns of `episodes` episodes (seeds seed, seed + 1, ...), or None if stopped first.
     They are played `num_envs` at a time (`evaluator.num_envs`: only so many envs are open at once, and
     their searches are one batch), in seed order. `first_env` (a Recorder, say) plays the first episode
@@ -109,16 +109,12 @@ def evaluate(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
         played = _evaluate_together(
             env_config, agent, count, seed + start, should_continue, first_env if start == 0 else None,
             team=team, opponent=opponent,
-            progress=None if progress is None else functools.partial(_offset_progress, progress, start, episodes))
+            progress=None if progress is None  # a round's progress as the whole evaluation's
+            else lambda finished, _, before=start: progress(before + finished, episodes))
         if played is None:
             return None
         rounds.append(played)
     return EpisodeReturns(np.concatenate([r.per_agent for r in rounds]), rounds[0].agent_names)
-
-
-def _offset_progress(progress: Callable[[int, int], None], before: int, episodes: int, finished: int, _: int) -> None:
-    """Reports a round's progress as the whole evaluation's: `before` episodes were played in earlier rounds."""
-    progress(before + finished, episodes)
 
 
 def _evaluate_together(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
