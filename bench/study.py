@@ -4,6 +4,8 @@ and off, O6 Gaussian against factored, O8 Stochastic MuZero against MuZero, O2 t
     python bench/study.py --cell NAME=CONFIG[,KEY=VALUE ...] --cell ... [--seeds 2] [--budget 50000]
                           [--max-wall-s 3600] [--set KEY=VALUE ...] [--title TEXT]
                           [--out DIR] [--json FILE] [--from-json FILE ...] [--plot PNG]
+    python bench/study.py --from-json A.json B.json --title ENV_A --title ENV_B --plot PNG
+
 
 For every cell and seed one `zenzero launch CONFIG --set run.seed=SEED --set run.max_env_steps=BUDGET` with
 the cell's settings and then --set's (a run that reaches its config's goal first stops there and counts at
@@ -11,7 +13,8 @@ its last return). Prints per cell each seed's final eval return (the evaluator's
 best eval return of the run and the env steps the run made, with the mean and standard deviation of the
 final returns; with --plot one PNG of each cell's mean eval return over seeds with a +-1 std band against
 env steps. Runs one after the other: compare cells by env steps, not by wall-clock, when anything else
-shares the machine.
+shares the machine. Reading several studies' JSON with one --title each draws one panel per study, side by
+side in one PNG (O6: Pendulum and LunarLanderContinuous).
 
 Example (O6 on Pendulum):
 
@@ -71,11 +74,17 @@ def main() -> int:
     parser.add_argument("--budget", type=int, default=50_000, help="env steps a run (run.max_env_steps)")
     parser.add_argument("--max-wall-s", type=float, default=3600.0, help="a run stops after this long regardless")
     parser.add_argument("--set", dest="overrides", action="append", default=[], help="applied to every cell")
-    parser.add_argument("--title", default="", help="the environment named in the plot's title")
+    parser.add_argument("--title", action="append", default=[],
+                        help="the environment named in the plot's title; with --from-json, one per file for a "
+                             "panel per file")
     add_study_args(parser)
     args = parser.parse_args()
+    if len(args.title) > 1 and len(args.title) != len(args.from_json or []):
+        parser.error(f"{len(args.title)} --title given: give one per --from-json file "
+                     f"({len(args.from_json or [])} given), or one --title for one panel")
     if args.from_json:
-        runs = saved_runs(args.from_json, None)
+        studies = [saved_runs([path], None) for path in args.from_json]
+        runs = [run for study in studies for run in study]
     else:
         if not args.cell:
             parser.error("give at least one --cell NAME=CONFIG (or --from-json)")
@@ -89,13 +98,16 @@ def main() -> int:
                 if args.json:
                     write_json(runs, args.json)
         print(f"\nruns in {out}\n")
-    print(report(runs))
+    # (title, runs) per panel: one per --from-json file when each has its --title, else all runs in one
+    panels = list(zip(args.title, studies)) if len(args.title) > 1 else [(args.title[0] if args.title else "", runs)]
+    for title, group in panels:
+        print(f"{title}\n{report(group)}" if len(panels) > 1 else report(group))
     if args.plot:
         from matplotlib.figure import Figure
 
-        fig = Figure(figsize=(7, 4.5), dpi=100, layout="constrained")
-        title = f"{args.title}: mean eval return over seeds, ±1 std".lstrip(": ")
-        draw_curves(fig.subplots(), runs, title, log_x=False)
+        fig = Figure(figsize=(7 * len(panels), 4.5), dpi=100, layout="constrained")
+        for ax, (title, group) in zip(np.atleast_1d(fig.subplots(1, len(panels))), panels):
+            draw_curves(ax, group, f"{title}: mean eval return over seeds, ±1 std".lstrip(": "), log_x=False)
         fig.savefig(args.plot)
         print(f"plot: {args.plot}")
     return 0
