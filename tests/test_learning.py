@@ -14,14 +14,12 @@ from zenzero.learning.losses import (
     BatchTensors,
     ConsistencyLoss,
     EntropyBonus,
-    LatentVarianceLoss,
     PolicyLoss,
     RewardLoss,
     ValueLoss,
     unroll,
 )
 from zenzero.learning.trainer import Trainer
-from zenzero.models.protocol import NetworkOutput
 from zenzero.models.support import value_transform
 from zenzero.replay.replay import Replay
 from zenzero.testing.fakes import segment
@@ -155,49 +153,6 @@ def test_the_consistency_loss_needs_projection_heads():
     with pytest.raises(ConfigError, match="consistency_loss_weight.*no projection heads"):
         Trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.consistency_loss_weight=2"]))
     assert Trainer(SPEC, load_config(CARTPOLE, CONSISTENT[:-1])).net.projection is None  # off: no parameters
-
-
-VARIANCE = ["algorithm.unroll_steps=2", "algorithm.td_steps=2", "algorithm.hidden_size=16", "algorithm.latent_size=4",
-            "algorithm.value_support_size=5", "algorithm.reward_support_size=2",
-            "algorithm.latent_variance_loss_weight=1", "algorithm.latent_variance_target=0.2"]
-
-
-def test_the_latent_variance_term_pays_the_target_less_each_features_spread_over_the_batch():
-    trainer = Trainer(SPEC, load_config(CARTPOLE, VARIANCE))
-    term = trainer.terms[-1]
-    assert isinstance(term, LatentVarianceLoss) and term.weight == 1 and term.target == 0.2
-    # four samples, four features: spreads (population std) 0, 0.5, 0.1 and 0.3
-    latent = torch.tensor([[0.3, 0.0, 0.4, 0.0], [0.3, 1.0, 0.6, 0.6], [0.3, 0.0, 0.4, 0.0], [0.3, 1.0, 0.6, 0.6]])
-    loss = term([NetworkOutput(latent, torch.zeros(4, 3), torch.zeros(4, 11))], None)
-    expected = ((0.2 - 0.001) + 0 + (0.2 - np.sqrt(0.01 + 1e-6)) + 0) / 4  # std = sqrt(var + 1e-6)
-    assert loss.shape == (4,) and np.allclose(loss.numpy(), expected, atol=1e-6)
-
-
-def test_training_on_the_variance_term_spreads_a_collapsed_representation():
-    trainer = Trainer(SPEC, load_config(CARTPOLE, [*VARIANCE, "algorithm.policy_loss_weight=0",
-                                                   "algorithm.value_loss_weight=0", "algorithm.reward_loss_weight=0"]))
-    assert [type(t) for t in trainer.terms] == [LatentVarianceLoss]
-    net = trainer.net
-    with torch.no_grad():  # every observation to the same latent: the representation's last layer ignores its input
-        net.representation[-1].weight.zero_()
-        net.representation[-1].bias.copy_(torch.tensor([0.0, 0.2, 0.5, 1.0]))
-    batch = _batch(seed=1)
-    obs = BatchTensors.of(batch).obs
-
-    def spread():
-        with torch.no_grad():
-            return net.initial(obs).latent.std(dim=0, correction=0).min().item()
-
-    first = trainer.train_step(batch)[0]["latent_variance_loss"]
-    assert spread() < 0.05 and first > 0.15  # collapsed: every feature's spread near 0, the term near its target
-    for _ in range(60):
-        last = trainer.train_step(batch)[0]["latent_variance_loss"]
-    assert last < 0.02 and spread() > 0.15
-
-
-def test_the_latent_variance_term_needs_the_networks_latent_state():
-    with pytest.raises(ConfigError, match="latent_variance_loss_weight.*state_of"):
-        Trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.latent_variance_loss_weight=1"]))
 
 
 def test_random_shift_moves_each_image_by_at_most_four_pixels_with_its_channels_together():

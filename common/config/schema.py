@@ -187,12 +187,6 @@ class AlgorithmConfig:
                                                  "the dynamics' latents and the next observations' (MuZero w/ SSL: 2)",
                                             min=0.0)
     projection_size: int = option(128, "width of the consistency loss's projection heads", min=1)
-    latent_variance_loss_weight: float = option(0.0, "weight of VICReg's variance term on the representation's "
-                                                     "latents: the latent's spread over the batch kept from "
-                                                     "collapsing to one point for every observation", min=0.0)
-    latent_variance_target: float = option(0.1, "the spread (standard deviation over the batch) of each latent "
-                                                "feature below which the variance term acts (latents lie in "
-                                                "[0, 1])", min=0.0, min_exclusive=True)
     augmentation: list = option([], "image augmentations of the learner's batches, of shift and intensity "
                                     "(EfficientZero: both; images [C, H, W] only)")
 

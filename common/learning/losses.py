@@ -13,8 +13,7 @@ dynamics function stays constant" (`unroll`; the representation's output enters 
 unscaled, as in the pseudocode).
 
 Terms here: policy, value, reward (or EfficientZero's value prefix: the same term on the arranger's prefix
-targets), policy entropy, EfficientZero's consistency (MuZero w/ SSL), and VICReg's variance on the
-representation's latents (against its collapse). A term that needs the network
+targets), policy entropy, and EfficientZero's consistency (MuZero w/ SSL). A term that needs the network
 itself (not only its unroll) holds it. Stochastic MuZero's chance and commitment terms read the
 `ChanceStep` of each step of its unroll (`stochastic_unroll`). RND is not a term of this loss: it changes
 the targets and trains a predictor of its own (`zenzero.learning.rnd`, applied by the trainer).
@@ -256,27 +255,6 @@ class ConsistencyLoss:
 
 
 @dataclass(frozen=True)
-class LatentVarianceLoss:
-    """VICReg's variance term (Bardes, Ponce and LeCun 2022) on the latent states the representation gives the
-    batch's observations: the mean over latent features of max(0, target - std), the std of that feature over
-    the batch. A representation that maps every observation to one latent (the collapse the consistency loss
-    allows, since such a latent predicts itself perfectly: bench/RESULTS.md, "Why the representation
-    collapsed") pays `target`; one whose features spread by at least `target` pays 0. One value for the
-    batch, given to every sample."""
-
-    weight: float
-    target: float
-    net: Network = field(compare=False, repr=False)
-    name: str = "latent_variance_loss"
-    needs: tuple[str, ...] = ()
-
-    def __call__(self, steps, batch):
-        state = self.net.state_of(steps[0].latent).flatten(1)
-        std = torch.sqrt(state.var(dim=0, correction=0) + 1e-6)
-        return torch.relu(self.target - std).mean().expand(state.shape[0])
-
-
-@dataclass(frozen=True)
 class ChanceLoss:
     """Stochastic MuZero's chance prediction: at each recurrent step, cross-entropy of the afterstate's chance
     logits against the code that followed it (no gradient into the code: the encoder learns from the
@@ -341,9 +319,4 @@ def make_loss_terms(config: Config, spec: DataSpec, net: Network) -> list[LossTe
             raise ValueError(f"algorithm.consistency_loss_weight: network {algo.network!r} has no projection heads "
                              "(a project(latent, with_prediction) method); mlp and resnet have them")
         terms.append(ConsistencyLoss(algo.consistency_loss_weight, net))
-    if algo.latent_variance_loss_weight > 0:
-        if not callable(getattr(net, "state_of", None)):
-            raise ValueError(f"algorithm.latent_variance_loss_weight: network {algo.network!r} has no state_of(latent) "
-                             "method; mlp and resnet have it")
-        terms.append(LatentVarianceLoss(algo.latent_variance_loss_weight, algo.latent_variance_target, net))
     return [term for term in terms if term.weight > 0]
