@@ -6,7 +6,6 @@ and off, O6 Gaussian against factored, O8 Stochastic MuZero against MuZero, O2 t
                           [--out DIR] [--json FILE] [--from-json FILE ...] [--plot PNG]
     python bench/study.py --from-json A.json B.json --title ENV_A --title ENV_B --plot PNG
 
-
 For every cell and seed one `zenzero launch CONFIG --set run.seed=SEED --set run.max_env_steps=BUDGET` with
 the cell's settings and then --set's (a run that reaches its config's goal first stops there and counts at
 its last return). Prints per cell each seed's final eval return (the evaluator's, on the last weights), the

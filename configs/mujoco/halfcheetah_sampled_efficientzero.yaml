@@ -2,7 +2,6 @@
 # on another body; no early termination, so every episode runs its 1,000 steps.
 base: hopper_sampled_efficientzero.yaml
 run:
-  final_eval_timeout_s: 300  # episodes of 1,000 steps, as LunarLanderContinuous's
   name: halfcheetah-sampled-efficientzero
   goal_return: 5000.0
 env:

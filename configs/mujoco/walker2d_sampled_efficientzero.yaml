@@ -2,7 +2,6 @@
 # on another body.
 base: hopper_sampled_efficientzero.yaml
 run:
-  final_eval_timeout_s: 300  # episodes of 1,000 steps, as LunarLanderContinuous's
   name: walker2d-sampled-efficientzero
   goal_return: 3000.0
 env:
