@@ -2,7 +2,7 @@
 onto the goal; optionally, what a network trained offline on the same run's replay comes to believe.
 
     python bench/minigrid_values.py RUN_DIR [--trace STEPS] [--imagine STEPS] [--retrain STEPS [--prioritized]
-        [--resume]]
+        [--resume]] [--set KEY=VALUE ...]
 
 Reads RUN_DIR/weights_final.pt with the run's config.yaml and prints, per heading (right, down, left, up),
 the grid of the representation's values (rows y, columns x; the goal at the bottom right), the network's
@@ -243,11 +243,13 @@ def main() -> None:
     parser.add_argument("--retrain", type=int, default=0, metavar="STEPS")
     parser.add_argument("--prioritized", action="store_true", help="retrain with the arranger's sampling")
     parser.add_argument("--resume", action="store_true", help="retrain the run's learner, not a fresh network")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="applied to the run's config (e.g. --retrain with learner.priority_reward_weight=1)")
     args = parser.parse_args()
     from zenzero.models.registry import configure_torch
 
     configure_torch()
-    _, config, _, model = load_for_eval(args.run / "weights_final.pt", None, [])
+    _, config, _, model = load_for_eval(args.run / "weights_final.pt", None, args.overrides)
     grid = Grid(config)
     print(f"{args.run}: {config.env.id}, discount {config.algorithm.discount}, learner step {model.learner_step}")
     print_map(model, grid)

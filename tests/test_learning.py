@@ -101,6 +101,26 @@ CONSISTENT = ["algorithm.unroll_steps=2", "algorithm.td_steps=2", "algorithm.hid
               "algorithm.reward_support_size=2", "algorithm.consistency_loss_weight=2"]
 
 
+def test_reward_priorities_add_the_largest_reward_error_of_the_unroll():
+    # one reward (1, after step 6) in a segment of 10; a network that predicts value 0 and reward 0 everywhere
+    replay = Replay(SPEC, capacity=100, discount=0.9, unroll_steps=2, td_steps=2, rng=np.random.default_rng(0))
+    replay.insert(segment(SPEC, 10, rewards=np.eye(10)[6]))
+    batch = replay.sample(32, 0, "test")
+    priorities = {}
+    for weight in (0.0, 2.0):
+        trainer = Trainer(SPEC, load_config(CARTPOLE, [*FAKE, f"learner.priority_reward_weight={weight}"]))
+        with torch.no_grad():
+            for head, zero_bin in ((trainer.net.value, 5), (trainer.net.reward, 2)):  # the middle bin is 0
+                head.weight.zero_()
+                head.bias.copy_(torch.where(torch.arange(head.bias.numel()) == zero_bin, 100.0, 0.0))
+        priorities[weight] = trainer.train_step(batch)[1]
+    assert np.allclose(priorities[0.0], np.abs(batch.target_values[:, 0]), atol=1e-4)  # the value error alone
+    # the unroll of position p pays rewards[p] and rewards[p + 1]: positions 5 and 6 see the reward of 1
+    sees_reward = np.isin(batch.positions, [5, 6])
+    assert sees_reward.any() and not sees_reward.all()
+    assert np.allclose(priorities[2.0] - priorities[0.0], np.where(sees_reward, 2.0, 0.0), atol=1e-4)
+
+
 def test_the_consistency_loss_is_minus_the_cosine_of_the_projections_inside_the_episode():
     trainer = Trainer(SPEC, load_config(CARTPOLE, CONSISTENT))
     assert trainer.extras == (UNROLL_OBS,)  # the learner asks batches for the unroll's observations

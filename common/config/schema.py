@@ -253,6 +253,10 @@ class LearnerConfig:
     publish_interval: int = option(50, "learner steps between weight publications", min=1)
     target_update_interval: int = option(100, "learner steps between copies of the network into its target network "
                                               "(algorithm.value_bootstrap: target)", min=1)
+    priority_reward_weight: float = option(0.0, "the priorities it sends: |value error| at the sampled position "
+                                                "plus this times the largest |reward error| over its unroll (0: the "
+                                                "value error alone); a rare reward (MiniGrid's goal) is then sampled "
+                                                "more until the reward head has learned it", min=0.0)
     max_steps: int = option(0, "stop after this many learner steps (0: no limit)", min=0)
     checkpoint_interval: int = option(1000, "learner steps between checkpoints in the run directory", min=1)
     batch_timeout_s: float = option(10.0, "seconds to wait for the arranger's answer to a batch request", min=0.1)

@@ -70,7 +70,8 @@ class Trainer:
 
     def train_step(self, batch: Batch) -> tuple[dict[str, float], np.ndarray]:
         """Applies one optimisation step; returns the step's losses and new priorities [B]
-        (|predicted - target| value at the sampled positions)."""
+        (|predicted - target| value at the sampled positions, plus `learner.priority_reward_weight` times
+        the largest |predicted - target| reward over each one's unroll)."""
         self.net.train()
         target_values = self.bootstrapped_values(batch) if self.target_net is not None else None
         data = BatchTensors.of(batch, target_values)
@@ -92,7 +93,10 @@ class Trainer:
             steps = unroll(self.net, data.obs, data.actions, self.value_prefix_horizon)
         with torch.no_grad():
             predicted = support_to_scalar(steps[0].value_logits, self.net.value_support)
-            priorities = (predicted - data.target_values[:, 0]).abs().numpy().astype(np.float32)
+            priorities = (predicted - data.target_values[:, 0]).abs()
+            if self.config.priority_reward_weight:
+                priorities += self.config.priority_reward_weight * reward_errors(steps, data, self.net).amax(1)
+            priorities = priorities.numpy().astype(np.float32)
         per_term = {term.name: term(steps, data) for term in self.terms}
         per_sample = sum(term.weight * per_term[term.name] for term in self.terms)
         loss = (per_sample * data.importance_weights).mean()  # importance weights of prioritized sampling
@@ -157,3 +161,9 @@ class Trainer:
         if self.target_net is not None:
             self.target_net.load_state_dict(state.get("target_net", state["net"]))
         self.step = state["step"]
+
+
+def reward_errors(steps, data: BatchTensors, net) -> torch.Tensor:
+    """Returns |predicted - target| reward [B, K] at each recurrent step of the unroll (0 past an episode's end)."""
+    predicted = torch.stack([support_to_scalar(out.reward_logits, net.reward_support) for out in steps[1:]], 1)
+    return (predicted - data.target_rewards).abs() * data.reward_weights
