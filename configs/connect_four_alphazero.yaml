@@ -17,7 +17,6 @@ run:
   name: connect-four-alphazero
   goal_return: 0.9
   max_wall_s: 7200
-  final_eval_timeout_s: 300  # the final round of 100 games against pure MCTS takes a minute or more here
   collectors: 1
 env:
   id: connect_four

@@ -13,7 +13,6 @@ run:
   name: go9-alphazero
   goal_return: 2.0       # out of reach: the run goes on to max_wall_s
   max_wall_s: 14400
-  final_eval_timeout_s: 600  # the final round of 20 games takes minutes
   collectors: 1
 env:
   id: go

@@ -4,15 +4,11 @@
 # lunarlander_muzero.yaml's network and budget (256 hidden, 128 latent; supports 30 and 15; two collectors
 # and a replay ratio of 16 for episodes of up to 1,000 steps). Goal 200, the env's solved threshold.
 # lunarlander_continuous_sampled_efficientzero_factored.yaml: 7 bins per dimension instead (the paper's 7).
-# The final evaluation may take 300 s: 8 episodes of up to 1,000 steps took 107 s here beside another run
-# (`zenzero eval`), and with the default 60 s two of the O6 study's four runs stopped without evaluating
-# their final weights (bench/RESULTS.md).
 base: pendulum_sampled_efficientzero.yaml
 run:
   name: lunarlander-continuous-sampled-efficientzero
   goal_return: 200.0
   collectors: 2
-  final_eval_timeout_s: 300
 env:
   id: LunarLanderContinuous-v3
 algorithm:

@@ -23,12 +23,14 @@ from conftest import (
 )
 
 from zenzero.bus import topics
-from zenzero.bus.messages import Control, Weights
+from zenzero.bus.messages import Control, Metrics, Weights
 from zenzero.bus.session import free_tcp_endpoint
 from zenzero.config import load_config
 from zenzero.envs.adapters import env_spec
 from zenzero.models.params import export_params
 from zenzero.models.registry import make_model
+from zenzero.tools.launch import Progress
+from zenzero.tools.run_log import EnvSteps
 
 
 def test_launch_short_run(tmp_path):
@@ -162,9 +164,21 @@ def test_the_evaluator_turns_to_the_final_weights_when_the_launcher_asks(router,
             assert time.monotonic() < deadline, log.read_text()[-2000:]
             time.sleep(0.2)
         assert "eval_return_mean" not in watcher.latest["in-a-round"]  # its round of v0 never finished
+        assert watcher.latest["waiting"]["eval_round_s"] > 0  # how long the launcher waits for a final round
     finally:
         codes = {ident: stop(p) for ident, p in procs.items()}
     assert codes == {"in-a-round": 0, "waiting": 0}, codes
+
+
+def test_the_final_evaluation_waits_twice_the_longest_round_when_that_is_longer_than_the_config_says():
+    progress = Progress(started=time.monotonic(), steps=EnvSteps())
+    assert progress.final_eval_wait_s(60.0) == 60.0  # no round yet: the config's wait
+    for round_s in (20.0, 45.0, 10.0):
+        progress.update(Metrics(sender="evaluator", service="evaluator", host="h",
+                                values={"eval_return_mean": 1.0, "model_version": 3, "eval_round_s": round_s}))
+    assert progress.eval_version == 3 and progress.eval_round_s == 45.0  # the longest, not the last
+    assert progress.final_eval_wait_s(60.0) == 90.0
+    assert progress.final_eval_wait_s(300.0) == 300.0
 
 
 @pytest.mark.parametrize("search", ["alphazero", "sampled_alphazero"])

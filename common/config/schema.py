@@ -36,8 +36,9 @@ class RunConfig:
     runs_dir: str = option("runs", "folder under which the launcher creates the run directory")
     progress_interval_s: float = option(5.0, "seconds between the launcher's progress lines", min=0.1)
     final_eval_timeout_s: float = option(60.0, "on a stop before the goal, the launcher stops the learner first and "
-                                         "waits up to this long for the evaluator to evaluate its final weights "
-                                         "(a round in progress on older weights gives way to them; 0: no final "
+                                         "waits up to this long, or twice the longest evaluation round so far if "
+                                         "that is longer, for the evaluator to evaluate its final weights (a round "
+                                         "in progress on older weights gives way to them; 0: no final "
                                          "evaluation)", min=0.0)
     # supervision: what the launcher does when a service it started dies
     restart_limit: int = option(5, "restarts of one service within run.restart_window_s before the launcher gives up "

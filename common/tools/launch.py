@@ -78,6 +78,7 @@ class Progress:
     replay_ratio: float = 0.0      # sampled positions per collected env step, measured by the arranger
     eval_return: float | None = None
     eval_version: int | None = None
+    eval_round_s: float = 0.0      # the longest evaluation round so far (the final evaluation's wait)
     collector_versions: dict = dataclasses.field(default_factory=dict)
     restarts: int = 0
     goal_reached_at: dict | None = None
@@ -100,6 +101,12 @@ class Progress:
             self.replay_ratio = float(v.get("limiter/ratio", self.replay_ratio))
         elif m.service == "evaluator" and "eval_return_mean" in v:
             self.eval_return, self.eval_version = float(v["eval_return_mean"]), int(v.get("model_version", 0))
+            self.eval_round_s = max(self.eval_round_s, float(v.get("eval_round_s", 0.0)))
+
+    def final_eval_wait_s(self, floor_s: float) -> float:
+        """Returns how long to wait for the final weights' evaluation: `floor_s`, or twice the longest round so
+        far if that is longer (rounds grow as the agent's episodes do: 2048, LunarLander)."""
+        return max(floor_s, 2.0 * self.eval_round_s)
 
     def line(self) -> str:
         now = time.monotonic()
@@ -367,7 +374,8 @@ def _final_evaluation(children: list[Child], control, progress: Progress, drain_
                       stop_requested: list) -> None:
     """Stops the learner (it saves and publishes its final weights) and the collectors, then waits until the
     evaluator has evaluated them, so that the run's last eval return is that of its checkpoint (what a resumed run
-    starts from). Gives up after `timeout_s`, on another Ctrl-C, or when a service needed has exited."""
+    starts from). Gives up after `timeout_s` or twice the longest evaluation round so far, whichever is longer,
+    on another Ctrl-C, or when a service needed has exited."""
     learner = next((c for c in children if c.service == "learner"), None)
     evaluator = next((c for c in children if c.service == "evaluator"), None)
     if learner is None or evaluator is None or evaluator.process.poll() is not None or progress.learner_step == 0:
@@ -375,6 +383,7 @@ def _final_evaluation(children: list[Child], control, progress: Progress, drain_
     # (an evaluator that has not finished a first evaluation yet gets the learner's final weights too: a run
     # that ends early still ends with their evaluation)
     signals = len(stop_requested)
+    timeout_s = progress.final_eval_wait_s(timeout_s)
     print(f"stopping the learner, then evaluating its final weights (up to {timeout_s:.0f} s; "
           "Ctrl-C again to skip)", flush=True)
     control.put(Control(sender="launcher", command="stop", service="learner").to_bytes())

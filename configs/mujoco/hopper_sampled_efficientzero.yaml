@@ -11,7 +11,6 @@
 # On two cores these configs are end-to-end checks (issue 12: at least 200 learner steps), not learning results.
 base: ../pendulum_sampled_efficientzero.yaml
 run:
-  final_eval_timeout_s: 300  # episodes of 1,000 steps, as LunarLanderContinuous's
   name: hopper-sampled-efficientzero
   goal_return: 3000.0
   collectors: 2

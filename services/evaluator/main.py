@@ -86,11 +86,12 @@ def run(runtime: ServiceRuntime) -> int:
             break
         rounds += 1
         evaluated_version = version
+        round_s = time.monotonic() - started
         runtime.log.info("weights v%d (learner step %d): mean return %.2f over %d episodes in %.1f s%s",
-                         version, step, metrics["eval_return_mean"], metrics["eval_episodes"],
-                         time.monotonic() - started, _rates(metrics))
+                         version, step, metrics["eval_return_mean"], metrics["eval_episodes"], round_s,
+                         _rates(metrics))
         runtime.publish_metrics({**metrics, **baselines, "model_version": version, "learner_step": step,
-                                 "eval_rounds": rounds})
+                                 "eval_rounds": rounds, "eval_round_s": round_s})
         heartbeat = {"eval_rounds": rounds, "last_eval_return_mean": metrics["eval_return_mean"],
                      "last_eval_version": version}
         resume_at = time.monotonic() + ecfg.min_interval_s
