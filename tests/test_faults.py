@@ -1,7 +1,7 @@
 """Faults during a run: services killed with SIGKILL are restarted by the launcher and the run goes on (the
 learner and the arranger from their checkpoints, the weight version never going back); a service that keeps
-crashing ends the run with a clear message; a killed launcher leaves no orphans; Ctrl-C (SIGINT) and SIGHUP stop
-every process of a run."""
+crashing ends the run with a clear message; a killed launcher leaves no orphans; Ctrl-C (SIGINT to the launcher's
+process group) and SIGHUP stop every process of a run."""
 
 from __future__ import annotations
 
@@ -30,7 +30,9 @@ class Launch:
         command = launch_command(self.endpoint, self.runs, "run.collectors=1", "run.progress_interval_s=1",
                                  "run.goal_return=1000", "run.restart_backoff_s=0.5", "run.final_eval_timeout_s=0",
                                  *overrides)
-        self.process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        # a process group of its own, as a shell gives a command it runs: Ctrl-C goes to that whole group
+        self.process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                        process_group=0)
         self.lines: list[str] = []
         self.pids: dict[str, int] = {}
         threading.Thread(target=self._read, daemon=True).start()
@@ -98,8 +100,12 @@ def test_killed_services_are_restarted_and_the_run_goes_on(tmp_path):
                          run.process.poll() is not None, timeout=120)
         monitor = subprocess.run([sys.executable, "-m", "zenzero.cli", "monitor", "--connect", run.endpoint, "--once",
                                   "--json", "--window", "2"], capture_output=True, text=True, timeout=60)
+        # the services share the launcher's session (one autogroup: `nice zenzero launch` lowers them all) but
+        # not its process group, so that Ctrl-C at a terminal, sent to the whole group, reaches the launcher alone
+        assert {os.getsid(pid) for pid in run.pids.values()} == {os.getsid(run.process.pid)}
+        assert run.process.pid not in {os.getpgid(pid) for pid in run.pids.values()}
         # the run stops as asked once all four came back (waiting for the learner to finish took 3 minutes)
-        run.process.send_signal(signal.SIGINT)
+        os.killpg(run.process.pid, signal.SIGINT)  # Ctrl-C
         code = run.process.wait(timeout=90)
     finally:
         run.close()

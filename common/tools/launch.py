@@ -409,10 +409,13 @@ def _final_evaluation(children: list[Child], control, progress: Progress, drain_
 
 
 def _popen(cmd: list[str], log) -> subprocess.Popen:
-    # a session of its own: Ctrl-C reaches only the launcher, which stops the services in order; --parent-pid:
-    # the service stops by itself if the launcher dies (SIGKILL) instead of living on as an orphan
+    # a process group of its own: Ctrl-C at a terminal (sent to the foreground group) reaches only the launcher,
+    # which stops the services in order; the launcher's session all the same, so that `nice zenzero launch` lowers
+    # the whole run (Linux's autogroup scheduler weighs sessions against each other: a service in a session of
+    # its own would run at full weight whatever its nice value); --parent-pid: the service stops by itself if
+    # the launcher dies (SIGKILL) instead of living on as an orphan
     return subprocess.Popen([*cmd, "--parent-pid", str(os.getpid())], stdout=log, stderr=subprocess.STDOUT,
-                            stdin=subprocess.DEVNULL, start_new_session=True)
+                            stdin=subprocess.DEVNULL, process_group=0)
 
 
 def _start(name: str, service: str, config_path: Path, router: str, log_dir: Path, certs: Path | None = None,
