@@ -84,8 +84,9 @@ def test_the_stochastic_terms_by_hand():
     for k in range(3):  # each recurrent step's loss weighs 1/K
         step = steps[k + 1].chance
         assert step.code.shape == (16, 32) and torch.equal(step.code.sum(-1), torch.ones(16))
-        # the code is the one-hot argmax of the encoder's logits of the observation reached
-        assert torch.equal(step.code.argmax(-1), trainer.net.encode(data.unroll_obs[:, k]).argmax(-1))
+        # the code is the one-hot argmax of the encoder's logits of the observations before and after the step
+        before = data.obs if k == 0 else data.unroll_obs[:, k - 1]
+        assert torch.equal(step.code.argmax(-1), trainer.net.encode(before, data.unroll_obs[:, k]).argmax(-1))
         weight = data.reward_weights[:, k] / 3
         chance_by_hand += -(step.code * torch.log_softmax(step.chance_logits, -1)).sum(-1) * weight
         commitment_by_hand += ((step.code - step.soft_code) ** 2).sum(-1) * weight
@@ -128,3 +129,15 @@ def test_true_chance_codes_need_the_envs_number_of_outcomes():
         check_run_config(load_config(CARTPOLE, [*STOCHASTIC, "algorithm.true_chance_codes=true",
                                                 "algorithm.num_chance_outcomes=8"]))
     check_run_config(load_config(CARTPOLE, [*STOCHASTIC, "algorithm.true_chance_codes=true"]))
+
+
+def test_the_chance_encoder_reads_the_observation_before_the_transition_as_well_as_after():
+    # which tile chance placed shows only against the board before it (the paper's e(o<=t+1))
+    config = load_config(CARTPOLE, STOCHASTIC)
+    spec, batch = batch_of(config)
+    net = Trainer(spec, config).net
+    data = BatchTensors.of(batch)
+    after = data.unroll_obs[:, 0]
+    with torch.no_grad():
+        assert not torch.allclose(net.encode(data.obs, after), net.encode(data.unroll_obs[:, 1], after))
+        assert torch.equal(net.encode(data.obs, after), net.encode(data.obs.clone(), after.clone()))

@@ -105,10 +105,10 @@ def straight_through(logits: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
 
 def stochastic_unroll(net: Network, obs: torch.Tensor, actions: torch.Tensor, unroll_obs: torch.Tensor | None,
                       true_codes: torch.Tensor | None = None) -> list[NetworkOutput]:
-    """Stochastic MuZero's unroll: after each action the afterstate, then the chance code of the observation
-    reached (the encoder's of unroll_obs [B, K, ...], straight-through; or the env's own outcomes true_codes
-    [B, K]), then the dynamics from both. Step k >= 1 carries its `ChanceStep`; hidden states passed on are
-    gradient-halved as in `unroll`."""
+    """Stochastic MuZero's unroll: after each action the afterstate, then the chance code of the transition
+    (the encoder's of the observations before and after it, obs then unroll_obs [B, K, ...], straight-through;
+    or the env's own outcomes true_codes [B, K]), then the dynamics from both. Step k >= 1 carries its
+    `ChanceStep`; hidden states passed on are gradient-halved as in `unroll`."""
     out = net.initial(obs)
     steps = [out]
     latent = out.latent
@@ -118,7 +118,7 @@ def stochastic_unroll(net: Network, obs: torch.Tensor, actions: torch.Tensor, un
             code = torch.nn.functional.one_hot(true_codes[:, k], after.policy_logits.shape[-1]).float()
             soft = code
         else:
-            code, soft = straight_through(net.encode(unroll_obs[:, k]))
+            code, soft = straight_through(net.encode(obs if k == 0 else unroll_obs[:, k - 1], unroll_obs[:, k]))
         out = net.chance(after.latent, code)
         steps.append(dataclasses.replace(out, chance=ChanceStep(after.policy_logits, after.value_logits, code, soft)))
         latent = scale_gradient(out.latent, 0.5)

@@ -6,7 +6,9 @@ over the supports of `zenzero.models.support`. Any action space: the policy head
 input come from its `zenzero.models.actions` head (categorical, factored or Gaussian). Observations are
 normalised by running statistics with `algorithm.normalize_obs` (`RunningNorm`). With `algorithm.search`
 stochastic, Stochastic MuZero's parts: afterstate dynamics and prediction (chance logits and Q), a chance
-encoder (a two-layer MLP of the observation, the LightZero paper's), and dynamics from (afterstate, code).
+encoder (a two-layer MLP, the LightZero paper's, of the observations before and after the transition: the
+Stochastic MuZero paper's e(o<=t+1), since which tile chance placed shows only against the board it was
+placed on), and dynamics from (afterstate, code).
 EfficientZero's
 projection heads and value prefix are there when the config turns them on (`zenzero.models.parts`).
 """
@@ -51,7 +53,7 @@ class MLPNetwork(Heads, nn.Module):
             self.afterstate_trunk = mlp([latent, hidden])
             self.chance_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, self.num_codes))
             self.q_head = nn.Sequential(nn.ReLU(), nn.Linear(hidden, 2 * algo.value_support_size + 1))
-            self.encoder = mlp([obs_size, hidden, self.num_codes])  # the paper's two-layer MLP
+            self.encoder = mlp([2 * obs_size, hidden, self.num_codes])  # the paper's two-layer MLP
 
     def _predict(self, state: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         trunk = self.prediction_trunk(state)
@@ -92,10 +94,11 @@ class MLPNetwork(Heads, nn.Module):
         reward, next_latent = self.reward(next_state, None, None)
         return NetworkOutput(next_latent, *self._predict(next_state), reward_logits=reward)
 
-    def encode(self, obs: torch.Tensor) -> torch.Tensor:
-        """Stochastic MuZero's chance encoder: obs [B, *obs_shape] -> code logits [B, C]."""
+    def encode(self, obs: torch.Tensor, next_obs: torch.Tensor) -> torch.Tensor:
+        """Stochastic MuZero's chance encoder: the observations before and after a transition [B, *obs_shape]
+        -> the code logits of its chance outcome [B, C]."""
         self._require_chance()
-        return self.encoder(self._inputs(obs))
+        return self.encoder(torch.cat([self._inputs(obs), self._inputs(next_obs)], dim=-1))
 
     def _require_chance(self) -> None:
         if not self.num_codes:

@@ -170,8 +170,8 @@ class Network(Protocol):
     Networks with chance nodes (Stochastic MuZero) add `afterstate(latent, action)` (a NetworkOutput whose
     latent is the afterstate, policy_logits the chance logits and value_logits its value), `chance(afterstate,
     code)` (a NetworkOutput like `recurrent`'s; code [B] int64 indices, or [B, C] one-hot floats that carry
-    a gradient) and `encode(obs)` -> [B, C], the chance encoder's logits of the observation an action and
-    chance led to. Networks trained with the
+    a gradient) and `encode(obs, next_obs)` -> [B, C], the chance encoder's logits of the chance outcome of
+    the transition between the two observations. Networks trained with the
     consistency loss add `project(latent, with_prediction)` -> [B, P] (`zenzero.models.parts.ProjectionHeads`).
     Networks with a value prefix take `reset` [B] bool in `recurrent` (see the module's doc). A network that
     keeps statistics of the observations (`zenzero.models.parts.RunningNorm`) has `observe(obs)`, which the
