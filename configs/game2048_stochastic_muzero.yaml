@@ -10,6 +10,8 @@
 # - the chance and commitment losses at weight 1 (our choice; the table gives none);
 # - the goal is out of reach: a run trains until run.max_wall_s; the evaluator's return is the game's score.
 # configs/game2048_muzero.yaml is the same with MuZero's deterministic dynamics: the paper's observation O8.
+# Measured (bench/RESULTS.md, O8): this config does not learn yet (final evaluations 628 and 808 after 66,000
+# and 51,000 env steps, below a random player's 1,109; MuZero's 2,270 and 1,646).
 run:
   name: game2048-stochastic-muzero
   goal_return: 1000000.0
