@@ -11,7 +11,9 @@
 # - the goal is out of reach: a run trains until run.max_wall_s; the evaluator's return is the game's score.
 # configs/game2048_muzero.yaml is the same with MuZero's deterministic dynamics: the paper's observation O8.
 # Measured (bench/RESULTS.md, O8): this config does not learn yet (final evaluations 628 and 808 after 66,000
-# and 51,000 env steps, below a random player's 1,109; MuZero's 2,270 and 1,646).
+# and 51,000 env steps, below a random player's 1,109; MuZero's 2,270 and 1,646): its collectors fall into
+# playing up and down; trained offline on MuZero's replay, the same network and search score 3,665
+# (bench/game2048_probe.py).
 run:
   name: game2048-stochastic-muzero
   goal_return: 1000000.0
