@@ -52,8 +52,15 @@ def baselines(games: int) -> None:
     rng = np.random.default_rng(0)
     seeds = range(10_000, 10_000 + games)
 
+    last, reversals = [-1], [0, 0]  # the last move; (reversals, moves after a first)
+
     def random_move(env, step):
-        return int(rng.choice(np.flatnonzero(step.legal)))
+        move = int(rng.choice(np.flatnonzero(step.legal)))
+        if last[0] >= 0 and env.moves > 0:
+            reversals[0] += (move - last[0]) % 4 == 2
+            reversals[1] += 1
+        last[0] = move
+        return move
 
     def greedy(env, step):
         _, rewards, _ = slide(np.repeat(env.board[None], 4, 0), np.arange(4))
@@ -64,6 +71,7 @@ def baselines(games: int) -> None:
         print(f"{name:<42} mean {np.mean(scores):8.1f}  std {np.std(scores):7.1f}  ({len(scores)} games)", flush=True)
 
     report("uniformly random legal move", [play(random_move, s) for s in seeds])
+    print(f"  (its next move reverses the last {reversals[0] / max(reversals[1], 1):.2f} of the time)")
     report("largest immediate reward (random ties)", [play(greedy, s) for s in seeds])
     groups = {"opposite": [], "adjacent": []}
     for order in itertools.permutations(range(4)):
