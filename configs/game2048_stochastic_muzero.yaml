@@ -7,13 +7,16 @@
 # - supports of 300 (value) and 100 (reward): after the value transform, discounted returns to about 70,000
 #   and single rewards (the merged tiles of one move) to about 10,000;
 # - a replay ratio of 16 and value targets from a target network;
-# - the chance and commitment losses at weight 1 (our choice; the table gives none);
+# - the env's own chance outcomes as the codes (algorithm.true_chance_codes, LightZero's 2048 default; learned
+#   codes, whose chance and commitment losses would then weigh 1, collapse to one code here);
+# - a fixed collection temperature of 0.25 (our choice, measured: the paper's schedule is by learner step, and
+#   a run of 90,000 env steps makes ~2,800 learner steps, so 1.0 throughout: its collectors then fell into
+#   playing up and down, 628-977 at the end of four runs, while one run at 0.25 played a corner, 2,374);
 # - the goal is out of reach: a run trains until run.max_wall_s; the evaluator's return is the game's score.
 # configs/game2048_muzero.yaml is the same with MuZero's deterministic dynamics: the paper's observation O8.
-# Measured (bench/RESULTS.md, O8): this config does not learn yet (final evaluations 628 and 808 after 66,000
-# and 51,000 env steps, below a random player's 1,109; MuZero's 2,270 and 1,646): its collectors fall into
-# playing up and down; trained offline on MuZero's replay, the same network and search score 3,665
-# (bench/game2048_probe.py).
+# Measured (bench/RESULTS.md, O8): this config, one seed, 2,373.5 for its final weights at 90,064 env steps
+# (random play 1,082, fixed move orders 686-2,662: bench/game2048_probe.py); MuZero at this temperature is not
+# measured yet (at the old schedule: 2,270 and 1,646).
 run:
   name: game2048-stochastic-muzero
   goal_return: 1000000.0
@@ -34,8 +37,9 @@ algorithm:
   value_bootstrap: target
   search: stochastic
   num_chance_outcomes: 32
+  true_chance_codes: true
   num_simulations: 100
-  temperature_schedule: [[0, 1.0], [50000, 0.5], [100000, 0.25]]
+  temperature_schedule: [[0, 0.25]]
 collector:
   num_envs: 8
   segment_length: 200

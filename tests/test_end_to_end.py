@@ -220,9 +220,10 @@ def test_sampled_efficientzero_on_continuous_actions_end_to_end(tmp_path, bins):
 
 def test_stochastic_muzero_on_2048_end_to_end(tmp_path):
     """The collectors search with afterstates and chance nodes, segments carry 2048's chance outcomes, the
-    learner trains the chance encoder, the afterstates and the commitment."""
+    learner trains the chance encoder, the afterstates and the commitment (learned codes: the config ships
+    with the env's own, which need no encoder)."""
     last = short_run(tmp_path, "configs/game2048_stochastic_muzero.yaml", "algorithm.num_simulations=10",
-                     "algorithm.hidden_size=64", "algorithm.latent_size=32")
+                     "algorithm.hidden_size=64", "algorithm.latent_size=32", "algorithm.true_chance_codes=false")
     assert last["learner"]["learner_step"] >= 40
     assert {"chance_loss", "afterstate_value_loss", "commitment_loss", "reward_loss"} <= last["learner"].keys()
     assert last["evaluator"]["eval_return_mean"] > 0  # 2048's score: the merged tiles
