@@ -1,7 +1,7 @@
 """A study of a few systems at one env-step budget, N seeds each: the paper's comparisons (O3 value prefix on
 and off, O6 Gaussian against factored, O8 Stochastic MuZero against MuZero, O2 the consistency loss).
 
-    python bench/study.py --cell NAME=CONFIG[,KEY=VALUE ...] --cell ... [--seeds 2] [--budget 50000]
+    python bench/study.py --cell NAME=CONFIG[,KEY=VALUE ...] --cell ... [--seeds 2] [--first-seed 0] [--budget 50000]
                           [--max-wall-s 3600] [--set KEY=VALUE ...] [--title TEXT]
                           [--out DIR] [--json FILE] [--from-json FILE ...] [--plot PNG]
     python bench/study.py --from-json A.json B.json --title ENV_A --title ENV_B --plot PNG
@@ -70,6 +70,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cell", type=parse_cell, action="append", default=[], metavar="NAME=CONFIG[,KEY=VALUE]")
     parser.add_argument("--seeds", type=int, default=2)
+    parser.add_argument("--first-seed", type=int, default=0,
+                        help="seeds run are first-seed .. first-seed+seeds-1 (to add seeds to a saved study)")
     parser.add_argument("--budget", type=int, default=50_000, help="env steps a run (run.max_env_steps)")
     parser.add_argument("--max-wall-s", type=float, default=3600.0, help="a run stops after this long regardless")
     parser.add_argument("--set", dest="overrides", action="append", default=[], help="applied to every cell")
@@ -89,7 +91,8 @@ def main() -> int:
             parser.error("give at least one --cell NAME=CONFIG (or --from-json)")
         out = args.out or Path(tempfile.mkdtemp(prefix="zenzero-study-"))
         runs = []
-        for seed in range(args.seeds):  # seed-major: a study cut short has every cell at its first seeds
+        # seed-major: a study cut short has every cell at its first seeds
+        for seed in range(args.first_seed, args.first_seed + args.seeds):
             for name, config, settings in args.cell:
                 extra = [*settings, *args.overrides, f"run.max_env_steps={args.budget}"]
                 run = run_zenzero(config, seed, out / name, extra, args.max_wall_s)
