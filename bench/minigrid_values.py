@@ -211,10 +211,8 @@ def retrain(run: Path, config, grid: Grid, steps: int, prioritized: bool, resume
     from zenzero.replay.store import read_snapshot
 
     spec = DataSpec.of(env_spec(config.env), config)
-    snapshot = read_snapshot(run / "arranger" / "snapshot.npz")
-    meta = snapshot.pop("meta")
     replay = Replay.of_config(spec, config, np.random.default_rng(0), prioritized=prioritized)
-    replay.load_state({**snapshot, **meta["replay"]})
+    replay.load_snapshot(read_snapshot(run / "arranger" / "snapshot.npz"))
     trainer = Trainer(spec, config)
     if resume:
         trainer.load_state(read_checkpoint(run / "learner" / "checkpoint.pt"))

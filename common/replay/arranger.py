@@ -313,8 +313,8 @@ class Arranger:
             return 0
         snapshot, payloads = self.store.load()
         if snapshot is not None:
-            meta = snapshot.pop("meta")
-            self.replay.load_state({**snapshot, **meta["replay"]})
+            self.replay.load_snapshot(snapshot)
+            meta = snapshot["meta"]
             for cid, inc, stored in meta["sources"]:
                 self.sources[(cid, int(inc))] = _Source(accepted=int(stored), stored=int(stored))
             self.counts.update(meta["counts"])

@@ -325,6 +325,12 @@ class Replay:
             "rows": self.rows,
         }
 
+    def load_snapshot(self, snapshot: dict) -> None:
+        """Restores the replay from an arranger snapshot as `read_snapshot` returns it (its arrays, and its
+        non-array state under meta["replay"]); raises ValueError as `load_state` does."""
+        arrays = {name: value for name, value in snapshot.items() if name != "meta"}
+        self.load_state({**arrays, **snapshot["meta"]["replay"]})
+
     def load_state(self, state: dict) -> None:
         """Restores a `state()`; raises ValueError if it does not fit this replay's shapes."""
         missing = [name for name in _ROW_FIELDS if name not in state]
