@@ -7,7 +7,13 @@ import pytest
 import torch
 
 from zenzero.acting.agent import make_agent
-from zenzero.acting.exploration import epsilon_at, epsilon_greedy, temperature_at, temperature_schedule
+from zenzero.acting.exploration import (
+    epsilon_at,
+    epsilon_greedy,
+    temperature_at,
+    temperature_schedule,
+    unreached_temperatures,
+)
 from zenzero.bus.messages import NEXT_OBS, Batch, DataSpec, MessageError
 from zenzero.config import ConfigError, load_config
 from zenzero.envs.adapters import EnvError, env_spec, make_env
@@ -33,6 +39,18 @@ def test_paper_temperature_schedule_at_its_boundaries():
     assert [temperature_at(schedule, s) for s in steps] == [1.0, 1.0, 0.5, 0.5, 0.25, 0.25]
     fixed = load_config(None, ["algorithm.temperature_schedule=[[0, 1.0]]"]).algorithm
     assert {temperature_at(temperature_schedule(fixed), s) for s in steps} == {1.0}
+
+
+def test_a_budget_that_ends_before_the_schedule_lowers_the_temperature_is_named():
+    # 90,000 env steps x 16 / 512 = 2,812 learner steps: the schedule's 0.5 and 0.25 come later
+    budget = ["run.max_env_steps=90000", "arranger.replay_ratio=16", "learner.batch_size=512",
+              "algorithm.temperature_schedule=[[0, 1.0], [2000, 0.5], [100000, 0.25]]"]
+    note = unreached_temperatures(load_config(None, budget))
+    assert "about 2,812 learner steps" in note and "reach temperature 0.25 (from learner step 100,000);" in note
+    assert "0.5 (from" not in note and "play at 1, 0.5;" in note and "temperature_decay_steps=2812" in note
+    for reached in ("algorithm.temperature_decay_steps=2812", "algorithm.temperature_schedule=[[0, 0.25]]"):
+        assert unreached_temperatures(load_config(None, [*budget[:3], reached])) is None
+    assert unreached_temperatures(load_config(None, ["run.max_env_steps=0", *budget[1:]])) is None  # no budget
 
 
 def test_temperature_decay_and_schedule_are_not_both_set():

@@ -6,6 +6,9 @@ Gumbel noise. The learning side of exploration is in the loss (`EntropyBonus`) a
 - `temperature_schedule(algo)`: [[learner step, temperature], ...], the last pair whose step is reached
   applying; `algorithm.temperature_decay_steps` N gives the paper's, 1 then 0.5 from N/2 and 0.25 from
   3N/4; a single pair is a fixed temperature.
+- `unreached_temperatures(config)`: a note for the launcher when the run's env-step budget ends before the
+  schedule's later temperatures begin (the schedule counts learner steps; a short budget at the default
+  schedule collects at temperature 1 throughout).
 - `epsilon_at(algo, env_steps)`: the probability of a random action, falling linearly from 1 to
   `algorithm.epsilon` over a collector's first `epsilon_decay_steps` env steps.
 - `epsilon_greedy(...)`: replaces each action with a uniformly random legal one with that probability;
@@ -16,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from zenzero.config import AlgorithmConfig
+from zenzero.config import AlgorithmConfig, Config
 from zenzero.envs.spec import ActionSpec
 
 
@@ -35,6 +38,28 @@ def temperature_at(schedule: list, step: int) -> float:
         if step >= start:
             temperature = value
     return float(temperature)
+
+
+def unreached_temperatures(config: Config) -> str | None:
+    """Returns a note naming the temperatures of the schedule that the run's budget never reaches, or None
+    (every one reached, or no budget: run.max_env_steps or arranger.replay_ratio 0). The run's learner steps
+    are estimated as the limiter holds them: max_env_steps x replay_ratio / batch_size."""
+    env_steps, ratio = config.run.max_env_steps, config.arranger.replay_ratio
+    if not env_steps or not ratio:
+        return None
+    learner_steps = int(env_steps * ratio / config.learner.batch_size)
+    schedule = temperature_schedule(config.algorithm)
+    unreached = [(int(start), float(t)) for start, t in schedule if start > learner_steps]
+    if not unreached:
+        return None
+    used = list(dict.fromkeys(float(t) for start, t in schedule if start <= learner_steps)) or [float(schedule[0][1])]
+    source = ("algorithm.temperature_decay_steps" if config.algorithm.temperature_decay_steps
+              else "algorithm.temperature_schedule")
+    return (f"{source}: run.max_env_steps {env_steps:,} at arranger.replay_ratio {ratio:g} and learner.batch_size "
+            f"{config.learner.batch_size} is about {learner_steps:,} learner steps, so the collectors never reach "
+            f"temperature " + " or ".join(f"{t:g} (from learner step {start:,})" for start, t in unreached)
+            + f"; they play at {', '.join(f'{t:g}' for t in used)}; set algorithm.temperature_decay_steps="
+            f"{learner_steps} for the paper's schedule over this run, or a fixed temperature")
 
 
 def epsilon_at(algo: AlgorithmConfig, env_steps: int) -> float:

@@ -159,7 +159,8 @@ class AlgorithmConfig:
     # reached applies
     temperature_schedule: list = option([[0, 1.0], [500000, 0.5], [750000, 0.25]],
                                         "visit-count softmax temperature by learner step: [[step, temperature], ...]; "
-                                        "one pair is a fixed temperature")
+                                        "one pair is a fixed temperature (the launcher notes the temperatures that "
+                                        "run.max_env_steps ends before)")
     temperature_decay_steps: int = option(0, "the paper's temperature schedule over this many learner steps: 1, then "
                                              "0.5 from 50% and 0.25 from 75% of them (0: temperature_schedule "
                                              "applies; set one of the two)", min=0)

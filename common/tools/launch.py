@@ -23,6 +23,7 @@ from pathlib import Path
 import yaml
 import zenoh
 
+from zenzero.acting.exploration import unreached_temperatures
 from zenzero.bus import topics
 from zenzero.bus.messages import Control, MessageError, Metrics, decode_message
 from zenzero.bus.runtime import HOST, LAUNCHER, Timer
@@ -188,6 +189,9 @@ def _prepare_run_dir(config: Config, config_path: str | None, resume: str | None
               f"{previous.get('learner_step', '?')}, eval return {last})", flush=True)
     else:
         print(f"zenzero: run {config.run.name} in {run_dir} (config {config_path or 'defaults'})", flush=True)
+    note = unreached_temperatures(config)
+    if note:
+        print(f"zenzero: note: {note}", flush=True)
     return run_dir
 
 
