@@ -3,13 +3,14 @@ the oracle of the equivalence tests. Same interface as `zenzero.search._core.Bat
 the same order, so visit counts match exactly and values to rounding.
 
 What the trees do (all variants):
-- pUCT (MuZero): score = pb_c * sqrt(N) / (n + 1) * prior + normalise(Q), with pb_c = log((N + c2 + 1) / c2)
-  + c1 and Q min-max normalised over the tree. An unvisited child is scored with its parent's value,
-  normalised like its siblings' Q, instead of 0 (the lowest normalised value); otherwise the first child
-  tried keeps every visit until the prior term of the others outgrows it. LightZero's trees do much the
-  same (the mean of the parent's Q and its visited children's; at the root, of the visited children's
-  alone); mctx's MuZero policy does not (`qtransform_by_parent_and_siblings` scores an unvisited child
-  with the lowest of the parent's value and its children's Q, which normalises to 0).
+- pUCT (MuZero): score = pb_c * sqrt(N) / (n + 1) * prior + normalise(Q), with pb_c = log((N + c2 + 1) / c2) +
+  c1, N the parent's visits but at least 1 (the root's first simulation follows the prior), and Q min-max
+  normalised over the tree. An unvisited child is scored with its parent's value, normalised like its
+  siblings' Q, instead of 0 (the lowest normalised value); otherwise the first child tried keeps every visit
+  until the prior term of the others outgrows it. LightZero's trees do much the same (the mean of the parent's
+  Q and its visited children's; at the root, of the visited children's alone); mctx's MuZero policy does not
+  (`qtransform_by_parent_and_siblings` scores an unvisited child with the lowest of the parent's value and its
+  children's Q, which normalises to 0).
 - Gumbel (Gumbel MuZero): at the root, sequential halving over the top actions by gumbel + logits +
   sigma(completed Q); inside the tree, argmax of softmax(logits + sigma(completed Q)) - n / (1 + sum n).
 - Chance nodes (Stochastic MuZero): the outcome maximising sigma(c) / (n(c) + 1), which makes the outcome
@@ -319,7 +320,7 @@ class ReferenceBatch:
         return self._select_puct(t, node)
 
     def _select_puct(self, t: _Tree, node: int) -> int:
-        n = float(t.visits[node])
+        n = float(max(t.visits[node], 1))  # the node's own expansion counts (see batch.h's select_puct)
         pb_c = math.log((n + self.pb_c_base + 1.0) / self.pb_c_base) + self.pb_c_init
         pb_c *= math.sqrt(n)
         unvisited = t.minmax.normalize(t.value(node), self.q_range_floor)

@@ -237,8 +237,10 @@ class Batch {
     return best;
   }
 
+  // N counts at least the node's own expansion (AlphaZero's convention): with N = 0 the root's first simulation
+  // would score every child by the prior times 0 and take the first legal slot, whatever the prior.
   int select_puct(const Tree& t, int32_t node) const {
-    double pb_c = pb_c_[t.visits[node]];
+    double pb_c = pb_c_[std::max(t.visits[node], 1)];
     double unvisited = t.minmax.normalize(t.value(node), params_.q_range_floor);
     const double* prior = t.prior.data() + t.first_slot[node];
     return argmax_legal(t, node, [&](int a, int32_t c, int visits) {
