@@ -18,6 +18,7 @@ SERVICES = {
     "evaluator": "zenzero.services.evaluator.main",
     "reanalyzer": "zenzero.services.reanalyzer.main",
 }
+CHECKPOINT_HELP = "weights_final.pt, weights_best.pt or learner/checkpoint.pt of a run directory"
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -69,7 +70,7 @@ def _parser() -> argparse.ArgumentParser:
     plot.add_argument("--out", default=None, help="output PNG (default: learning_curves.png in the first RUN_DIR)")
 
     evaluate = sub.add_parser("eval", help="play evaluation episodes with a checkpoint and print statistics")
-    evaluate.add_argument("checkpoint", help="weights_final.pt or learner/checkpoint.pt of a run directory")
+    evaluate.add_argument("checkpoint", help=CHECKPOINT_HELP)
     evaluate.add_argument("--episodes", type=int, default=20)
     evaluate.add_argument("--config", default=None, help="config of the run (default: config.yaml beside the run)")
     evaluate.add_argument("--record", default=None, metavar="FILE.gif", help="save the first episode as a GIF")
@@ -77,7 +78,7 @@ def _parser() -> argparse.ArgumentParser:
     common(evaluate)
 
     play = sub.add_parser("play", help="play a board game against a checkpoint in the terminal")
-    play.add_argument("checkpoint", help="weights_final.pt or learner/checkpoint.pt of a run directory")
+    play.add_argument("checkpoint", help=CHECKPOINT_HELP)
     play.add_argument("--side", choices=("first", "second"), default="first", help="whether you move first")
     play.add_argument("--simulations", type=int, default=0, help="the agent's simulations (default: the evaluator's)")
     play.add_argument("--config", default=None, help="config of the run (default: config.yaml beside the run)")
@@ -85,7 +86,7 @@ def _parser() -> argparse.ArgumentParser:
     common(play)
 
     gtp = sub.add_parser("gtp", help="the agent of a Go checkpoint as a Go Text Protocol engine on stdin/stdout")
-    gtp.add_argument("checkpoint", help="weights_final.pt or learner/checkpoint.pt of a Go run directory")
+    gtp.add_argument("checkpoint", help=f"{CHECKPOINT_HELP} (of a Go run)")
     gtp.add_argument("--simulations", type=int, default=0, help="the agent's simulations (default: the evaluator's)")
     gtp.add_argument("--config", default=None, help="config of the run (default: config.yaml beside the run)")
     gtp.add_argument("--seed", type=int, default=0)

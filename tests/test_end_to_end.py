@@ -11,6 +11,7 @@ import sys
 import time
 
 import pytest
+import torch
 from conftest import (
     MetricsWatcher,
     alive,
@@ -73,6 +74,8 @@ def test_launch_short_run(tmp_path):
     assert max(r.get("model_version", 0) for r in records if r["id"].startswith("collector")) > 0
     assert "eval_return_mean" in last["evaluator"]
     assert (run_dir / "weights_final.pt").exists()
+    best = torch.load(run_dir / "weights_best.pt", weights_only=True)  # the evaluator's best-scoring weights
+    assert best["eval_return"] == max(r["eval_return_mean"] for r in records if "eval_return_mean" in r)
     assert (run_dir / "logs" / "learner.log").read_text()
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["learner_step"] >= 100 and summary["env_steps"] > 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import logging
 import re
 import subprocess
 import sys
@@ -17,6 +18,7 @@ from PIL import Image
 from zenzero import cli
 from zenzero.config import load_config
 from zenzero.envs.adapters import env_spec
+from zenzero.learning.checkpoint import BestWeights
 from zenzero.models.registry import make_model
 from zenzero.tools.eval import ProgressLine, return_statistics
 
@@ -128,3 +130,23 @@ def test_bad_input_exits_2_with_a_clear_message(tmp_path, run_dir, capsys, probl
     status, err = eval_in_process(capsys, str(checkpoint), *args)
     assert status == 2
     assert message in err and err.count("\n") == 1
+
+
+def test_the_best_weights_are_kept_across_a_resume_and_eval_plays_them(run_dir, capsys):
+    log = logging.getLogger("test-best-weights")
+    net = torch.nn.Linear(2, 1)
+    best = BestWeights(run_dir, log)
+    assert best.offer(net, 3, 30, 10.0) and not best.offer(net, 4, 40, 10.0) and not best.offer(net, 5, 50, -2.0)
+    assert best.offer(net, 6, 60, 12.5)
+    saved = torch.load(run_dir / "weights_best.pt", weights_only=True)
+    assert (saved["version"], saved["step"], saved["eval_return"]) == (6, 60, 12.5)
+    resumed = BestWeights(run_dir, log)  # a resumed run's evaluator goes on from the saved best
+    assert resumed.eval_return == 12.5 and not resumed.offer(net, 7, 70, 11.0)
+    torch.save({"net": net.state_dict(), "version": 1, "step": 1}, run_dir / "weights_best.pt")
+    assert BestWeights(run_dir, log).eval_return == -np.inf  # no eval_return: replaced by the next round
+
+    # a real network's best weights are what `zenzero eval` plays
+    model = make_model(env_spec(load_config(CARTPOLE, QUICK).env), load_config(CARTPOLE, QUICK))
+    assert BestWeights(run_dir, log).offer(model, 9, 90, 150.0)
+    status, err = eval_in_process(capsys, str(run_dir / "weights_best.pt"), "--episodes", "2")
+    assert status == 0, err

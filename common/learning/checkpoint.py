@@ -1,12 +1,15 @@
 """The learner's checkpoints (torch files): written atomically, read without running code from them.
 
 In a run directory: `learner/checkpoint.pt` (weights, optimiser, step, weights version; what a resumed
-run continues from) and `weights_final.pt` (weights, version and step; what `zenzero eval` plays).
+run continues from), `weights_final.pt` (weights, version and step; what `zenzero eval` plays) and the
+evaluator's `weights_best.pt` (the weights of the highest mean eval return so far, with that return).
 """
 
 from __future__ import annotations
 
 import contextlib
+import logging
+import math
 import os
 from pathlib import Path
 
@@ -64,3 +67,37 @@ class LearnerCheckpoints:
     def save_final(self, trainer, weights_version: int) -> None:
         save_checkpoint({"net": trainer.net.state_dict(), "version": weights_version, "step": trainer.step},
                         self.final)
+
+
+class BestWeights:
+    """`weights_best.pt` in a run directory: the evaluator's copy of the weights whose evaluation scored the
+    highest mean return so far (weights, version, step, eval return), so that a run whose returns swing
+    keeps the weights that reached its best (or its goal), not only its last. A resumed run goes on from the
+    saved return; a file that cannot be read is reported and replaced by the next evaluation."""
+
+    def __init__(self, run_dir: Path, log: logging.Logger):
+        self.path, self.log = Path(run_dir) / "weights_best.pt", log
+        self.eval_return = -math.inf
+        if self.path.exists():
+            try:
+                saved = read_checkpoint(self.path)
+                value = saved.get("eval_return") if isinstance(saved, dict) else None
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                    raise ValueError(f"no finite 'eval_return' in it (found {value!r})")
+                self.eval_return = float(value)
+            except ValueError as exc:
+                log.warning("%s is not used: %s; the next evaluation replaces it", self.path, exc)
+
+    def offer(self, net: torch.nn.Module, version: int, step: int, eval_return: float) -> bool:
+        """Saves the weights if `eval_return` beats the best so far; returns whether it did. A failed write is
+        logged, not raised: the evaluation goes on."""
+        if not eval_return > self.eval_return:
+            return False
+        try:
+            save_checkpoint({"net": net.state_dict(), "version": version, "step": step,
+                             "eval_return": float(eval_return)}, self.path)
+        except OSError as exc:
+            self.log.warning("best weights not saved: %s", exc)
+            return False
+        self.eval_return = float(eval_return)
+        return True

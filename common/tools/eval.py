@@ -54,7 +54,8 @@ def return_statistics(returns: list[float], cvar_level: float = CVAR_LEVEL) -> d
 
 
 def load_checkpoint(path: str | Path) -> dict:
-    """Returns a checkpoint's contents (weights_final.pt or learner/checkpoint.pt); raises EvalError."""
+    """Returns a checkpoint's contents (weights_final.pt, weights_best.pt or learner/checkpoint.pt); raises
+    EvalError."""
     import torch
 
     from zenzero.learning.checkpoint import read_checkpoint
@@ -68,7 +69,7 @@ def load_checkpoint(path: str | Path) -> dict:
         raise EvalError(f"{path}: {exc}") from None
     if not isinstance(state, dict) or not isinstance(state.get("net"), dict):
         raise EvalError(f"{path}: not a zenzero checkpoint (expected a dict with the network's state dict "
-                        f"under 'net', as weights_final.pt and learner/checkpoint.pt hold)")
+                        f"under 'net', as weights_final.pt, weights_best.pt and learner/checkpoint.pt hold)")
     if not all(isinstance(v, torch.Tensor) for v in state["net"].values()):
         raise EvalError(f"{path}: 'net' is not a state dict of tensors")
     return state

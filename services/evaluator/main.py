@@ -1,5 +1,6 @@
 """Evaluator: plays episodes with the newest weights and no exploration noise, publishes the returns (and
-once, on the same episodes, those of the fixed policies of `evaluator.baselines`)."""
+once, on the same episodes, those of the fixed policies of `evaluator.baselines`); keeps the best-scoring
+weights as the run directory's `weights_best.pt`."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from zenzero.acting.baselines import make_baseline
 from zenzero.acting.evaluation import Ladder, evaluate, evaluation_round, return_metrics
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
+from zenzero.learning.checkpoint import BestWeights
 from zenzero.models.registry import configure_torch, make_inference_model
 
 
@@ -49,6 +51,7 @@ def run(runtime: ServiceRuntime) -> int:
         baselines.update(return_metrics(played, prefix=f"baseline_{name}_"))
         runtime.log.info("baseline %s: mean return %.2f over %d episodes", name, np.mean(played.totals),
                          len(played.totals))
+    best = BestWeights(runtime.run_dir, runtime.log) if runtime.run_dir else None
     evaluated_version, rounds = -1, 0
     heartbeat = {"eval_rounds": 0}
     beat = runtime.every(ecfg.metrics_interval_s)
@@ -90,6 +93,8 @@ def run(runtime: ServiceRuntime) -> int:
         runtime.log.info("weights v%d (learner step %d): mean return %.2f over %d episodes in %.1f s%s",
                          version, step, metrics["eval_return_mean"], metrics["eval_episodes"], round_s,
                          _rates(metrics))
+        if best is not None and best.offer(model.net, version, step, metrics["eval_return_mean"]):
+            runtime.log.info("weights v%d saved as %s (the best mean return so far)", version, best.path.name)
         runtime.publish_metrics({**metrics, **baselines, "model_version": version, "learner_step": step,
                                  "eval_rounds": rounds, "eval_round_s": round_s})
         heartbeat = {"eval_rounds": rounds, "last_eval_return_mean": metrics["eval_return_mean"],
