@@ -6,8 +6,9 @@
 #   here), td_steps 324 (the longest game);
 # - 50 simulations, three residual blocks of 32 channels: what two CPU cores can train in a few hours;
 # - measured (bench/RESULTS.md): 2 h 20 min on two shared cores gave 30% against random; with 50 pUCT
-#   simulations over 82 moves the policy drifted. Try --set algorithm.search=gumbel_alphazero (made for few
-#   simulations) or many more simulations;
+#   simulations over 82 moves the policy drifted to a1, which pUCT's first simulation then visited in every
+#   search (the root's N was 0; fixed in commit ff1e2c5, not yet re-run). Also worth a try: --set
+#   algorithm.search=gumbel_alphazero (made for few simulations) or many more simulations;
 # - evaluation: 20 games against random moves every 10 minutes; `zenzero gtp` and bench/gnugo_match.py play GNU Go.
 run:
   name: go9-alphazero
