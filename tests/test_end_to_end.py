@@ -76,9 +76,12 @@ def test_launch_short_run(tmp_path):
     assert (run_dir / "weights_final.pt").exists()
     best = torch.load(run_dir / "weights_best.pt", weights_only=True)  # the evaluator's best-scoring weights
     assert best["eval_return"] == max(r["eval_return_mean"] for r in records if "eval_return_mean" in r)
+    assert f"(weights v{best['version']}); the evaluator keeps its best-scoring weights in" in out
     assert (run_dir / "logs" / "learner.log").read_text()
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["learner_step"] >= 100 and summary["env_steps"] > 0
+    assert summary["best_eval"]["eval_return"] == best["eval_return"]
+    assert summary["best_eval"]["weights_version"] == best["version"]
     stop(joined)
 
 

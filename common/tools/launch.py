@@ -83,6 +83,7 @@ class Progress:
     collector_versions: dict = dataclasses.field(default_factory=dict)
     restarts: int = 0
     goal_reached_at: dict | None = None
+    best_eval: dict | None = None  # this session's highest eval return: its weights are weights_best.pt's
     history: deque = dataclasses.field(default_factory=lambda: deque(maxlen=2))
 
     @property
@@ -103,6 +104,9 @@ class Progress:
         elif m.service == "evaluator" and "eval_return_mean" in v:
             self.eval_return, self.eval_version = float(v["eval_return_mean"]), int(v.get("model_version", 0))
             self.eval_round_s = max(self.eval_round_s, float(v.get("eval_round_s", 0.0)))
+            if self.best_eval is None or self.eval_return > self.best_eval["eval_return"]:
+                self.best_eval = {"eval_return": self.eval_return, "weights_version": self.eval_version,
+                                  "learner_step": int(v.get("learner_step", 0)), "env_steps": self.env_steps}
 
     def final_eval_wait_s(self, floor_s: float) -> float:
         """Returns how long to wait for the final weights' evaluation: `floor_s`, or twice the longest round so
@@ -323,7 +327,7 @@ class Launcher:
         summary = {"reason": reason, "exit_status": code, "wall_s": time.monotonic() - p.started,
                    "env_steps": p.env_steps, "learner_step": p.learner_step, "eval_return": p.eval_return,
                    "goal_return": self.config.run.goal_return, "goal_reached": p.goal_reached_at,
-                   "collector_weight_versions": p.collector_versions}
+                   "best_eval": p.best_eval, "collector_weight_versions": p.collector_versions}
         (self.run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
 
 
@@ -370,6 +374,10 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
         for s, handler in previous.items():
             signal.signal(s, handler)
     launcher.write_summary(code, reason)
+    best = launcher.progress.best_eval
+    if best is not None and (run_dir / "weights_best.pt").exists():
+        print(f"best eval return {_return_text(best['eval_return'])} (weights v{best['weights_version']}); the "
+              f"evaluator keeps its best-scoring weights in {run_dir / 'weights_best.pt'}", flush=True)
     print(f"run directory: {run_dir}", flush=True)
     return code
 
