@@ -106,7 +106,8 @@ class Progress:
             self.eval_round_s = max(self.eval_round_s, float(v.get("eval_round_s", 0.0)))
             if self.best_eval is None or self.eval_return > self.best_eval["eval_return"]:
                 self.best_eval = {"eval_return": self.eval_return, "weights_version": self.eval_version,
-                                  "learner_step": int(v.get("learner_step", 0)), "env_steps": self.env_steps}
+                                  "learner_step": int(v.get("learner_step", 0)),
+                                  "weights_env_steps": self.steps.at_version(self.eval_version)}
 
     def final_eval_wait_s(self, floor_s: float) -> float:
         """Returns how long to wait for the final weights' evaluation: `floor_s`, or twice the longest round so
