@@ -30,6 +30,11 @@ def save_checkpoint(state: dict, path: Path) -> None:
         raise OSError(f"cannot write {path}: {exc}") from None
 
 
+def save_weights(path: Path, net: torch.nn.Module, version: int, step: int, **extra) -> None:
+    """Writes a network's weights as `zenzero eval` reads them ({"net", "version", "step"} and `extra`)."""
+    save_checkpoint({"net": net.state_dict(), "version": version, "step": step, **extra}, path)
+
+
 def read_checkpoint(path: Path):
     """Returns what a torch checkpoint holds (tensors and plain values only); raises ValueError saying why
     it cannot be read."""
@@ -65,8 +70,7 @@ class LearnerCheckpoints:
                         self.checkpoint)
 
     def save_final(self, trainer, weights_version: int) -> None:
-        save_checkpoint({"net": trainer.net.state_dict(), "version": weights_version, "step": trainer.step},
-                        self.final)
+        save_weights(self.final, trainer.net, weights_version, trainer.step)
 
 
 class BestWeights:
@@ -94,8 +98,7 @@ class BestWeights:
         if not eval_return > self.eval_return:
             return False
         try:
-            save_checkpoint({"net": net.state_dict(), "version": version, "step": step,
-                             "eval_return": float(eval_return)}, self.path)
+            save_weights(self.path, net, version, step, eval_return=float(eval_return))
         except OSError as exc:
             self.log.warning("best weights not saved: %s", exc)
             return False

@@ -194,9 +194,6 @@ def _prepare_run_dir(config: Config, config_path: str | None, resume: str | None
               f"{previous.get('learner_step', '?')}, eval return {last})", flush=True)
     else:
         print(f"zenzero: run {config.run.name} in {run_dir} (config {config_path or 'defaults'})", flush=True)
-    note = unreached_temperatures(config)
-    if note:
-        print(f"zenzero: note: {note}", flush=True)
     return run_dir
 
 
@@ -351,6 +348,8 @@ def launch(config: Config, config_path: str | None = None, overrides: list[str] 
         print(f"zenzero launch: cannot write the run directory under {config.run.runs_dir!r} (run.runs_dir): "
               f"{exc.strerror or exc}", file=sys.stderr)
         return 2
+    if note := unreached_temperatures(config):
+        print(f"zenzero: note: {note}", flush=True)
     try:
         bus = Bus.open(config.run.name, "router", listen=[router], multicast_scouting=config.bus.multicast_scouting,
                        settings=placement.router_settings)
