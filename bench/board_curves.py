@@ -1,7 +1,8 @@
 """A board-game run's evaluations as one PNG: win rates against the evaluator's opponent (overall, moving
 first, moving second) and, when the run had a ladder, the Elo-style ladder rating, against env steps.
+Given several runs, their overall win rates side by side instead, one line each (`--labels`, one a run).
 
-    python bench/board_curves.py RUN_DIR --out PNG [--title TEXT]
+    python bench/board_curves.py RUN_DIR [RUN_DIR ...] --out PNG [--title TEXT] [--labels A B ...]
 """
 
 from __future__ import annotations
@@ -16,10 +17,16 @@ from zenzero.tools.run_log import read_jsonl
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("run_dirs", type=Path, nargs="+", metavar="RUN_DIR")
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--title", default=None)
+    parser.add_argument("--labels", nargs="+", default=None, help="one a run (default: the run directories' names)")
     args = parser.parse_args()
+    if args.labels is not None and len(args.labels) != len(args.run_dirs):
+        parser.error(f"--labels: {len(args.labels)} labels for {len(args.run_dirs)} runs")
+    if len(args.run_dirs) > 1:
+        return compare(args.run_dirs, args.labels or [d.name for d in args.run_dirs], args.out, args.title)
+    args.run_dir = args.run_dirs[0]
     from matplotlib.figure import Figure
 
     rows = read_jsonl(args.run_dir / "metrics.jsonl")
@@ -51,6 +58,27 @@ def main() -> int:
         elo.set_title("rating on the evaluator's ladder")
     fig.savefig(args.out)
     print(f"plot: {args.out}")
+    return 0
+
+
+def compare(run_dirs: list[Path], labels: list[str], out: Path, title: str | None) -> int:
+    """Plots each run's overall win rate against env steps, one line a run, and prints each run's rounds."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(6.5, 4.2), dpi=100, layout="constrained")
+    ax = fig.subplots()
+    for run_dir, label in zip(run_dirs, labels):
+        x, y = eval_curve(read_jsonl(run_dir / "metrics.jsonl"), "eval_win_rate")
+        ax.plot(x, y, marker="o", label=label)
+        print(f"{label}: " + ", ".join(f"{rate:.0%} at {steps:,.0f}" for steps, rate in zip(x, y)))
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("win rate against the evaluator's opponent")
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title(title or "win rate over training")
+    fig.savefig(out)
+    print(f"plot: {out}")
     return 0
 
 

@@ -5,11 +5,15 @@
 # - Dirichlet alpha 0.1 (AlphaZero's 0.03 was for 362 moves; it scales inversely with the legal moves, 82
 #   here), td_steps 324 (the longest game);
 # - 50 simulations, three residual blocks of 32 channels: what two CPU cores can train in a few hours;
-# - measured (bench/RESULTS.md): 2 h 20 min on two shared cores gave 30% against random; with 50 pUCT
-#   simulations over 82 moves the policy drifted to a1, which pUCT's first simulation then visited in every
-#   search (the root's N was 0; fixed in commit ff1e2c5, not yet re-run). Also worth a try: --set
-#   algorithm.search=gumbel_alphazero (made for few simulations) or many more simulations;
-# - evaluation: 20 games against random moves every 10 minutes; `zenzero gtp` and bench/gnugo_match.py play GNU Go.
+# - 48 games per collector (a batch of 48 costs less than twice one of 16, as for Gomoku) and a replay ratio
+#   of 8 (as Connect Four's): on two cores the collector is the bottleneck, and a learner step is cheap;
+# - measured (bench/RESULTS.md): 1 h 55 min beside a Gumbel AlphaZero run on the same two cores, about
+#   165,000 env steps and 4,900 learner steps: 55-70% against random from 75,000 env steps on, not the 90% of
+#   issue 11. pUCT's self-play settled into games of about 35 moves ending in two early passes, where Gumbel
+#   AlphaZero's (--set algorithm.search=gumbel_alphazero, as good against random) kept games of about 100;
+#   the agent passes with a winning value and the random player takes the empty points;
+# - evaluation: 20 games against random moves every 25 minutes (a round takes a core for minutes);
+#   `zenzero gtp` and bench/gnugo_match.py play GNU Go.
 run:
   name: go9-alphazero
   goal_return: 2.0       # out of reach: the run goes on to max_wall_s
@@ -38,18 +42,18 @@ algorithm:
   value_loss_weight: 1.0
   policy_loss_weight: 1.0
 collector:
-  num_envs: 16
+  num_envs: 48
   segment_length: 100
 arranger:
   capacity: 300000
   min_size: 5000
-  replay_ratio: 4
+  replay_ratio: 8
 learner:
   batch_size: 256
   learning_rate: 0.001
-  publish_interval: 100
+  publish_interval: 50
   checkpoint_interval: 500
 evaluator:
   episodes: 20
   opponent: random
-  min_interval_s: 600    # a round of 20 games takes a core for minutes: on two cores, every 10 minutes
+  min_interval_s: 1500
