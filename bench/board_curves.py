@@ -26,10 +26,10 @@ def main() -> int:
         parser.error(f"--labels: {len(args.labels)} labels for {len(args.run_dirs)} runs")
     if len(args.run_dirs) > 1:
         return compare(args.run_dirs, args.labels or [d.name for d in args.run_dirs], args.out, args.title)
-    args.run_dir = args.run_dirs[0]
+    run_dir = args.run_dirs[0]
     from matplotlib.figure import Figure
 
-    rows = read_jsonl(args.run_dir / "metrics.jsonl")
+    rows = read_jsonl(run_dir / "metrics.jsonl")
     elo_x, elo_y = eval_curve(rows, "eval_elo")
     fig = Figure(figsize=(12 if len(elo_x) else 6.5, 4.2), dpi=100, layout="constrained")
     rates, elo = fig.subplots(1, 2) if len(elo_x) else (fig.subplots(), None)
@@ -42,10 +42,10 @@ def main() -> int:
     rates.set_ylim(0, 1)
     rates.grid(alpha=0.3)
     rates.legend()
-    rates.set_title(args.title or args.run_dir.name)
+    rates.set_title(args.title or run_dir.name)
     if elo is not None:
         elo.plot(elo_x, elo_y, color="black", linewidth=2.0, label="agent")
-        log = (args.run_dir / "logs" / "evaluator.log")
+        log = run_dir / "logs" / "evaluator.log"
         ladder = next((line.split(": ", 1)[1] for line in log.read_text().splitlines()
                        if "ladder rated from its round robin" in line), "") if log.exists() else ""
         for entry in filter(None, (e.strip() for e in ladder.split(","))):
