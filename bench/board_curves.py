@@ -37,12 +37,7 @@ def main() -> int:
                           ("eval_second_win_rate", "moving second")):
         x, y = eval_curve(rows, metric)
         rates.plot(x, y, label=label, linewidth=2.0 if metric == "eval_win_rate" else 1.0)
-    rates.set_xlabel("env steps")
-    rates.set_ylabel("win rate against the evaluator's opponent")
-    rates.set_ylim(0, 1)
-    rates.grid(alpha=0.3)
-    rates.legend()
-    rates.set_title(args.title or run_dir.name)
+    _win_rate_axes(rates, args.title or run_dir.name)
     if elo is not None:
         elo.plot(elo_x, elo_y, color="black", linewidth=2.0, label="agent")
         log = run_dir / "logs" / "evaluator.log"
@@ -61,6 +56,16 @@ def main() -> int:
     return 0
 
 
+def _win_rate_axes(ax, title: str) -> None:
+    """Labels, limits and titles a panel of win rates against env steps."""
+    ax.set_xlabel("env steps")
+    ax.set_ylabel("win rate against the evaluator's opponent")
+    ax.set_ylim(0, 1)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title(title)
+
+
 def compare(run_dirs: list[Path], labels: list[str], out: Path, title: str | None) -> int:
     """Plots each run's overall win rate against env steps, one line a run, and prints each run's rounds."""
     from matplotlib.figure import Figure
@@ -71,12 +76,7 @@ def compare(run_dirs: list[Path], labels: list[str], out: Path, title: str | Non
         x, y = eval_curve(read_jsonl(run_dir / "metrics.jsonl"), "eval_win_rate")
         ax.plot(x, y, marker="o", label=label)
         print(f"{label}: " + ", ".join(f"{rate:.0%} at {steps:,.0f}" for steps, rate in zip(x, y)))
-    ax.set_xlabel("env steps")
-    ax.set_ylabel("win rate against the evaluator's opponent")
-    ax.set_ylim(0, 1)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    ax.set_title(title or "win rate over training")
+    _win_rate_axes(ax, title or "win rate over training")
     fig.savefig(out)
     print(f"plot: {out}")
     return 0
