@@ -243,6 +243,29 @@ def test_a_match_plays_half_the_games_as_each_side_and_counts_from_the_agents_vi
     assert metrics["eval_win_rate"] + metrics["eval_draw_rate"] + metrics["eval_loss_rate"] == pytest.approx(1.0)
 
 
+def test_a_match_plays_in_rounds_of_num_envs_games_keeping_each_games_side():
+    config = load_config(CARTPOLE, ["algorithm.search=alphazero", "algorithm.num_simulations=20",
+                                    "algorithm.discount=1.0"])
+    agent = make_agent(UniformModel(), config, GameEnv("tictactoe").spec.action, np.random.default_rng(0))
+    searched = []  # the number of games in each of the agent's batched searches
+
+    class Counting:
+        def act(self, observed, temperature):
+            searched.append(len(observed.to_play))
+            return agent.act(observed, temperature=temperature)
+
+    progress = []
+    results = play_match(EnvConfig(id="tictactoe"), Counting(), make_opponent("random"), 7, seed=0,
+                         progress=lambda finished, games: progress.append((finished, games)), num_envs=3)
+    assert [p for p, _ in results] == [0, 1, 0, 1, 0, 1, 0]
+    assert max(searched) <= 3 and len(results) == 7
+    finished = [f for f, games in progress]
+    assert finished == sorted(finished) and finished[0] == 0 and 6 <= finished[-1] < 7
+    assert {games for _, games in progress} == {7}
+    with pytest.raises(ValueError, match="num_envs"):
+        play_match(EnvConfig(id="tictactoe"), agent, make_opponent("random"), 2, seed=0, num_envs=0)
+
+
 def test_match_metrics_by_hand():
     metrics = match_metrics([(0, 1.0), (1, -1.0), (0, 0.0), (1, 1.0)])
     assert metrics["eval_return_mean"] == 0.25 and metrics["eval_episodes"] == 4

@@ -167,21 +167,41 @@ def return_metrics(returns: EpisodeReturns, prefix: str = "eval_") -> dict[str, 
 
 def play_match(env_config: EnvConfig, agent: Agent, opponent: Opponent, games: int, seed: int,
                should_continue: Callable[[], bool] = lambda: True,
-               progress: Callable[[int, int], None] | None = None) -> list[tuple[int, float]] | None:
-    """Plays `games` games of a board game against `opponent`, all together, the agent moving first (as
-    player 0) in the even-numbered ones; returns per game (the agent's player, its outcome: 1 win, 0 draw,
-    -1 loss), or None if stopped first. The agent's moves are searched in one batch per turn;
-    `progress(finished, games)` is called before each turn."""
-    agent_player = np.arange(games) % 2
+               progress: Callable[[int, int], None] | None = None,
+               num_envs: int = EvaluatorConfig.num_envs) -> list[tuple[int, float]] | None:
+    """Plays `games` games of a board game against `opponent` (game i from seed + i), the agent moving first
+    (as player 0) in the even-numbered ones; returns per game (the agent's player, its outcome: 1 win, 0
+    draw, -1 loss), or None if stopped first. They are played `num_envs` at a time (`evaluator.num_envs`, as
+    in `evaluate`), the agent's moves searched in one batch per turn; `progress(finished, games)` is called
+    before each turn."""
+    if num_envs < 1:
+        raise ValueError(f"num_envs: expected at least 1, got {num_envs}")
     rng = np.random.default_rng(seed)
-    batch = EnvBatch([make_env(env_config, training=False) for _ in range(games)],
-                     [seed + i for i in range(games)], auto_reset=False)
+    results: list[tuple[int, float]] = []
+    for start in range(0, games, num_envs):
+        indices = range(start, min(games, start + num_envs))
+        played = _play_together(env_config, agent, opponent, indices, seed, rng, should_continue,
+                                None if progress is None  # a round's progress as the whole match's
+                                else lambda finished, before=start: progress(before + finished, games))
+        if played is None:
+            return None
+        results += played
+    return results
+
+
+def _play_together(env_config: EnvConfig, agent: Agent, opponent: Opponent, indices: range, seed: int,
+                   rng: np.random.Generator, should_continue: Callable[[], bool],
+                   progress: Callable[[int], None] | None) -> list[tuple[int, float]] | None:
+    """`play_match` for the games `indices`, all played at once."""
+    agent_player = np.array(indices) % 2
+    batch = EnvBatch([make_env(env_config, training=False) for _ in indices], [seed + i for i in indices],
+                     auto_reset=False)
     try:
         while len(active := batch.active):
             if not should_continue():
                 return None
             if progress is not None:
-                progress(games - len(active), games)
+                progress(len(indices) - len(active))
             observed = batch.observe(active)
             mine = observed.to_play == agent_player[active]
             if mine.any():
@@ -189,10 +209,7 @@ def play_match(env_config: EnvConfig, agent: Agent, opponent: Opponent, games: i
                 batch.step(agent.act(batch.observe(rows), temperature=None).actions, rows)
             for row, game in zip(active[~mine], [g for g, m in zip(observed.games, mine) if not m]):
                 batch.step(np.array([opponent(game, rng)]), np.array([row]))
-        results = []
-        for player, env in zip(agent_player, batch.envs):
-            results.append((int(player), float(env.game().outcome(int(player)))))
-        return results
+        return [(int(player), float(env.game().outcome(int(player)))) for player, env in zip(agent_player, batch.envs)]
     finally:
         batch.close()
 
@@ -217,8 +234,10 @@ class Ladder:
     (`ladder_games` games a pair); `rate(agent)` plays `ladder_games` games against each member and returns
     the agent's rating on the ladder's scale (the first member at 0) and its score against each."""
 
-    def __init__(self, env_config: EnvConfig, names: list[str], games: int, seed: int):
+    def __init__(self, env_config: EnvConfig, names: list[str], games: int, seed: int,
+                 num_envs: int = EvaluatorConfig.num_envs):
         self.env_config, self.names, self.games, self.seed = env_config, list(names), games, seed
+        self.num_envs = num_envs
         self.members = [make_opponent(name, seed=seed) for name in self.names]
         rng = np.random.default_rng(seed)
 
@@ -232,7 +251,8 @@ class Ladder:
     def rate(self, agent: Agent, should_continue: Callable[[], bool] = lambda: True) -> dict[str, float] | None:
         games, metrics = [], {}
         for name, member, rating in zip(self.names, self.members, self.ratings):
-            results = play_match(self.env_config, agent, member, self.games, self.seed, should_continue)
+            results = play_match(self.env_config, agent, member, self.games, self.seed, should_continue,
+                                 num_envs=self.num_envs)
             if results is None:
                 return None
             scores = [(o + 1) / 2 for _, o in results]
@@ -251,7 +271,8 @@ def evaluation_round(config: Config, agent: Agent, num_players: int, seed: int,
     ecfg = config.evaluator
     if num_players == 2:
         opponent = make_opponent(ecfg.opponent, simulations=ecfg.opponent_simulations, seed=seed)
-        results = play_match(config.env, agent, opponent, ecfg.episodes, seed, should_continue)
+        results = play_match(config.env, agent, opponent, ecfg.episodes, seed, should_continue,
+                             num_envs=ecfg.num_envs)
         if results is None:
             return None
         rated = ladder.rate(agent, should_continue) if ladder is not None else {}

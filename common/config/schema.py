@@ -270,8 +270,8 @@ class EvaluatorConfig:
     """Evaluation episodes played with the newest weights and no exploration noise."""
 
     episodes: int = option(20, "episodes per evaluation", min=1)
-    num_envs: int = option(32, "evaluation episodes played at once (envs open together, searched as one batch); "
-                               "more are played in rounds of this many", min=1)
+    num_envs: int = option(32, "evaluation episodes (or board games) played at once (envs open together, "
+                               "searched as one batch); more are played in rounds of this many", min=1)
     num_simulations: int = option(0, "simulations per search in evaluation (0: the algorithm's)", min=0)
     opponent: str = option("random", "board games: the fixed opponent played, half the games as each side: random, "
                                      "lookahead (wins if it can, blocks if it must), perfect (exact negamax; "

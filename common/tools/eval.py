@@ -200,7 +200,7 @@ def _match(config, agent, args) -> int:
     ecfg = config.evaluator
     opponent = make_opponent(ecfg.opponent, simulations=ecfg.opponent_simulations, seed=args.seed)
     metrics = match_metrics(play_match(config.env, agent, opponent, args.episodes, args.seed,
-                                       progress=ProgressLine()))
+                                       progress=ProgressLine(), num_envs=ecfg.num_envs))
     print(f"against {opponent.name}: mean outcome {metrics['eval_return_mean']:.3f} (1 win, 0 draw, -1 loss)")
     for side, label in (("", "all games"), ("first_", "moving first"), ("second_", "moving second")):
         if f"eval_{side}win_rate" in metrics:

@@ -36,7 +36,7 @@ def run(runtime: ServiceRuntime) -> int:
     seed = config.run.seed + 10_000
     ladder = None
     if ecfg.ladder and runtime.spec.env.num_players == 2:
-        ladder = Ladder(config.env, ecfg.ladder, ecfg.ladder_games, seed)
+        ladder = Ladder(config.env, ecfg.ladder, ecfg.ladder_games, seed, num_envs=ecfg.num_envs)
         runtime.log.info("ladder rated from its round robin: %s", ", ".join(
             f"{name} {rating:.0f}" for name, rating in zip(ladder.names, ladder.ratings)))
     if not follower.wait_initial():
