@@ -85,8 +85,7 @@ def test_the_family_configs_run_round_their_services(name, term):
 
 
 @pytest.mark.parametrize("name, extra", [
-    ("minatar/breakout_efficientzero.yaml", ["algorithm.channels=16", "collector.segment_length=50",
-                                            "arranger.capacity=5000"]),
+    ("minatar/breakout_efficientzero.yaml", ["collector.segment_length=50", "arranger.capacity=5000"]),
     ("atari/pong_efficientzero.yaml", ["algorithm.channels=16", "collector.segment_length=50", "arranger.capacity=5000",
                                        "algorithm.lstm_hidden_size=32", "algorithm.projection_size=32"]),
 ])

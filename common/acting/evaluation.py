@@ -8,7 +8,7 @@ fixed opponent of `zenzero.games.opponents`, half the games as each side) serve 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, TypeVar
 
 import numpy as np
 
@@ -21,6 +21,8 @@ from zenzero.envs.batch import EnvBatch
 from zenzero.envs.multiagent import AgentSteps, team_of
 from zenzero.games import make_game
 from zenzero.games.opponents import Opponent, make_opponent, play_games
+
+T = TypeVar("T")
 
 
 class Recorder:
@@ -101,36 +103,45 @@ def evaluate(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
 
     Only the episodes (and agents) still running are searched, so the batch shrinks as they end.
     """
-    if num_envs < 1:
-        raise ValueError(f"num_envs: expected at least 1, got {num_envs}")
-    rounds = []
-    for start in range(0, episodes, num_envs):
-        count = min(num_envs, episodes - start)
-        played = _evaluate_together(
-            env_config, agent, count, seed + start, should_continue, first_env if start == 0 else None,
-            team=team, opponent=opponent,
-            progress=None if progress is None  # a round's progress as the whole evaluation's
-            else lambda finished, _, before=start: progress(before + finished, episodes))
-        if played is None:
-            return None
-        rounds.append(played)
+    rounds = _in_rounds(episodes, num_envs, progress, lambda indices, round_progress: _evaluate_together(
+        env_config, agent, indices, seed, should_continue, first_env if indices.start == 0 else None,
+        team=team, opponent=opponent, progress=round_progress))
+    if rounds is None:
+        return None
     return EpisodeReturns(np.concatenate([r.per_agent for r in rounds]), rounds[0].agent_names)
 
 
-def _evaluate_together(env_config: EnvConfig, agent: Agent, episodes: int, seed: int,
+def _in_rounds(total: int, num_envs: int, progress: Callable[[int, int], None] | None,
+               play: Callable[[range, Callable[[int], None] | None], T | None]) -> list[T] | None:
+    """Plays `total` episodes (or games) `num_envs` at a time: `play(indices, round_progress)` plays the
+    round of `indices` all at once, `round_progress(finished)` reporting its count as the whole's
+    `progress(finished, total)`. Returns the rounds' results in order, or None if a round was stopped."""
+    if num_envs < 1:
+        raise ValueError(f"num_envs: expected at least 1, got {num_envs}")
+    rounds = []
+    for start in range(0, total, num_envs):
+        played = play(range(start, min(total, start + num_envs)),
+                      None if progress is None else lambda finished, before=start: progress(before + finished, total))
+        if played is None:
+            return None
+        rounds.append(played)
+    return rounds
+
+
+def _evaluate_together(env_config: EnvConfig, agent: Agent, indices: range, seed: int,
                        should_continue: Callable[[], bool], first_env: Env | None, *, team: str | None,
-                       opponent: Agent | None, progress: Callable[[int, int], None] | None) -> EpisodeReturns | None:
-    """`evaluate` for episodes all played at once."""
-    envs = [first_env if first_env is not None and i == 0 else make_env(env_config, training=False)
-            for i in range(episodes)]
-    batch = EnvBatch(envs, [seed + i for i in range(episodes)], auto_reset=False)
+                       opponent: Agent | None, progress: Callable[[int], None] | None) -> EpisodeReturns | None:
+    """`evaluate` for the episodes `indices`, all played at once."""
+    envs = [first_env if first_env is not None and k == 0 else make_env(env_config, training=False)
+            for k in range(len(indices))]
+    batch = EnvBatch(envs, [seed + i for i in indices], auto_reset=False)
     mine = None if team is None else np.array([team_of(name) == team for name in batch.agent_names])
     try:
         while len(active := batch.active):
             if not should_continue():
                 return None
             if progress is not None:
-                progress(episodes - len(np.unique(active // batch.slots)), episodes)
+                progress(len(indices) - len(np.unique(active // batch.slots)))
             if mine is None:
                 batch.step(agent.act(batch.observe(active), temperature=None).actions, active)
                 continue
@@ -174,19 +185,10 @@ def play_match(env_config: EnvConfig, agent: Agent, opponent: Opponent, games: i
     draw, -1 loss), or None if stopped first. They are played `num_envs` at a time (`evaluator.num_envs`, as
     in `evaluate`), the agent's moves searched in one batch per turn; `progress(finished, games)` is called
     before each turn."""
-    if num_envs < 1:
-        raise ValueError(f"num_envs: expected at least 1, got {num_envs}")
     rng = np.random.default_rng(seed)
-    results: list[tuple[int, float]] = []
-    for start in range(0, games, num_envs):
-        indices = range(start, min(games, start + num_envs))
-        played = _play_together(env_config, agent, opponent, indices, seed, rng, should_continue,
-                                None if progress is None  # a round's progress as the whole match's
-                                else lambda finished, before=start: progress(before + finished, games))
-        if played is None:
-            return None
-        results += played
-    return results
+    rounds = _in_rounds(games, num_envs, progress, lambda indices, round_progress: _play_together(
+        env_config, agent, opponent, indices, seed, rng, should_continue, round_progress))
+    return None if rounds is None else [result for played in rounds for result in played]
 
 
 def _play_together(env_config: EnvConfig, agent: Agent, opponent: Opponent, indices: range, seed: int,
