@@ -1,16 +1,18 @@
 """The LightZero paper's observation O7: with few simulations Gumbel MuZero learns where MuZero's pUCT
 struggles. Both searches, the same configs otherwise, the same env-step budget.
 
-    python bench/few_sims.py [--envs cartpole lunarlander] [--sims 2 5] [--seeds 3] [--out DIR]
-                             [--json FILE] [--from-json FILE ...] [--plot PNG]
+    python bench/few_sims.py [--envs cartpole lunarlander] [--sims 2 5] [--seeds 3] [--first-seed 0]
+                             [--budget ENV_STEPS] [--out DIR] [--json FILE] [--from-json FILE ...] [--plot PNG]
 
 For each env (its MuZero config: configs/cartpole_muzero.yaml, configs/lunarlander_muzero.yaml), number of
 simulations, search (`muzero`, `gumbel`) and seed, one `zenzero launch` to the env's budget
-(`run.max_env_steps`; a run that reaches its goal first stops there and counts at its last return), at a
-replay ratio that makes both searches train as much per env step. Prints
-per cell each seed's final eval return (the evaluator's, on the last weights) with the mean and standard
-deviation, and with --plot one PNG: a panel per (env, simulations), each search's mean over seeds with a
-+-1 std band against env steps.
+(`run.max_env_steps`, 6,000 for CartPole and 100,000 for LunarLander, the budget its config's temperature
+schedule is fitted to; --budget replaces it; a run that reaches its goal first stops there and counts at its
+last return), at a replay ratio that makes both searches train as much per env step. Prints per cell each
+seed's final eval return (the evaluator's, on the last weights) with the mean and standard deviation, and with
+--plot one PNG: a panel per (env, simulations), each search's mean over seeds with a +-1 std band against env
+steps. A run already finished under --out is read, not run again, so a stopped study goes on where it was;
+--first-seed and --envs/--sims run part of one (one JSON per part, merged with --from-json).
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from e2e import ROOT, Run, add_study_args, draw_curves, run_zenzero, saved_runs,
 ENVS = {
     "cartpole": (ROOT / "configs" / "cartpole_muzero.yaml", 6_000, 600.0,
                  ["arranger.replay_ratio=64", "arranger.min_size=256", "run.collectors=1"]),
-    "lunarlander": (ROOT / "configs" / "lunarlander_muzero.yaml", 200_000, 2400.0, []),
+    "lunarlander": (ROOT / "configs" / "lunarlander_muzero.yaml", 100_000, 3600.0, []),
 }
 SEARCHES = ("muzero", "gumbel")
 
@@ -75,6 +77,8 @@ def main() -> int:
     parser.add_argument("--envs", nargs="*", default=list(ENVS), choices=list(ENVS))
     parser.add_argument("--sims", nargs="*", type=int, default=[2, 5])
     parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--budget", type=int, default=None, help="env steps a run (default: the env's, above)")
     add_study_args(parser)
     args = parser.parse_args()
     if args.from_json:
@@ -86,10 +90,11 @@ def main() -> int:
             config, budget, cap, settings = ENVS[env]
             for sims in args.sims:
                 for search in SEARCHES:
-                    for seed in range(args.seeds):
+                    for seed in range(args.first_seed, args.first_seed + args.seeds):
                         extra = [*settings, f"algorithm.search={search}", f"algorithm.num_simulations={sims}",
-                                 f"run.max_env_steps={budget}"]
-                        run = run_zenzero(config, seed, out / f"{env}-{search}-{sims}", extra, cap)
+                                 f"run.max_env_steps={args.budget or budget}"]
+                        run = run_zenzero(config, seed, out / f"{env}-{search}-{sims}", extra, cap,
+                                          keep_finished=True)
                         runs.append(dataclasses.replace(run, system=system(env, sims, search)))
                         if args.json:
                             write_json(runs, args.json)

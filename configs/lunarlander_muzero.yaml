@@ -6,7 +6,12 @@
 #   Adam at 0.003 (LightZero's LunarLander config); a wider MLP than CartPole's (256 hidden, 128 latent);
 # - two collectors of 8 envs and a replay ratio of 16: episodes of up to 1,000 steps, and a budget of a few
 #   hundred thousand env steps within the hour on two cores;
-# - value targets from a target network (bench/RESULTS.md, "Sample efficiency").
+# - value targets from a target network (bench/RESULTS.md, "Sample efficiency");
+# - the temperature schedule is LightZero's shape (1.0, then 0.5 after half the budget, 0.25 after three
+#   quarters) fitted to 100,000 env steps, i.e. 6,250 learner steps at replay ratio 16 and batch 256 (it counts
+#   learner steps): LightZero's [[0, 1.0], [20000, 0.5], [40000, 0.25]] would first lower the temperature at
+#   320,000 env steps. With it EfficientZero reached the goal in 95,144 and 117,864 env steps, where at
+#   temperature 1 throughout it had not in 229,064 (bench/RESULTS.md, "LunarLander-v3 with EfficientZero").
 run:
   name: lunarlander-muzero
   goal_return: 200.0
@@ -25,7 +30,7 @@ algorithm:
   td_steps: 5
   value_bootstrap: target
   num_simulations: 50
-  temperature_schedule: [[0, 1.0], [20000, 0.5], [40000, 0.25]]
+  temperature_schedule: [[0, 1.0], [3125, 0.5], [4688, 0.25]]
 collector:
   num_envs: 8
   segment_length: 200
