@@ -207,8 +207,7 @@ def _play_together(env_config: EnvConfig, agent: Agent, opponent: Opponent, indi
             observed = batch.observe(active)
             mine = observed.to_play == agent_player[active]
             if mine.any():
-                rows = active[mine]
-                batch.step(agent.act(batch.observe(rows), temperature=None).actions, rows)
+                batch.step(agent.act(observed.select(np.flatnonzero(mine)), temperature=None).actions, active[mine])
             for row, game in zip(active[~mine], [g for g, m in zip(observed.games, mine) if not m]):
                 batch.step(np.array([opponent(game, rng)]), np.array([row]))
         return [(int(player), float(env.game().outcome(int(player)))) for player, env in zip(agent_player, batch.envs)]
