@@ -2,7 +2,8 @@
 struggles. Both searches, the same configs otherwise, the same env-step budget.
 
     python bench/few_sims.py [--envs cartpole lunarlander] [--sims 2 5] [--seeds 3] [--first-seed 0]
-                             [--budget ENV_STEPS] [--out DIR] [--json FILE] [--from-json FILE ...] [--plot PNG]
+                             [--budget ENV_STEPS] [--set KEY=VALUE ...] [--out DIR] [--json FILE]
+                             [--from-json FILE ...] [--plot PNG]
 
 For each env (its MuZero config: configs/cartpole_muzero.yaml, configs/lunarlander_muzero.yaml), number of
 simulations, search (`muzero`, `gumbel`) and seed, one `zenzero launch` to the env's budget
@@ -79,6 +80,8 @@ def main() -> int:
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--first-seed", type=int, default=0)
     parser.add_argument("--budget", type=int, default=None, help="env steps a run (default: the env's, above)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[],
+                        help="applied to every run (bus.router=tcp/127.0.0.1:PORT runs two parts side by side)")
     add_study_args(parser)
     args = parser.parse_args()
     if args.from_json:
@@ -91,8 +94,8 @@ def main() -> int:
             for sims in args.sims:
                 for search in SEARCHES:
                     for seed in range(args.first_seed, args.first_seed + args.seeds):
-                        extra = [*settings, f"algorithm.search={search}", f"algorithm.num_simulations={sims}",
-                                 f"run.max_env_steps={args.budget or budget}"]
+                        extra = [*settings, *args.overrides, f"algorithm.search={search}",
+                                 f"algorithm.num_simulations={sims}", f"run.max_env_steps={args.budget or budget}"]
                         run = run_zenzero(config, seed, out / f"{env}-{search}-{sims}", extra, cap,
                                           keep_finished=True)
                         runs.append(dataclasses.replace(run, system=system(env, sims, search)))
