@@ -43,19 +43,25 @@ def system(env: str, sims: int, search: str) -> str:
     return f"{env} {search} {sims} sims"
 
 
-def final_return(run: Run) -> float | None:
-    return float(run.curve[1][-1]) if len(run.curve[1]) else None
+def final_return(run: Run, last: int = 1) -> float | None:
+    """The mean of the run's last `last` eval returns (None before its first evaluation)."""
+    return float(np.mean(run.curve[1][-last:])) if len(run.curve[1]) else None
 
 
 def report(runs: list[Run]) -> str:
-    lines = [f"{'cell':<32} {'seeds':>5} {'final eval returns':<30} {'mean':>8} {'std':>7}"]
+    """Per cell: each seed's final eval return, their mean and std, and the mean over seeds of each seed's
+    last three evaluations (steadier than one evaluation of a few episodes)."""
+    lines = [f"{'cell':<32} {'seeds':>5} {'final eval returns':<30} {'mean':>8} {'std':>7} {'last 3':>8}"]
     for name in dict.fromkeys(r.system for r in runs):
-        finals = [final_return(r) for r in runs if r.system == name]
+        cell = [r for r in runs if r.system == name]
+        finals = [final_return(r) for r in cell]
         known = [f for f in finals if f is not None]
+        lasts = [f for f in (final_return(r, 3) for r in cell) if f is not None]
         mean = f"{statistics.mean(known):.1f}" if known else "-"
         std = f"{statistics.pstdev(known):.1f}" if known else "-"
+        last3 = f"{statistics.mean(lasts):.1f}" if lasts else "-"
         shown = ", ".join("-" if f is None else f"{f:.1f}" for f in finals)
-        lines.append(f"{name:<32} {len(finals):>5} {shown:<30} {mean:>8} {std:>7}")
+        lines.append(f"{name:<32} {len(finals):>5} {shown:<30} {mean:>8} {std:>7} {last3:>8}")
     return "\n".join(lines)
 
 
