@@ -12,6 +12,9 @@
 #   issue 11. pUCT's self-play settled into games of about 35 moves ending in two early passes, where Gumbel
 #   AlphaZero's (--set algorithm.search=gumbel_alphazero, as good against random) kept games of about 100;
 #   the agent passes with a winning value and the random player takes the empty points;
+# - so the agent passes only while the board's area count does not lose for it (`pass_rule: not_losing`, in
+#   self-play and evaluation; opponents and people pass as the rules allow): under these rules a pass while
+#   behind lets the opponent win by passing back;
 # - evaluation: 20 games against random moves every 25 minutes (a round takes a core for minutes);
 #   `zenzero gtp` and bench/gnugo_match.py play GNU Go.
 run:
@@ -21,7 +24,7 @@ run:
   collectors: 1
 env:
   id: go
-  kwargs: {board_size: 9, komi: 7.5}
+  kwargs: {board_size: 9, komi: 7.5, pass_rule: not_losing}
 algorithm:
   network: resnet
   downsample: false

@@ -124,6 +124,46 @@ def test_go_captures_suicide_ko_and_scoring():
     assert game.state.returns() == [-1.0, 1.0]
 
 
+def test_go_pass_rule_not_losing_lets_the_agent_pass_only_while_the_count_does_not_lose():
+    game = make_game("go", board_size=5, komi=7.5, pass_rule="not_losing")
+    pass_ = game.pass_action
+
+    def may_pass():
+        acting, legal = game.acting_mask(), game.legal_mask()
+        assert legal[pass_] and (acting[:pass_] == legal[:pass_]).all()  # only the pass is ever left out
+        return bool(acting[pass_])
+
+    assert not may_pass()                  # black to move on the empty board: behind by komi
+    play(game, ["pass"])                   # the rules let it pass all the same
+    assert may_pass()                      # white: ahead by komi
+    play(game, ["c3"])                     # white's one stone reaches every empty point: 25 - 0 + 7.5 for white
+    assert not may_pass()
+    play(game, ["b2"])                     # a stone each, the empty points reach both: white ahead by komi
+    assert may_pass()
+    play(game, ["pass"])
+    assert not may_pass()                  # black's pass now would end the game lost
+    assert make_game("go", board_size=5).acting_mask()[pass_]  # the default: "always", as the rules
+    with pytest.raises(ValueError, match="pass_rule: expected one of always, not_losing"):
+        make_game("go", pass_rule="never")
+
+
+@pytest.mark.parametrize("search", ["alphazero", "gumbel_alphazero"])
+def test_an_agent_under_the_pass_rule_neither_passes_nor_trains_on_passing_while_behind(search):
+    # 40 simulations over 26 moves: a search that offered the pass at its root would visit it
+    config = load_config(CARTPOLE, [f"algorithm.search={search}", "algorithm.num_simulations=40",
+                                    "algorithm.discount=1.0"])
+    env = GameEnv("go", board_size=5, komi=7.5, pass_rule="not_losing")
+    agent = make_agent(UniformModel(env.spec.num_actions), config, env.spec.action, np.random.default_rng(0))
+    from zenzero.envs.batch import EnvBatch
+
+    batch = EnvBatch([env], [0])
+    obs = batch.observe()
+    assert not obs.legal[0, env.game().pass_action] and obs.legal[0, :-1].all()
+    for temperature in (1.0, None):
+        decision = agent.act(obs, temperature=temperature)
+        assert decision.policy[0, env.game().pass_action] == 0 and decision.actions[0] != env.game().pass_action
+
+
 def seki(komi: float, to_play: int = 0):
     """Two eyeless groups sharing the two liberties c4 and c5: whoever plays in one is captured at the other.
     Black plays 13 stones, white 10 and passes in between (never two passes in a row)."""

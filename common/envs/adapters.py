@@ -192,8 +192,8 @@ class GymEnv:
 
 class GameEnv:
     """A two-player game of `zenzero.games` behind `Env`: observations from the view of the player to move,
-    legal masks from the rules, and the reward of the player who moved (1 for a winning move, -1 for a
-    losing one, where the game's outcome is decided)."""
+    legal masks from the rules as the agent acts on them (`Game.acting_mask`), and the reward of the player
+    who moved (1 for a winning move, -1 for a losing one, where the game's outcome is decided)."""
 
     def __init__(self, env_id: str, **kwargs):
         self.env_id = env_id
@@ -208,7 +208,7 @@ class GameEnv:
 
     def _timestep(self, reward: float = 0.0) -> TimeStep:
         terminal = self.state.is_terminal()
-        legal = self.state.legal_mask() if not terminal else np.ones(self.spec.num_actions, bool)
+        legal = self.state.acting_mask() if not terminal else np.ones(self.spec.num_actions, bool)
         return TimeStep(check_observation(self.state.observation(), self.spec, self.env_id),
                         check_legal(legal, self.spec, self.env_id), to_play=int(self.state.to_play()),
                         reward=reward, terminated=terminal)

@@ -23,6 +23,7 @@ class Game(Protocol):
     def clone(self) -> "Game": ...
     def step(self, action: int) -> float: ...          # plays an action; returns the reward of the player who acted
     def legal_mask(self) -> np.ndarray: ...            # [A] bool (all False once the game is over)
+    def acting_mask(self) -> np.ndarray: ...           # the legal moves an agent chooses among (Go's pass rule)
     def is_terminal(self) -> bool: ...
     def terminal_value(self) -> float: ...             # the outcome seen from the player to move at the end
     def to_play(self) -> int: ...                      # the player to move

@@ -100,6 +100,11 @@ class SpielGame:
             self._mask = self._legal_mask()
         return self._mask.copy()
 
+    def acting_mask(self) -> np.ndarray:
+        """The moves an agent chooses among (the root of its search): the legal moves, less any the game's
+        acting rule leaves out (Go's `pass_rule`)."""
+        return self.legal_mask()
+
     def _legal_mask(self) -> np.ndarray:
         if self.state.is_terminal():
             return np.zeros(self.num_actions, bool)
@@ -236,15 +241,27 @@ class Go(SpielGame):
     at `max_game_length` moves), with positional superko: a move that would recreate an earlier board is
     illegal (OpenSpiel itself plays it and ends the game as a draw; `legal_mask` leaves it out). Black is
     player 0. The observation adds the stones of the 7 positions before (AlphaGo Zero's history); `pass` is
-    the last action."""
+    the last action.
+
+    `pass_rule` is how the agent passes (`acting_mask`; the rules, opponents and people may always pass):
+    "always" whenever the rules allow; "not_losing" only while the board's area count (`area_score`, every
+    stone on the board alive, as the rules count at the end) does not lose for the player to move, or when
+    pass is its only legal move. Under these rules a pass while behind on the count lets the opponent win by
+    passing back, and an opponent that does not pass back (a random player) goes on taking points; with
+    "not_losing" the agent plays on until the count is its own."""
 
     spiel_name = "go"
     top_row_first = False
     history = 7
     columns = "abcdefghjklmnopqrst"
 
-    def __init__(self, **params):
+    PASS_RULES = ("always", "not_losing")
+
+    def __init__(self, pass_rule: str = "always", **params):
+        if pass_rule not in self.PASS_RULES:
+            raise ValueError(f"pass_rule: expected one of {', '.join(self.PASS_RULES)}, got {pass_rule!r}")
         super().__init__(**params)
+        self.pass_rule = pass_rule
         self._keys, self._int_keys, self._neighbours = _board_tables(self.rows, self.cols)
         empty = self._points(self.state)
         self._hash = 0                         # Zobrist hash of the board (the empty board's: 0)
@@ -303,6 +320,14 @@ class Go(SpielGame):
             child.apply_action(point)
             if self._points(child).tobytes() in self._boards:
                 mask[point] = False
+        return mask
+
+    def acting_mask(self) -> np.ndarray:
+        mask = self.legal_mask()
+        if self.pass_rule == "not_losing" and mask[self.pass_action] and mask[: self.pass_action].any():
+            score = self.area_score()
+            if (score if self.player == 0 else -score) < 0:
+                mask[self.pass_action] = False
         return mask
 
     def _params(self, board_size: int = 9, komi: float = 7.5, max_game_length: int | None = None) -> dict:

@@ -188,7 +188,7 @@ def alphazero_search(games: Sequence[Game], evaluate_fn: Callable[[list[Game]], 
     [B, K]); else the slots are the actions."""
     batch = len(games)
     root = evaluate_fn(list(games))
-    legal = np.stack([g.legal_mask() for g in games]).astype(bool)
+    legal = np.stack([g.acting_mask() for g in games]).astype(bool)  # the root: the moves the agent plays
     to_play = np.array([g.to_play() for g in games], dtype=np.int8)
     num_actions = legal.shape[1]
     node_games: list[Game | None] = [None] * ((params.num_simulations + 1) * batch)  # node-major, node * B + b
