@@ -14,7 +14,9 @@
 #   the agent passes with a winning value and the random player takes the empty points;
 # - so the agent passes only while the board's area count does not lose for it (`pass_rule: not_losing`, in
 #   self-play and evaluation; opponents and people pass as the rules allow): under these rules a pass while
-#   behind lets the opponent win by passing back;
+#   behind lets the opponent win by passing back. Measured (bench/RESULTS.md, "Go 9x9 with the pass rule"): 1 h
+#   50 min alone, 236,688 env steps, 93% of 100 games against random (81% with the same weights and
+#   pass_rule always); 0 of 20 against GNU Go level 1;
 # - evaluation: 20 games against random moves every 25 minutes (a round takes a core for minutes);
 #   `zenzero gtp` and bench/gnugo_match.py play GNU Go.
 run:
