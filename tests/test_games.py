@@ -8,6 +8,7 @@ from zenzero.acting.agent import make_agent
 from zenzero.acting.evaluation import match_metrics, play_match
 from zenzero.config import EnvConfig, load_config
 from zenzero.envs.adapters import EnvError, GameEnv
+from zenzero.envs.batch import EnvBatch
 from zenzero.games import TicTacToe, make_game
 from zenzero.games.opponents import LookaheadPlayer, PerfectPlayer, make_opponent
 from zenzero.testing.fakes import UniformModel
@@ -154,10 +155,7 @@ def test_an_agent_under_the_pass_rule_neither_passes_nor_trains_on_passing_while
                                     "algorithm.discount=1.0"])
     env = GameEnv("go", board_size=5, komi=7.5, pass_rule="not_losing")
     agent = make_agent(UniformModel(env.spec.num_actions), config, env.spec.action, np.random.default_rng(0))
-    from zenzero.envs.batch import EnvBatch
-
-    batch = EnvBatch([env], [0])
-    obs = batch.observe()
+    obs = EnvBatch([env], [0]).observe()
     assert not obs.legal[0, env.game().pass_action] and obs.legal[0, :-1].all()
     for temperature in (1.0, None):
         decision = agent.act(obs, temperature=temperature)
@@ -320,8 +318,6 @@ def test_the_rule_based_searches_take_a_win_in_one_and_train_on_their_policy(sea
                                     "algorithm.discount=1.0", "algorithm.num_sampled_actions=5"])
     env = GameEnv("tictactoe")
     agent = make_agent(UniformModel(), config, env.spec.action, np.random.default_rng(0))
-    from zenzero.envs.batch import EnvBatch
-
     batch = EnvBatch([env], [0])
     for move in ("a3", "a2", "b3", "b2"):  # X on a3 and b3, O on a2 and b2: X wins at c3
         batch.step(np.array([env.game().parse_action(move)]))

@@ -64,6 +64,7 @@ class SpielGame:
         self.player = 0
         self.moves: tuple[int, ...] = ()
         self._mask: np.ndarray | None = None  # the legal moves, computed once per position
+        self._acting: np.ndarray | None = None  # the moves the agent chooses among, likewise
         self._past: tuple[np.ndarray, ...] = ()  # stones [2, rows, cols] of the `history` positions before
 
     def _params(self, **params) -> dict:
@@ -92,7 +93,7 @@ class SpielGame:
         self.state.apply_action(action)
         self.player = 1 - self.player
         self.moves = (*self.moves, action)
-        self._mask = None
+        self._mask = self._acting = None
         return 0.0
 
     def legal_mask(self) -> np.ndarray:
@@ -103,6 +104,11 @@ class SpielGame:
     def acting_mask(self) -> np.ndarray:
         """The moves an agent chooses among (the root of its search): the legal moves, less any the game's
         acting rule leaves out (Go's `pass_rule`)."""
+        if self._acting is None:
+            self._acting = self._acting_mask()
+        return self._acting.copy()
+
+    def _acting_mask(self) -> np.ndarray:
         return self.legal_mask()
 
     def _legal_mask(self) -> np.ndarray:
@@ -322,7 +328,7 @@ class Go(SpielGame):
                 mask[point] = False
         return mask
 
-    def acting_mask(self) -> np.ndarray:
+    def _acting_mask(self) -> np.ndarray:
         mask = self.legal_mask()
         if self.pass_rule == "not_losing" and mask[self.pass_action] and mask[: self.pass_action].any():
             score = self.area_score()
