@@ -113,3 +113,30 @@ def test_a_collector_does_not_resend_while_the_limiter_holds_inserts_closed(rout
             assert sender.resent >= 1  # open and silent: resent
     finally:
         client.close()
+
+
+def test_a_segment_sent_after_a_quiet_spell_waits_resend_after_s_for_its_ack(router):
+    """Games that end together send segments in bursts minutes apart (Go: 48 games of about 90 moves): the
+    silence that calls for a resend counts from the first unacknowledged send, not from the last ack before
+    the quiet spell (which resent every segment of such a burst at once)."""
+    endpoint, run, bus = router
+    config = load_config(CARTPOLE, [f"run.name={run}"])
+    client = Bus.open(run, "client", connect=[endpoint])
+    try:
+        with ServiceRuntime("collector", config, bus=client, ident="c0") as runtime:
+            sender = SegmentSender(runtime, max_unacked=8, resend_after_s=0.5)
+
+            def poll_for(seconds: float) -> None:
+                end = time.monotonic() + seconds
+                while time.monotonic() < end:
+                    sender.poll()
+                    time.sleep(0.01)
+
+            poll_for(1.0)  # quiet: nothing sent, nothing to acknowledge, for twice resend_after_s
+            sender.send(segment(DataSpec.discrete((4,), 2), 10))
+            poll_for(0.3)
+            assert sender.resent == 0  # sent 0.3 s ago: not yet silent
+            poll_for(0.5)
+            assert sender.resent == 1  # no arranger answered for 0.8 s: resent once
+    finally:
+        client.close()

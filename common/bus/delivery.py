@@ -35,6 +35,8 @@ class SegmentSender:
     def send(self, segment: Segment) -> None:
         """Publishes a new segment and keeps it until acknowledged."""
         payload = segment.to_bytes()
+        if not self.unacked:  # the silence that calls for a resend counts from the oldest unacknowledged send
+            self.last_progress = time.monotonic()
         self.unacked[segment.seq] = payload
         self.publisher.put(payload)
         self.sent += 1

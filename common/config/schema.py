@@ -201,7 +201,8 @@ class CollectorConfig:
     segment_length: int = option(200, "positions per game segment (200 for control, 400 for Atari)", min=1)
     max_unacked_segments: int = option(64, "segments kept until the arranger acknowledges them; then collecting pauses",
                                        min=1)
-    resend_after_s: float = option(5.0, "resend unacknowledged segments after this long without an acknowledgement",
+    resend_after_s: float = option(5.0, "resend unacknowledged segments after this long without an acknowledgement "
+                                        "(counted from the last one, or from the send if none was outstanding)",
                                    min=0.1)
     metrics_interval_s: float = option(2.0, "seconds between metrics messages", min=0.1)
     env_step_timeout_s: float = option(60.0, "an env step that takes longer fails like one that raises: the env is "
