@@ -61,17 +61,26 @@ def seed_dir(out: Path, config: Path, seed: int) -> Path:
 
 def run_zenzero(config: Path, seed: int, out: Path, extra: list[str], max_wall_s: float,
                 keep_finished: bool = False) -> Run:
-    """Launches one seed of a config under out; with keep_finished, a run already finished there is read instead."""
+    """Launches one seed of a config under out; with keep_finished, a run already finished there with the same
+    settings (config, seed, budget and extra overrides, kept in the seed folder's launch.json) is read instead."""
     runs_dir = seed_dir(out, config, seed)
+    overrides = [f"run.seed={seed}", f"run.runs_dir={runs_dir}", "run.progress_interval_s=30",
+                 f"run.max_wall_s={max_wall_s}", *extra]
+    launch = {"config": str(config), "overrides": overrides}
+    record = runs_dir / "launch.json"
     if keep_finished and (done := latest_run(runs_dir)) is not None:  # a stopped study goes on where it was
-        print(f"{config.stem} seed {seed}: kept {done}")
-        return zenzero_result(config.stem, seed, done)
-    cmd = [sys.executable, "-m", "zenzero.cli", "launch", str(config), f"--set=run.seed={seed}",
-           f"--set=run.runs_dir={runs_dir}", "--set=run.progress_interval_s=30", f"--set=run.max_wall_s={max_wall_s}",
-           *[f"--set={o}" for o in extra]]
+        if record.exists() and json.loads(record.read_text()) == launch:
+            print(f"{config.stem} seed {seed}: kept {done}")
+            return zenzero_result(config.stem, seed, done)
+        print(f"{config.stem} seed {seed}: {done} was launched with other settings than {launch}: launching again")
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    record.write_text(json.dumps(launch))
+    cmd = [sys.executable, "-m", "zenzero.cli", "launch", str(config), *[f"--set={o}" for o in overrides]]
+    started = time.time()
     code = subprocess.run(cmd, check=False).returncode
     run_dir = latest_run(runs_dir)
-    if run_dir is None:  # the launch stopped before its run began (a bad --set, a busy port): keep the others' results
+    if run_dir is None or run_dir.stat().st_mtime < started:
+        # the launch stopped before its run began (a bad --set, a busy port): keep the others' results
         return Run(config.stem, seed, None, None, None, note=f"no run directory (launch exited {code})")
     return zenzero_result(config.stem, seed, run_dir)
 
