@@ -1,7 +1,7 @@
 """How often can a TicTacToe player that never loses beat the random player (issue 11's bar asks 95%), and
 how often do trained agents?
 
-    python bench/tictactoe_ceiling.py [CHECKPOINT ...] [--simulations N ...]
+    python bench/tictactoe_ceiling.py [CHECKPOINT ...] [--simulations N ...] [--gaps K]
 
 Exact chances over the whole game tree (no sampling), half the games as each side, against a uniformly
 random opponent and against the perfect player (`zenzero.games.opponents.PerfectPlayer`, a random move
@@ -14,7 +14,9 @@ among the negamax-best ones), for three reference players:
 
 and for each checkpoint's agent as the evaluator plays it (search without noise, the most visited move:
 deterministic, so one search per position it meets), at each number of simulations given (default: the
-evaluator's). Also the chance that 200 games of the best safe player measure at least 95% (binomial).
+evaluator's); with --gaps, the K positions where the agent gives away the most win chance against random next
+to the best safe player (cells are numbered 0-8, row by row). Also the chance that 200 games of the best safe
+player measure at least 95% (binomial).
 """
 
 from __future__ import annotations
@@ -117,9 +119,44 @@ def row(name: str, player: Player) -> np.ndarray:
     return random_
 
 
+def gaps(player: Player) -> list[tuple[float, int, tuple, int, dict]]:
+    """Where `player` loses win chance against random next to the best safe player: per position it meets
+    (both sides), (the chance lost, weighted by how often random play reaches the position; the side; the moves
+    there; its move; the best safe moves' win chances there), the costliest first."""
+    found = []
+
+    def walk(moves, game, me, reach):
+        if game.is_terminal():
+            return
+        if game.to_play() != me:
+            legal = np.flatnonzero(game.legal_mask())
+            for action in legal:
+                child = game.clone()
+                child.step(int(action))
+                walk(moves + (int(action),), child, me, reach / len(legal))
+            return
+        children = {}
+        for action in set(perfect.best_moves(game)) | set(player(moves, game)[0]):
+            child = game.clone()
+            child.step(int(action))
+            children[int(action)] = (moves + (int(action),), child)
+        safe = {a: chances(*children[a], me, best_safe_player, random_player)[0] for a in perfect.best_moves(game)}
+        action = player(moves, game)[0][0]
+        lost = max(safe.values()) - safe.get(action, 0.0)  # a move that is not negamax-best may lose: counted as 0
+        if lost > 1e-9:
+            found.append((reach * lost / 2, me, moves, action, safe))
+        walk(*children[action], me, reach)
+
+    for me in (0, 1):
+        walk((), make_game("tictactoe"), me, 1.0)
+    return sorted(found, key=lambda gap: -gap[0])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("checkpoints", nargs="*", help="weights_*.pt of TicTacToe runs")
+    parser.add_argument("--gaps", type=int, default=0,
+                        help="also print the agent's this many costliest positions against the best safe player")
     parser.add_argument("--simulations", type=int, nargs="+", default=[0],
                         help="the agent's simulations (0: the evaluator's)")
     args = parser.parse_args()
@@ -133,6 +170,14 @@ def main() -> None:
             player, simulations = agent_player(checkpoint, simulations)
             path = Path(checkpoint)
             row(f"{str(path.with_suffix(''))[-32:]} @{simulations}", player)
+            if args.gaps:
+                found = gaps(player)
+                print(f"    {sum(g[0] for g in found):.2%} of win chance given away, summed over its positions; "
+                      "the costliest:")
+                for lost, me, moves, action, best in found[:args.gaps]:
+                    chances_there = ", ".join(f"{a}: {c:.3f}" for a, c in sorted(best.items()))
+                    print(f"    {lost:6.2%}  as {'XO'[me]} after {list(moves)}: plays {action}; "
+                          f"best safe {{{chances_there}}}")
     # 100 games as each side: P(at least 190 wins of 200)
     wins = np.arange(0, 101)
     total = np.convolve(binom.pmf(wins, 100, safe[0, 0]), binom.pmf(wins, 100, safe[1, 0]))
