@@ -7,12 +7,18 @@
 #   distribution in value modeling");
 # - 25 simulations instead of the paper's 100 (TicTacToe has at most 9 moves), a small conv net (32 channels,
 #   one block), a replay ratio of 16 and segments of one game;
-# - goal: no loss in 200 games against the perfect player, half as each side (issue 11's bar), that is a
-#   mean outcome of 0.
+# - epsilon-greedy self-play (epsilon 0.35: a collector plays a uniformly random legal move instead of the
+#   search's 35% of the time), so that the value of a move that sets a trap counts the opponent's blunders;
+# - 120,000 env steps (about 15 minutes alone here) and no goal: the evaluator plays 200 games against the
+#   perfect player each round (issue 11's bar: no loss, a mean outcome of 0, reached by about 20,000 env
+#   steps), but the agent needs the rest to win as often as it can against random (the bar's 95%). Run with
+#   `python bench/tictactoe_ceiling.py RUN/weights_final.pt --simulations 25 50 100` for its exact rates
+#   (bench/RESULTS.md: 95.09% against random at 50 simulations, 95.30% at 100, never a loss; one seed).
 run:
   name: tictactoe-alphazero
-  goal_return: 0.0
-  max_wall_s: 1800
+  goal_return: null
+  max_env_steps: 120000
+  max_wall_s: 2400
   collectors: 1
 env:
   id: tictactoe
@@ -33,6 +39,7 @@ algorithm:
   dirichlet_alpha: 0.3
   dirichlet_weight: 0.25
   temperature_schedule: [[0, 1.0]]
+  epsilon: 0.35
   value_loss_weight: 1.0
   policy_loss_weight: 1.0
 collector:
