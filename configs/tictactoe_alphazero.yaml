@@ -9,7 +9,7 @@
 #   one block), a replay ratio of 16 and segments of one game;
 # - epsilon-greedy self-play (epsilon 0.35: a collector plays a uniformly random legal move instead of the
 #   search's 35% of the time), so that the value of a move that sets a trap counts the opponent's blunders;
-# - 120,000 env steps (about 15 minutes alone here) and no goal: the evaluator plays 200 games against the
+# - 120,000 env steps (about 14 minutes alone here) and no goal: the evaluator plays 200 games against the
 #   perfect player each round (issue 11's bar: no loss, a mean outcome of 0, reached by about 20,000 env
 #   steps), but the agent needs the rest to win as often as it can against random (the bar's 95%). Run with
 #   `python bench/tictactoe_ceiling.py RUN/weights_final.pt --simulations 25 50 100` for its exact rates
