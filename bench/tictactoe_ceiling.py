@@ -33,14 +33,14 @@ from zenzero.games import make_game
 from zenzero.games.opponents import PerfectPlayer
 
 perfect = PerfectPlayer()
-# a player: (the moves played so far, the position) -> (its candidate moves, how they combine: "mean" for a
+# a player: a position -> (its candidate moves, how they combine: "mean" for a
 # uniform choice, "best" for the one that wins most against random)
 Player = Callable[[tuple, object], tuple[list[int], str]]
 memo: dict = {}
 
 
-def chances(moves: tuple, game, me: int, mine: Player, theirs: Player) -> np.ndarray:
-    """[won, drawn, lost] chances of player `me` from `game` (reached by `moves`), `mine` choosing its moves
+def chances(game, me: int, mine: Player, theirs: Player) -> np.ndarray:
+    """[won, drawn, lost] chances of player `me` from `game`, `mine` choosing its moves
     and `theirs` the opponent's."""
     key = (game.key(), me, mine, theirs)
     if key not in memo:
@@ -48,31 +48,31 @@ def chances(moves: tuple, game, me: int, mine: Player, theirs: Player) -> np.nda
             outcome = game.outcome(me)
             memo[key] = np.array([outcome > 0, outcome == 0, outcome < 0], float)
         else:
-            candidates, combine = (mine if game.to_play() == me else theirs)(moves, game)
+            candidates, combine = (mine if game.to_play() == me else theirs)(game)
             children = []
             for action in candidates:
                 child = game.clone()
                 child.step(int(action))
-                children.append((moves + (int(action),), child))
+                children.append(child)
             if combine == "best":  # the move that wins most against random, whoever the opponent is
-                children = [max(children, key=lambda c: chances(*c, me, mine, random_player)[0])]
-            memo[key] = np.mean([chances(*c, me, mine, theirs) for c in children], axis=0)
+                children = [max(children, key=lambda c: chances(c, me, mine, random_player)[0])]
+            memo[key] = np.mean([chances(c, me, mine, theirs) for c in children], axis=0)
     return memo[key]
 
 
-def random_player(moves, game):
+def random_player(game):
     return np.flatnonzero(game.legal_mask()).tolist(), "mean"
 
 
-def perfect_player(moves, game):
+def perfect_player(game):
     return perfect.best_moves(game), "mean"
 
 
-def best_safe_player(moves, game):
+def best_safe_player(game):
     return perfect.best_moves(game), "best"
 
 
-def best_player(moves, game):
+def best_player(game):
     return np.flatnonzero(game.legal_mask()).tolist(), "best"
 
 
@@ -95,8 +95,8 @@ def agent_player(checkpoint: str, simulations: int) -> tuple[Player, int]:
         finally:
             batch.close()
 
-    def play(moves, game):
-        return [decide(moves)], "mean"
+    def play(game):
+        return [decide(game.moves)], "mean"
 
     return play, simulations
 
@@ -106,7 +106,7 @@ def both_sides(player: Player) -> tuple[np.ndarray, np.ndarray]:
     root = make_game("tictactoe")
     against = []
     for opponent in (random_player, perfect_player):
-        sides = [chances((), root, me, player, opponent) for me in (0, 1)]
+        sides = [chances(root, me, player, opponent) for me in (0, 1)]
         against.append(np.array(sides))
     return against[0], against[1]
 
@@ -125,7 +125,7 @@ def gaps(player: Player) -> list[tuple[float, int, tuple, int, dict]]:
     there; its move; the best safe moves' win chances there), the costliest first."""
     found = []
 
-    def walk(moves, game, me, reach):
+    def walk(game, me, reach):
         if game.is_terminal():
             return
         if game.to_play() != me:
@@ -133,22 +133,22 @@ def gaps(player: Player) -> list[tuple[float, int, tuple, int, dict]]:
             for action in legal:
                 child = game.clone()
                 child.step(int(action))
-                walk(moves + (int(action),), child, me, reach / len(legal))
+                walk(child, me, reach / len(legal))
             return
         children = {}
-        for action in set(perfect.best_moves(game)) | set(player(moves, game)[0]):
+        for action in set(perfect.best_moves(game)) | set(player(game)[0]):
             child = game.clone()
             child.step(int(action))
-            children[int(action)] = (moves + (int(action),), child)
-        safe = {a: chances(*children[a], me, best_safe_player, random_player)[0] for a in perfect.best_moves(game)}
-        action = player(moves, game)[0][0]
+            children[int(action)] = child
+        safe = {a: chances(children[a], me, best_safe_player, random_player)[0] for a in perfect.best_moves(game)}
+        action = player(game)[0][0]
         lost = max(safe.values()) - safe.get(action, 0.0)  # a move that is not negamax-best may lose: counted as 0
         if lost > 1e-9:
-            found.append((reach * lost / 2, me, moves, action, safe))
-        walk(*children[action], me, reach)
+            found.append((reach * lost / 2, me, game.moves, action, safe))
+        walk(children[action], me, reach)
 
     for me in (0, 1):
-        walk((), make_game("tictactoe"), me, 1.0)
+        walk(make_game("tictactoe"), me, 1.0)
     return sorted(found, key=lambda gap: -gap[0])
 
 
