@@ -24,6 +24,14 @@ def _stored_seq(arranger: dict, collector: str) -> int:
     return int(arranger[keys[0]])
 
 
+def _poll_for(sender: SegmentSender, seconds: float, until=lambda: False) -> None:
+    """Polls the sender for `seconds`, or until `until()`."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end and not until():
+        sender.poll()
+        time.sleep(0.01)
+
+
 def test_kill_9_of_the_arranger_loses_and_duplicates_nothing(router, tmp_path):
     endpoint, run, bus = router
     config = quick_config_file(tmp_path, run, endpoint, [
@@ -94,22 +102,16 @@ def test_a_collector_does_not_resend_while_the_limiter_holds_inserts_closed(rout
         with ServiceRuntime("collector", config, bus=client, ident="c0") as runtime:
             sender = SegmentSender(runtime, max_unacked=8, resend_after_s=0.2)
 
-            def poll_for(seconds: float, until=lambda: False) -> None:
-                end = time.monotonic() + seconds
-                while time.monotonic() < end and not until():
-                    sender.poll()
-                    time.sleep(0.01)
-
             time.sleep(0.5)  # the subscriptions reach the router
             limiter_says(False)
-            poll_for(10.0, until=lambda: not sender.insert_open)  # the collector has heard it
+            _poll_for(sender, 10.0, until=lambda: not sender.insert_open)  # the collector has heard it
             sender.send(segment(DataSpec.discrete((4,), 2), 10))
-            poll_for(1.5)  # seven resend periods, inserts closed
+            _poll_for(sender, 1.5)  # seven resend periods, inserts closed
             assert not sender.insert_open and sender.paused is not None and sender.resent == 0
             limiter_says(True)
-            poll_for(0.1)
+            _poll_for(sender, 0.1)
             assert sender.insert_open and sender.resent == 0  # the wait for acks starts when inserts open
-            poll_for(0.5)
+            _poll_for(sender, 0.5)
             assert sender.resent >= 1  # open and silent: resent
     finally:
         client.close()
@@ -126,17 +128,11 @@ def test_a_segment_sent_after_a_quiet_spell_waits_resend_after_s_for_its_ack(rou
         with ServiceRuntime("collector", config, bus=client, ident="c0") as runtime:
             sender = SegmentSender(runtime, max_unacked=8, resend_after_s=0.5)
 
-            def poll_for(seconds: float) -> None:
-                end = time.monotonic() + seconds
-                while time.monotonic() < end:
-                    sender.poll()
-                    time.sleep(0.01)
-
-            poll_for(1.0)  # quiet: nothing sent, nothing to acknowledge, for twice resend_after_s
+            _poll_for(sender, 1.0)  # quiet: nothing sent, nothing to acknowledge, for twice resend_after_s
             sender.send(segment(DataSpec.discrete((4,), 2), 10))
-            poll_for(0.3)
+            _poll_for(sender, 0.3)
             assert sender.resent == 0  # sent 0.3 s ago: not yet silent
-            poll_for(0.5)
+            _poll_for(sender, 0.5)
             assert sender.resent == 1  # no arranger answered for 0.8 s: resent once
     finally:
         client.close()
