@@ -9,7 +9,9 @@ run:
   max_env_steps: 500000
 env:
   id: MiniGrid-DoorKey-8x8-v0
+  minigrid_actions: []   # all seven: the key is picked up and the door opened (toggle)
 algorithm:
+  discount: 0.997   # the paper's: a goal 100 steps away is worth 0.74 (0.05 at Empty-8x8's 0.97)
   temperature_decay_steps: 30000
 evaluator:
   episodes: 10

@@ -9,8 +9,16 @@
 # Values, and where they come from:
 # - the agent's 7x7 view one-hot encoded (env.minigrid_obs symbolic, [24, 7, 7]) into the MLP; episodes of at
 #   most 300 steps (the paper's); the reward is MiniGrid's, 1 - 0.9 * steps / 300 on reaching the goal;
-# - the paper's MiniGrid settings where they fit two cores: 50 simulations, discount 0.997, unroll 5, TD 5,
-#   batch 256, Adam at 0.003; supports of 5 (a return of 1 is 0.41 after the value transform);
+# - the paper's MiniGrid settings where they fit two cores: 50 simulations, unroll 5, TD 5, batch 256, Adam at
+#   0.003; supports of 5 (a return of 1 is 0.41 after the value transform);
+# - the three actions Empty uses (left, right, forward; env.minigrid_actions masks pickup, drop, toggle and
+#   done, which change nothing here) and discount 0.97, not the paper's seven and 0.997: with 0.997 a move
+#   that changes nothing costs its state 0.6% of its value, less than the model's errors, so the greedy agent
+#   came to replay such a move for ever in one state (the top-right corner facing the wall), and a value
+#   inflated there decays by 1.5% a target-network refresh; at 0.97 it costs 3.3% and decays by 14%. Each
+#   switch alone reached a greedy 0.9 in some runs that failed without it, not in others; the two together
+#   on seeds 2 and 3 of IntrinsicExploration, which had failed with every earlier config (bench/RESULTS.md,
+#   "Three actions and discount 0.97");
 # - value targets bootstrapped from a target network (value_bootstrap: target): stored search values of the
 #   untrained network (about -2) would otherwise stay in the replay as targets long after it has learned;
 # - the heads' last layers start at zero (zero_init_heads, LightZero's default): an untrained network then
@@ -33,13 +41,14 @@ env:
   id: MiniGrid-Empty-8x8-v0
   kwargs: {max_steps: 300}
   minigrid_obs: symbolic
+  minigrid_actions: [left, right, forward]
 algorithm:
   network: mlp
   hidden_size: 128
   latent_size: 64
   value_support_size: 5
   reward_support_size: 5
-  discount: 0.997
+  discount: 0.97
   unroll_steps: 5
   td_steps: 5
   value_bootstrap: target
