@@ -268,7 +268,7 @@ def test_minigrid_actions_masks_the_others_and_the_agent_never_plays_them():
     played = agent.act(obs, temperature=1.0, epsilon=0.5).actions  # an untrained network: a uniform prior
     assert set(played.tolist()) == {0, 1, 2}
     assert (agent.act(obs, temperature=None).actions < 3).all()
-    assert (make_env(load_config(EMPTY).env).reset(seed=0).legal).all()  # by default all seven
+    assert (make_env(load_config(EMPTY, ["env.minigrid_actions=[]"]).env).reset(seed=0).legal).all()  # empty: all seven
     with pytest.raises(EnvError, match="'jump' not among MiniGrid's actions"):
         make_env(load_config(EMPTY, ["env.minigrid_actions=[forward, jump]"]).env)
 
