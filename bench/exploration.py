@@ -2,14 +2,15 @@
 each, as collection-return curves in one PNG (the paper's exploration figure) and a table.
 
     python bench/exploration.py [--seeds 2] [--budget 50000] [--max-wall-s 1500] [--out DIR]
-                                [--collect DIR] [--plot PNG] [--json FILE]
+                                [--strategies NAME ...] [--collect DIR] [--plot PNG] [--json FILE]
     python bench/exploration.py --worlds RUN_DIR [RUN_DIR ...] --plot PNG
 
 Every strategy is a config of `configs/minigrid/` (`STRATEGIES`), launched as `zenzero launch CONFIG --set
 run.seed=SEED --set run.max_env_steps=BUDGET --set run.goal_return=2` (no early stop at the goal, so that
-every run has the same budget), one after the other, seed-major; a run already finished under `--out` (one
-with a summary) is kept, so a study that was stopped goes on where it was. `--collect DIR` reads the runs of an
-earlier `--out DIR` (or of `bench/study.py --out DIR` with the same cell names) without running anything.
+every run has the same budget), one after the other, seed-major (`--strategies NAME ...`: only those, in that
+order); a run already finished under `--out` (one with a summary) is kept, so a study that was stopped goes on
+where it was. `--collect DIR` reads the runs of an earlier `--out DIR` (or of `bench/study.py --out DIR` with the
+same cell names) without running anything.
 The curves: the collectors' mean return over their last 20 episodes (`train_return_mean`, extrinsic only)
 against the run's env steps, mean over seeds with a +-1 std band. The table (bench/RESULTS.md's): per run the final
 and highest collection return, the evaluator's final and best mean return, how many of its evaluations reached
@@ -157,6 +158,8 @@ def main() -> int:
     parser.add_argument("--max-wall-s", type=float, default=1500.0, help="a run stops after this long regardless")
     parser.add_argument("--set", dest="overrides", action="append", default=[], help="applied to every run")
     parser.add_argument("--out", type=Path, default=None, help="where the runs go (default: a temp dir)")
+    parser.add_argument("--strategies", nargs="+", default=list(STRATEGIES), choices=list(STRATEGIES),
+                        metavar="NAME", help="run only these, in this order (default: all seven)")
     parser.add_argument("--collect", type=Path, default=None, metavar="DIR", help="read an earlier --out's runs")
     parser.add_argument("--plot", type=Path, default=None, metavar="PNG")
     parser.add_argument("--json", type=Path, default=None, help="also write every run's curves as JSON")
@@ -173,7 +176,8 @@ def main() -> int:
     else:
         out = args.out or Path(tempfile.mkdtemp(prefix="zenzero-exploration-"))
         for seed in range(args.seeds):
-            for strategy, config in STRATEGIES.items():
+            for strategy in args.strategies:
+                config = STRATEGIES[strategy]
                 extra = [*args.overrides, f"run.max_env_steps={args.budget}", "run.goal_return=2"]
                 run_zenzero(CONFIGS / config, seed, out / strategy, extra, args.max_wall_s, keep_finished=True)
         runs = collect(out)
