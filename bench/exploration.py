@@ -1,7 +1,7 @@
 """The LightZero paper's exploration study on MiniGrid: its seven strategies at one env-step budget, N seeds
 each, as collection-return curves in one PNG (the paper's exploration figure) and a table.
 
-    python bench/exploration.py [--seeds 2] [--budget 50000] [--max-wall-s 1500] [--out DIR]
+    python bench/exploration.py [--seeds 2] [--first-seed 0] [--budget 50000] [--max-wall-s 1500] [--out DIR]
                                 [--strategies NAME ...] [--collect DIR] [--plot PNG] [--json FILE]
     python bench/exploration.py --worlds RUN_DIR [RUN_DIR ...] --plot PNG
 
@@ -154,6 +154,8 @@ def plot_worlds(run_dirs: list[Path], path: Path) -> str:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=2)
+    parser.add_argument("--first-seed", type=int, default=0,
+                        help="seeds run are first-seed .. first-seed+seeds-1 (to add seeds to a saved study)")
     parser.add_argument("--budget", type=int, default=50_000, help="env steps a run (run.max_env_steps)")
     parser.add_argument("--max-wall-s", type=float, default=1500.0, help="a run stops after this long regardless")
     parser.add_argument("--set", dest="overrides", action="append", default=[], help="applied to every run")
@@ -175,7 +177,7 @@ def main() -> int:
         runs = collect(args.collect)
     else:
         out = args.out or Path(tempfile.mkdtemp(prefix="zenzero-exploration-"))
-        for seed in range(args.seeds):
+        for seed in range(args.first_seed, args.first_seed + args.seeds):
             for strategy in args.strategies:
                 config = STRATEGIES[strategy]
                 extra = [*args.overrides, f"run.max_env_steps={args.budget}", "run.goal_return=2"]
