@@ -11,7 +11,7 @@ from typing import Any
 
 import yaml
 
-from zenzero.config.schema import AlgorithmConfig, Config
+from zenzero.config.schema import DIFFERENCE_WORLDS, AlgorithmConfig, Config
 
 
 class ConfigError(ValueError):
@@ -185,6 +185,9 @@ def _check_consistency(config: Config) -> None:
     if algo.value_prefix_horizon and algo.search not in ("muzero", "gumbel", "sampled"):
         raise ConfigError(f"algorithm.value_prefix_horizon: the {algo.search!r} search does not take a value prefix "
                           "(muzero, gumbel and sampled do)")
+    if config.env.training_reward == "difference" and config.env.id not in DIFFERENCE_WORLDS:
+        raise ConfigError(f"env.training_reward: difference splits the team reward of {', '.join(DIFFERENCE_WORLDS)}; "
+                          f"env.id {config.env.id!r} is not one of them")
     if config.arranger.min_size > config.arranger.capacity:
         raise ConfigError(f"arranger.min_size: {config.arranger.min_size} is above arranger.capacity "
                           f"{config.arranger.capacity}; sampling would never start")

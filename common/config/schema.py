@@ -59,6 +59,10 @@ class BusConfig:
     connect_timeout_s: float = option(30.0, "seconds a service waits for the peers it needs before giving up", min=0.1)
 
 
+# the worlds whose team reward env.training_reward: difference splits (zenzero.envs.credit)
+DIFFERENCE_WORLDS = ("mpe2.simple_spread_v4", "mpe2.simple_tag_v4")
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """The environment: a gymnasium id, a game of zenzero.games, a PettingZoo module or a `module:Class` of yours."""
@@ -90,6 +94,11 @@ class EnvConfig:
     # many agents (zenzero.envs.multiagent): PettingZoo parallel envs, e.g. mpe2.simple_spread_v4
     agent_id: bool = option(False, "many agents: a one-hot of the agent's slot appended to its observation (one shared "
                                    "network for agents of different roles)")
+    training_reward: str = option("env", "many agents: what the collectors train on: the env's rewards, or "
+                                         "difference rewards (MPE simple_spread_v4 and simple_tag_v4: each agent's "
+                                         "share of a reward its team shares, the team's reward less what it would "
+                                         "be without the agent; zenzero.envs.credit); the evaluator reports the "
+                                         "env's", choices=("env", "difference"))
 
 
 @dataclass(frozen=True)

@@ -255,7 +255,8 @@ def is_minigrid(env_id: str) -> bool:
 
 def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> "Env | MultiAgentEnv":
     """Returns a new environment for `env.id` (see the module docstring); `kwargs` go to its constructor
-    besides `env.kwargs`. `training` False (the evaluator's) plays whole, unclipped Atari games."""
+    besides `env.kwargs`. `training` False (the evaluator's) plays whole, unclipped Atari games and the env's own
+    rewards of many agents (no `env.training_reward` split)."""
     from zenzero.envs import images, multiagent  # import this module
 
     kwargs = {**config.kwargs, **kwargs}
@@ -298,7 +299,12 @@ def make_env(config: EnvConfig, *, training: bool = True, **kwargs) -> "Env | Mu
     if isinstance(getattr(env, "spec", None), EnvSpec):
         return env  # implements Env (or MultiAgentEnv) itself
     if multiagent.is_parallel_env(env):
-        return multiagent.PettingZooEnv(env, config.id, agent_id=config.agent_id)
+        env = multiagent.PettingZooEnv(env, config.id, agent_id=config.agent_id)
+        if training and config.training_reward == "difference":
+            from zenzero.envs.credit import DifferenceRewards
+
+            env = DifferenceRewards(env, config.id)
+        return env
     return GymEnv(env, config.id, config.action_bins)
 
 

@@ -5,6 +5,11 @@
 # Values, and why:
 # - observations: the 18 numbers of each agent (velocity, position, landmarks and the others relative to
 #   it, their messages); no agent id: the three agents play the same role;
+# - difference rewards (env.training_reward): the env pays all three agents the same team term, so one
+#   agent's move changes its reward by a few percent of what the other two change; each agent trains on the
+#   team term less what it would be without it (how much nearer it brings the team to the landmarks, its
+#   collisions as before), which ranks its moves as the team term does without the others' noise; the
+#   evaluator reports the env's rewards;
 # - supports of 10 (value) and 5 (reward): a step costs each agent about -1 (the team's distance to the
 #   landmarks, shared, and its own collisions), so returns of about -30 fit after the value transform;
 # - discount 0.97: the episode is cut after 25 steps and nothing in the observation says when, so the
@@ -22,6 +27,7 @@ run:
 env:
   id: mpe2.simple_spread_v4
   kwargs: {N: 3, max_cycles: 25, continuous_actions: false}
+  training_reward: difference
 algorithm:
   network: mlp
   hidden_size: 256
