@@ -6,6 +6,9 @@
 # Values, and why:
 # - observations: adversaries see 16 numbers, the good agent 14, padded to 16, and each agent's id appended
 #   (env.agent_id: one network plays both roles, so it must know which it plays);
+# - difference rewards (env.training_reward): the env pays every adversary +10 for any adversary's catch,
+#   so an adversary's own chase hardly shows in its reward; each trains on its own catches instead (the
+#   good agent's reward is its own already); the evaluator reports the env's rewards;
 # - supports of 20 (value) and 15 (reward): returns of up to about +-150 and 5-step sums of up to about +-150
 #   after the value transform;
 # - discount 0.97, as simple_spread (episodes cut after 25 steps with no clock in the observation);
@@ -22,6 +25,7 @@ env:
   id: mpe2.simple_tag_v4
   kwargs: {num_good: 1, num_adversaries: 3, num_obstacles: 2, max_cycles: 25, continuous_actions: false}
   agent_id: true
+  training_reward: difference
 algorithm:
   network: mlp
   hidden_size: 128
