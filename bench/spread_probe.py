@@ -10,6 +10,9 @@ episodes. Prints the spread of Q over the actions (max - min) of the model again
 their mean within-state correlation, and the returns (random play scores about -78, the heuristic about
 -45).
 
+`--regression-episodes N` also fits a plain Q network (no model, no search) to the returns of N random
+episodes and compares it with Monte Carlo at the same states: whether the data hold the actions' effect.
+
     python bench/spread_probe.py --steps 2000 [--set algorithm.consistency_loss_weight=2 ...]
 """
 
@@ -50,6 +53,49 @@ def random_replay(config, spec: DataSpec, episodes: int) -> Replay:
     return replay
 
 
+def q_regression(config, episodes: int, horizon: int, steps: int, rng):
+    """Returns a plain Q network (observation -> the 5 actions' Q, two hidden layers of the config's width) fitted
+    by squared error to the discounted `horizon`-step returns of the actions taken in `episodes` random
+    episodes: how well a direct regression ranks an agent's actions from the same kind of data."""
+    import torch
+
+    discount = config.algorithm.discount
+    inputs, actions, returns = [], [], []
+    for episode in range(episodes):
+        env = make_env(config.env)
+        observations = [{slot: step.obs for slot, step in env.reset(seed=100_000 + episode).items()}]
+        joints, rewards = [], []
+        while True:
+            joint = {slot: np.int64(rng.integers(5)) for slot in observations[-1]}
+            out = env.step(joint)
+            joints.append(joint)
+            rewards.append({slot: step.reward for slot, step in out.acted.items()})
+            observations.append({slot: step.obs for slot, step in out.acted.items()})
+            if any(step.truncated or step.terminated for step in out.acted.values()):
+                break
+        for t in range(len(joints) - horizon + 1):
+            for slot in joints[t]:
+                inputs.append(observations[t][slot])
+                actions.append(joints[t][slot])
+                returns.append(sum(discount ** k * rewards[t + k][slot] for k in range(horizon)))
+    x, a = torch.tensor(np.array(inputs)), torch.tensor(np.array(actions))
+    y = torch.tensor(np.array(returns), dtype=torch.float32)
+    width = config.algorithm.hidden_size
+    net = torch.nn.Sequential(torch.nn.Linear(x.shape[1], width), torch.nn.ReLU(), torch.nn.Linear(width, width),
+                              torch.nn.ReLU(), torch.nn.Linear(width, 5))
+    optimizer = torch.optim.Adam(net.parameters(), 1e-3)
+    generator = torch.Generator().manual_seed(0)
+    for _ in range(steps):
+        rows = torch.randint(len(x), (config.learner.batch_size,), generator=generator)
+        loss = ((net(x[rows]).gather(1, a[rows, None])[:, 0] - y[rows]) ** 2).mean()
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+    print(f"Q regression: {len(x)} agent positions of {episodes} random episodes, {steps} steps, last loss "
+          f"{loss.item():.3f}")
+    return lambda obs: net(torch.tensor(obs[None]))[0].detach().numpy()
+
+
 def monte_carlo_q(config, seed: int, history: list, rollouts: int, horizon: int, rng) -> np.ndarray:
     """Returns agent 0's Q of each action at the state that `history` (joint actions) leads to from `seed`.
     The 5 actions of a rollout share its random numbers (the others' actions and everyone's after the first
@@ -82,6 +128,10 @@ def main() -> None:
     parser.add_argument("--states", type=int, default=20, help="states the Q values are compared at")
     parser.add_argument("--rollouts", type=int, default=24)
     parser.add_argument("--horizon", type=int, default=10)
+    parser.add_argument("--regression-episodes", type=int, default=0,
+                        help="also fit a plain Q network to the --horizon-step returns of this many random episodes "
+                             "and compare it with Monte Carlo at the same states (0: not)")
+    parser.add_argument("--regression-steps", type=int, default=6000)
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
     configure_torch()
@@ -95,8 +145,10 @@ def main() -> None:
     print(f"{args.steps} learner steps in {time.monotonic() - started:.0f} s; last losses "
           + " ".join(f"{k} {v:.3f}" for k, v in metrics.items() if k.endswith("loss")))
     model = InferenceModel(trainer.net)
+    regression = (q_regression(config, args.regression_episodes, args.horizon, args.regression_steps,
+                               np.random.default_rng(2)) if args.regression_episodes else None)
     rng = np.random.default_rng(1)
-    spreads, true_spreads, correlations, reliability = [], [], [], []
+    spreads, true_spreads, correlations, reliability, regressed = [], [], [], [], []
     for state in range(args.states):
         seed = 500 + state
         history = [{slot: np.int64(rng.integers(5)) for slot in range(3)} for _ in range(4 + state % 10)]
@@ -115,10 +167,14 @@ def main() -> None:
         true_spreads.append(np.ptp(true_q))
         if np.ptp(true_q) > 0:  # (an episode cut within the horizon can leave every action the same)
             correlations.append(np.corrcoef(q, true_q)[0, 1])
+            if regression is not None:
+                regressed.append(np.corrcoef(regression(obs), true_q)[0, 1])
     returns = evaluate(config.env, make_agent(model, config, spec.action, np.random.default_rng(0)), 20, 10_000)
     print(f"Q spread over the 5 actions: model {np.mean(spreads):.3f}, Monte Carlo {np.mean(true_spreads):.3f} "
           f"(ratio {np.mean(spreads) / np.mean(true_spreads):.2f}); within-state correlation "
           f"{np.mean(correlations):.2f} (Monte Carlo against itself: {np.mean(reliability):.2f})")
+    if regressed:
+        print(f"plain Q regression: within-state correlation with Monte Carlo {np.mean(regressed):.2f}")
     print(f"greedy agent of the model: mean return {np.mean(returns.totals):.1f} over 20 episodes")
 
 

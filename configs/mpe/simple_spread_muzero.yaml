@@ -10,8 +10,13 @@
 #   team term less what it would be without it (how much nearer it brings the team to the landmarks, its
 #   collisions as before), which ranks its moves as the team term does without the others' noise; the
 #   evaluator reports the env's rewards;
-# - supports of 10 (value) and 5 (reward): a step costs each agent about -1 (the team's distance to the
-#   landmarks, shared, and its own collisions), so returns of about -30 fit after the value transform;
+# - scalar value and reward heads trained by squared error (supports of 0) and a learning rate of 0.001:
+#   an agent's moves differ in value by a few tenths on values of 0 to 15, and with categorical supports
+#   (10 and 5) at 0.003 the model hardly ranked them (bench/spread_probe.py: within-state correlation with
+#   Monte Carlo 0.02, against 0.38 with these; RESULTS, "Many agents");
+# - epsilon-greedy collection, from 1 to 0.2 over each collector's first 10,000 env steps: without it the
+#   searches settled on standing still (action 0 in 93% of the greedy agent's moves) and the replay then
+#   held too few moves for the model to learn what they do;
 # - discount 0.97: the episode is cut after 25 steps and nothing in the observation says when, so the
 #   value bootstraps across the cut as in an endless task, and a short horizon keeps that honest;
 # - 25 simulations, 2 collectors of 8 envs (48 agents searched together), segments of one episode;
@@ -32,14 +37,16 @@ algorithm:
   network: mlp
   hidden_size: 256
   latent_size: 128
-  value_support_size: 10
-  reward_support_size: 5
+  value_support_size: 0
+  reward_support_size: 0
   discount: 0.97
   unroll_steps: 5
   td_steps: 5
   value_bootstrap: target
   num_simulations: 25
   temperature_decay_steps: 6000
+  epsilon: 0.2
+  epsilon_decay_steps: 10000
 collector:
   num_envs: 8
   segment_length: 25
@@ -49,7 +56,7 @@ arranger:
   replay_ratio: 32
 learner:
   batch_size: 256
-  learning_rate: 0.003
+  learning_rate: 0.001
   publish_interval: 50
 evaluator:
   episodes: 20
