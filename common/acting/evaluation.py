@@ -16,7 +16,7 @@ from zenzero.acting.agent import Agent
 from zenzero.acting.baselines import make_baseline
 from zenzero.acting.rating import ladder_ratings, rate
 from zenzero.config import Config, EnvConfig, EvaluatorConfig
-from zenzero.envs.adapters import Env, make_env
+from zenzero.envs.adapters import Env, Wrapper, make_env
 from zenzero.envs.batch import EnvBatch
 from zenzero.envs.multiagent import AgentSteps, team_of
 from zenzero.games import make_game
@@ -25,17 +25,15 @@ from zenzero.games.opponents import Opponent, make_opponent, play_games
 T = TypeVar("T")
 
 
-class Recorder:
+class Recorder(Wrapper):
     """An env wrapper that keeps a rendering of every state it shows: `frames` [H, W, 3] uint8, the reset
     state then one after each step (an episode of T steps gives T + 1 frames), each with the step and the
     return so far in its top-left corner (which also keeps GIF writers from merging two frames that look
     the same). `draw(env, frame, step, total)` is given by the caller (zenzero.tools.eval)."""
 
     def __init__(self, env: Env, draw: Callable):
-        self.env, self.draw = env, draw
-        self.spec = env.spec
-        if hasattr(env, "agent_names"):  # a MultiAgentEnv: recorded as one, the return summed over its agents
-            self.agent_names = env.agent_names
+        super().__init__(env)  # a MultiAgentEnv is recorded as one, the return summed over its agents
+        self.draw = draw
         self.frames: list[np.ndarray] = []
         self.total = 0.0
 
@@ -53,15 +51,6 @@ class Recorder:
         self.total += sum(s.reward for s in step.acted.values()) if isinstance(step, AgentSteps) else step.reward
         self._capture()
         return step
-
-    def game(self):
-        return self.env.game()
-
-    def render(self):
-        return self.env.render()
-
-    def close(self) -> None:
-        self.env.close()
 
 
 @dataclass(frozen=True)

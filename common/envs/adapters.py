@@ -66,6 +66,32 @@ class Env(Protocol):
     def close(self) -> None: ...
 
 
+class Wrapper:
+    """An env (`Env` or `MultiAgentEnv`) behind another that changes part of what it does: everything passes
+    through (its spec and, for many agents, its agent names) but what a subclass overrides."""
+
+    def __init__(self, env):
+        self.env = env
+        self.spec = env.spec
+        if hasattr(env, "agent_names"):
+            self.agent_names = env.agent_names
+
+    def reset(self, seed: int | None = None):
+        return self.env.reset(seed=seed)
+
+    def step(self, action):
+        return self.env.step(action)
+
+    def game(self):
+        return self.env.game()
+
+    def render(self):
+        return self.env.render()
+
+    def close(self) -> None:
+        self.env.close()
+
+
 def legal_size(spec: EnvSpec) -> int:
     """Returns the width of legal masks: the number of actions for discrete actions, else 0."""
     return spec.num_actions if spec.action.is_discrete else 0

@@ -24,7 +24,7 @@ from dataclasses import replace
 import numpy as np
 
 from zenzero.config.schema import DIFFERENCE_WORLDS
-from zenzero.envs.adapters import EnvError
+from zenzero.envs.adapters import EnvError, Wrapper
 
 _TAG_CATCH = 10.0  # mpe2 simple_tag: an adversary's reward for each collision of an adversary with a good agent
 
@@ -58,7 +58,7 @@ def tag_without(world, scenario) -> dict[str, float]:
     return {a.name: _TAG_CATCH * (total - catches[a.name]) if a.collide else 0.0 for a in adversaries}
 
 
-class DifferenceRewards:
+class DifferenceRewards(Wrapper):
     """A PettingZooEnv of an MPE world (`DIFFERENCE_WORLDS`) whose rewards are the difference rewards of the module's
     doc; everything else passes through."""
 
@@ -67,8 +67,8 @@ class DifferenceRewards:
             raise EnvError(f"env.training_reward difference: env.id {env_id!r} is not one of "
                            f"{', '.join(DIFFERENCE_WORLDS)} "
                            "(the worlds whose team reward it knows how to split)")
-        self.env, self.env_id = env, env_id
-        self.spec, self.agent_names = env.spec, env.agent_names
+        super().__init__(env)
+        self.env_id = env_id
         raw = env.env.unwrapped
         self._world, self._scenario = raw.world, raw.scenario
         # simple_spread pays (1 - local_ratio) x the team term; simple_tag's adversaries the team term itself
@@ -81,9 +81,6 @@ class DifferenceRewards:
             return spread_without(self._world)
         return tag_without(self._world, self._scenario)
 
-    def reset(self, seed: int | None = None):
-        return self.env.reset(seed=seed)
-
     def step(self, actions):
         steps = self.env.step(actions)
         without = self.without()
@@ -92,12 +89,3 @@ class DifferenceRewards:
             if name in without:
                 steps.acted[slot] = replace(step, reward=step.reward - self._team_weight * without[name])
         return steps
-
-    def game(self):
-        return self.env.game()
-
-    def render(self):
-        return self.env.render()
-
-    def close(self) -> None:
-        self.env.close()

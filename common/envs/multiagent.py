@@ -31,9 +31,9 @@ import numpy as np
 
 from zenzero.config import EnvConfig
 from zenzero.envs.adapters import (
-    Env,
     EnvError,
     TimeStep,
+    Wrapper,
     action_spec_of,
     check_legal,
     check_reward,
@@ -75,29 +75,16 @@ def team_of(agent_name: str) -> str:
     return re.sub(r"_\d+$", "", agent_name)
 
 
-class SoloEnv:
+class SoloEnv(Wrapper):
     """A one-agent `Env` as a `MultiAgentEnv` of one slot."""
 
     agent_names = ("agent",)
-
-    def __init__(self, env: Env):
-        self.env = env
-        self.spec = env.spec
 
     def reset(self, seed: int | None = None) -> dict[int, TimeStep]:
         return {0: self.env.reset(seed=seed)}
 
     def step(self, actions: dict[int, np.ndarray]) -> AgentSteps:
         return AgentSteps({0: self.env.step(actions[0])}, {})
-
-    def game(self):
-        return self.env.game()
-
-    def render(self):
-        return self.env.render()
-
-    def close(self) -> None:
-        self.env.close()
 
 
 def as_multi_agent(env) -> MultiAgentEnv:
