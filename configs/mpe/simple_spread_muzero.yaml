@@ -14,9 +14,10 @@
 #   an agent's moves differ in value by a few tenths on values of 0 to 15, and with categorical supports
 #   (10 and 5) at 0.003 the model hardly ranked them (bench/spread_probe.py: within-state correlation with
 #   Monte Carlo 0.02, against 0.38 with these; RESULTS, "Many agents");
-# - epsilon-greedy collection, from 1 to 0.2 over each collector's first 10,000 env steps: without it the
+# - epsilon-greedy collection, from 1 to 0.5 over each collector's first 10,000 env steps: without it the
 #   searches settled on standing still (action 0 in 93% of the greedy agent's moves) and the replay then
-#   held too few moves for the model to learn what they do;
+#   held too few moves for the model to learn what they do; with a final epsilon of 0.2 the evaluations fell
+#   back to random play's return once it had settled, with 0.5 they kept improving (RESULTS);
 # - discount 0.97: the episode is cut after 25 steps and nothing in the observation says when, so the
 #   value bootstraps across the cut as in an endless task, and a short horizon keeps that honest;
 # - 25 simulations, 2 collectors of 8 envs (48 agents searched together), segments of one episode;
@@ -45,7 +46,7 @@ algorithm:
   value_bootstrap: target
   num_simulations: 25
   temperature_decay_steps: 6000
-  epsilon: 0.2
+  epsilon: 0.5
   epsilon_decay_steps: 10000
 collector:
   num_envs: 8
