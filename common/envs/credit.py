@@ -69,8 +69,7 @@ class DifferenceRewards(Wrapper):
                            "(the worlds whose team reward it knows how to split)")
         super().__init__(env)
         self.env_id = env_id
-        raw = env.env.unwrapped
-        self._world, self._scenario = raw.world, raw.scenario
+        self._raw = raw = env.env.unwrapped  # its world is read at each step: the state the step's rewards are of
         # simple_spread pays (1 - local_ratio) x the team term; simple_tag's adversaries the team term itself
         ratio = getattr(raw, "local_ratio", None)
         self._team_weight = 1.0 if ratio is None else 1.0 - float(ratio)
@@ -78,8 +77,8 @@ class DifferenceRewards(Wrapper):
     def without(self) -> dict[str, float]:
         """Agent name -> G_without_i for the world as it is now (agents the split does not touch are absent)."""
         if self.env_id == "mpe2.simple_spread_v4":
-            return spread_without(self._world)
-        return tag_without(self._world, self._scenario)
+            return spread_without(self._raw.world)
+        return tag_without(self._raw.world, self._raw.scenario)
 
     def step(self, actions):
         steps = self.env.step(actions)
