@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from zenzero.config import ConfigError, EnvConfig, load_config
+from zenzero.config.schema import DIFFERENCE_WORLDS
 from zenzero.envs.adapters import make_env
-from zenzero.envs.credit import DifferenceRewards
+from zenzero.envs.credit import WITHOUT, DifferenceRewards
 from zenzero.envs.multiagent import PettingZooEnv
 
 SPREAD = EnvConfig(id="mpe2.simple_spread_v4", kwargs={"N": 3, "max_cycles": 25, "continuous_actions": False},
@@ -106,3 +107,7 @@ def test_the_spread_config_trains_on_the_split_and_evaluates_on_the_env():
     assert config.env.training_reward == "difference"
     assert isinstance(make_env(config.env), DifferenceRewards)
     assert not isinstance(make_env(config.env, training=False), DifferenceRewards)
+
+
+def test_every_world_the_config_accepts_has_a_split():
+    assert sorted(WITHOUT) == sorted(DIFFERENCE_WORLDS)

@@ -34,19 +34,13 @@ def _distances(points: np.ndarray, to: np.ndarray) -> np.ndarray:
     return np.linalg.norm(points[:, None, :] - to[None, :, :], axis=-1)
 
 
-def spread_without(world) -> dict[str, float]:
+def spread_without(world, scenario) -> dict[str, float]:
     """simple_spread: agent -> the team term G_without_i, minus the summed distance from each landmark to the
     nearest agent other than agent i."""
-    agents = world.agents
-    if len(agents) < 2:
-        raise EnvError("env.training_reward difference: simple_spread needs at least 2 agents (N >= 2)")
-    positions = np.array([a.state.p_pos for a in agents], np.float64)
+    positions = np.array([a.state.p_pos for a in world.agents], np.float64)
     landmarks = np.array([lm.state.p_pos for lm in world.landmarks], np.float64)
     d = _distances(landmarks, positions)                       # [L, A]
-    out = {}
-    for i, agent in enumerate(agents):
-        out[agent.name] = -float(np.delete(d, i, axis=1).min(axis=1).sum())
-    return out
+    return {agent.name: -float(np.delete(d, i, axis=1).min(axis=1).sum()) for i, agent in enumerate(world.agents)}
 
 
 def tag_without(world, scenario) -> dict[str, float]:
@@ -58,31 +52,31 @@ def tag_without(world, scenario) -> dict[str, float]:
     return {a.name: _TAG_CATCH * (total - catches[a.name]) if a.collide else 0.0 for a in adversaries}
 
 
+# env.id -> its G_without_i, (world, scenario) -> {agent name: value}: one for each of DIFFERENCE_WORLDS
+WITHOUT = {"mpe2.simple_spread_v4": spread_without, "mpe2.simple_tag_v4": tag_without}
+
+
 class DifferenceRewards(Wrapper):
     """A PettingZooEnv of an MPE world (`DIFFERENCE_WORLDS`) whose rewards are the difference rewards of the module's
     doc; everything else passes through."""
 
     def __init__(self, env, env_id: str):
-        if env_id not in DIFFERENCE_WORLDS:
+        if env_id not in WITHOUT:
             raise EnvError(f"env.training_reward difference: env.id {env_id!r} is not one of "
                            f"{', '.join(DIFFERENCE_WORLDS)} "
                            "(the worlds whose team reward it knows how to split)")
         super().__init__(env)
-        self.env_id = env_id
+        self._without = WITHOUT[env_id]
         self._raw = raw = env.env.unwrapped  # its world is read at each step: the state the step's rewards are of
+        if env_id == "mpe2.simple_spread_v4" and len(raw.world.agents) < 2:
+            raise EnvError("env.training_reward difference: simple_spread needs at least 2 agents (N >= 2)")
         # simple_spread pays (1 - local_ratio) x the team term; simple_tag's adversaries the team term itself
         ratio = getattr(raw, "local_ratio", None)
         self._team_weight = 1.0 if ratio is None else 1.0 - float(ratio)
 
-    def without(self) -> dict[str, float]:
-        """Agent name -> G_without_i for the world as it is now (agents the split does not touch are absent)."""
-        if self.env_id == "mpe2.simple_spread_v4":
-            return spread_without(self._raw.world)
-        return tag_without(self._raw.world, self._raw.scenario)
-
     def step(self, actions):
         steps = self.env.step(actions)
-        without = self.without()
+        without = self._without(self._raw.world, self._raw.scenario)  # agents the split does not touch are absent
         for slot, step in steps.acted.items():
             name = self.agent_names[slot]
             if name in without:
