@@ -11,7 +11,8 @@ their mean within-state correlation, and the returns (random play scores about -
 -45).
 
 `--regression-episodes N` also fits a plain Q network (no model, no search) to the returns of N random
-episodes and compares it with Monte Carlo at the same states: whether the data hold the actions' effect.
+episodes, compares it with Monte Carlo at the same states (whether the data hold the actions' effect) and
+plays its greedy agent on the same 20 episodes.
 
     python bench/spread_probe.py --steps 2000 [--set algorithm.consistency_loss_weight=2 ...]
 """
@@ -24,7 +25,7 @@ import time
 import numpy as np
 
 from zenzero.acting.agent import make_agent
-from zenzero.acting.baselines import make_baseline
+from zenzero.acting.baselines import ScriptedAgent, make_baseline
 from zenzero.acting.evaluation import evaluate
 from zenzero.acting.segments import SegmentBuilder
 from zenzero.bus.messages import DataSpec
@@ -170,6 +171,11 @@ def main() -> None:
             if regression is not None:
                 regressed.append(np.corrcoef(regression(obs), true_q)[0, 1])
     returns = evaluate(config.env, make_agent(model, config, spec.action, np.random.default_rng(0)), 20, 10_000)
+    if regression is not None:
+        greedy = ScriptedAgent(lambda obs, rng: np.array([int(np.argmax(regression(np.asarray(x, np.float32))))
+                                                          for x in obs.obs], np.int64), np.random.default_rng(0))
+        print(f"greedy agent of the plain Q regression: mean return "
+              f"{np.mean(evaluate(config.env, greedy, 20, 10_000).totals):.1f} over 20 episodes")
     print(f"Q spread over the 5 actions: model {np.mean(spreads):.3f}, Monte Carlo {np.mean(true_spreads):.3f} "
           f"(ratio {np.mean(spreads) / np.mean(true_spreads):.2f}); within-state correlation "
           f"{np.mean(correlations):.2f} (Monte Carlo against itself: {np.mean(reliability):.2f})")

@@ -66,6 +66,22 @@ def test_network_outputs_have_the_documented_shapes(network):
 
 
 @pytest.mark.parametrize("network", sorted(CASES))
+def test_latents_are_min_max_scaled_unless_the_config_says_none(network):
+    overrides, spec, _ = CASES[network]
+    obs, action = _obs(spec), torch.randint(0, spec.num_actions, (B,))
+    scaled = make_model(spec, _config(network, overrides), seed=0)
+    plain = make_model(spec, _config(network, [*overrides, "algorithm.latent_scale=none"]), seed=0)
+    plain.load_state_dict(scaled.state_dict())  # the same weights: only the scaling differs
+    for net, in_unit_range in ((scaled, True), (plain, False)):
+        first = net.initial(obs)
+        step = net.recurrent(first.latent, action)
+        for latent in (first.latent.detach().flatten(1), step.latent.detach().flatten(1)):
+            assert bool(((latent.min(1).values == 0) & (latent.max(1).values == 1)).all()) == in_unit_range
+    with pytest.raises(ConfigError, match="latent_scale"):
+        _config(network, [*overrides, "algorithm.latent_scale=tanh"])
+
+
+@pytest.mark.parametrize("network", sorted(CASES))
 def test_with_the_consistency_loss_on_a_network_projects_its_latents(network):
     overrides, spec, _ = CASES[network]
     net = make_model(spec, _config(network, [*overrides, "algorithm.consistency_loss_weight=2",

@@ -110,6 +110,9 @@ class AlgorithmConfig:
                                  "module:Class of your own")
     hidden_size: int = option(128, "width of the hidden layers of the MLP networks and heads", min=1)
     latent_size: int = option(64, "mlp: size of the latent state", min=1)
+    latent_scale: str = option("minmax", "latent states of the representation and dynamics: min-max scaled to [0, 1] "
+                                         "per sample (the MuZero paper's) or none (LightZero's MLP default)",
+                               choices=("minmax", "none"))
     zero_init_heads: bool = option(False, "the last layers of the policy, value and reward heads start at zero (an "
                                           "untrained network: uniform policy, value and reward 0; LightZero's default)")
     normalize_obs: bool = option(False, "mlp: observations normalised by the running mean and variance of those "

@@ -1,7 +1,9 @@
 """MuZero's three functions as MLPs, for vector observations: representation h, dynamics g and prediction f.
 
 Latent states are min-max scaled to [0, 1] per sample, as in the MuZero paper, so that the dynamics
-network's inputs stay in the same range however deep the unroll. Values and rewards are categorical
+network's inputs stay in the same range however deep the unroll (`algorithm.latent_scale`; none leaves them
+unscaled, for values that hang on small differences between states: the LayerNorm inside the MLPs keeps the
+activations in range). Values and rewards are categorical
 over the supports of `zenzero.models.support`. Any action space: the policy head and the dynamics' action
 input come from its `zenzero.models.actions` head (categorical, factored or Gaussian). Observations are
 normalised by running statistics with `algorithm.normalize_obs` (`RunningNorm`). With `algorithm.search`
@@ -23,7 +25,7 @@ from torch import nn
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.spec import EnvSpec
 from zenzero.models.actions import action_head
-from zenzero.models.parts import Heads, RunningNorm, ValuePrefix, as_float, mlp, projection_heads, scale_latent
+from zenzero.models.parts import Heads, RunningNorm, ValuePrefix, as_float, latent_scaling, mlp, projection_heads
 from zenzero.models.protocol import NetworkOutput
 
 
@@ -38,6 +40,7 @@ class MLPNetwork(Heads, nn.Module):
         obs_size = int(math.prod(spec.obs_shape))
         hidden, latent = algo.hidden_size, algo.latent_size
         self.obs_norm = RunningNorm(obs_size) if algo.normalize_obs else None
+        self.scale_latent = latent_scaling(algo.latent_scale)
         self.representation = mlp([obs_size, hidden, latent])
         self.num_codes = algo.num_chance_outcomes if algo.search == "stochastic" else 0
         # the dynamics step from (state, action), or for Stochastic MuZero from (afterstate, chance code)
@@ -61,7 +64,7 @@ class MLPNetwork(Heads, nn.Module):
 
     def initial(self, obs: torch.Tensor) -> NetworkOutput:
         """obs [B, *obs_shape] -> latent [B, D] (D + 2L with a value prefix), policy [B, P], value [B, 2n+1]."""
-        state = scale_latent(self.representation(self._inputs(obs)))
+        state = self.scale_latent(self.representation(self._inputs(obs)))
         return NetworkOutput(self.latent_of(state), *self._predict(state))
 
     def _inputs(self, obs: torch.Tensor) -> torch.Tensor:
@@ -80,7 +83,7 @@ class MLPNetwork(Heads, nn.Module):
         [B, C] (as policy_logits) and its value Q (as value_logits)."""
         self._require_chance()
         features = self.action_head.features(action).to(latent.dtype)
-        after = scale_latent(self.afterstate_dynamics(torch.cat([latent, features], dim=-1)))
+        after = self.scale_latent(self.afterstate_dynamics(torch.cat([latent, features], dim=-1)))
         trunk = self.afterstate_trunk(after)
         return NetworkOutput(after, self.chance_head(trunk), self.q_head(trunk))
 
@@ -90,7 +93,7 @@ class MLPNetwork(Heads, nn.Module):
         self._require_chance()
         if code.dtype == torch.int64:
             code = nn.functional.one_hot(code, self.num_codes)
-        next_state = scale_latent(self.dynamics(torch.cat([afterstate, code.to(afterstate.dtype)], dim=-1)))
+        next_state = self.scale_latent(self.dynamics(torch.cat([afterstate, code.to(afterstate.dtype)], dim=-1)))
         reward, next_latent = self.reward(next_state, None, None)
         return NetworkOutput(next_latent, *self._predict(next_state), reward_logits=reward)
 
@@ -111,6 +114,6 @@ class MLPNetwork(Heads, nn.Module):
             raise TypeError("a Stochastic MuZero network steps through afterstate and chance, not recurrent")
         state, memory = self.split(latent)
         features = self.action_head.features(action).to(state.dtype)
-        next_state = scale_latent(self.dynamics(torch.cat([state, features], dim=-1)))
+        next_state = self.scale_latent(self.dynamics(torch.cat([state, features], dim=-1)))
         reward, next_latent = self.reward(next_state, memory, reset)
         return NetworkOutput(next_latent, *self._predict(next_state), reward_logits=reward)

@@ -61,6 +61,16 @@ def scale_latent(latent: torch.Tensor) -> torch.Tensor:
     return (latent - low) / (high - low).clamp(min=1e-5)
 
 
+def latent_scaling(name: str):
+    """Returns the scaling of latent states that `algorithm.latent_scale` names: `scale_latent` (minmax) or
+    none (the identity)."""
+    if name == "minmax":
+        return scale_latent
+    if name == "none":
+        return lambda latent: latent
+    raise ValueError(f"algorithm.latent_scale: expected minmax or none, got {name!r}")
+
+
 def as_float(obs: torch.Tensor) -> torch.Tensor:
     """Returns observations as float32; uint8 images are scaled to [0, 1] (in place in the new tensor: a
     second tensor of a large batch costs more in fresh pages than the arithmetic, 24 ms against 4 for 2,560

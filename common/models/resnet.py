@@ -21,7 +21,7 @@ from torch import nn
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.spec import EnvSpec
 from zenzero.models.actions import action_head
-from zenzero.models.parts import Heads, ValuePrefix, as_float, mlp, projection_heads, scale_latent
+from zenzero.models.parts import Heads, ValuePrefix, as_float, latent_scaling, mlp, projection_heads
 from zenzero.models.protocol import NetworkOutput
 
 
@@ -85,6 +85,7 @@ class ResNetNetwork(Heads, nn.Module):
         self.value_support = algo.value_support_size
         self.reward_support = algo.reward_support_size
         c_in, channels = spec.obs_shape[0], algo.channels
+        self.scale_latent = latent_scaling(algo.latent_scale)
         stem = DownSample(c_in, channels) if algo.downsample else nn.Sequential(_conv_bn(c_in, channels), nn.ReLU())
         self.representation = nn.Sequential(stem, _blocks(channels, algo.res_blocks))
         with torch.no_grad():
@@ -113,7 +114,7 @@ class ResNetNetwork(Heads, nn.Module):
 
     def initial(self, obs: torch.Tensor) -> NetworkOutput:
         """obs [B, C, H, W] -> latent [B, channels, h, w] (flat with a value prefix), policy [B, A], value."""
-        state = scale_latent(self.representation(as_float(obs)))
+        state = self.scale_latent(self.representation(as_float(obs)))
         return NetworkOutput(self.latent_of(state), *self._predict(state))
 
     def recurrent(self, latent: torch.Tensor, action: torch.Tensor, reset: torch.Tensor | None = None) -> NetworkOutput:
@@ -123,6 +124,6 @@ class ResNetNetwork(Heads, nn.Module):
         planes = self.action_head.features(action).to(state.dtype)[:, :, None, None]
         planes = planes.expand(-1, -1, *state.shape[2:])
         hidden = torch.relu(state + self.action_conv(torch.cat([state, planes], dim=1)))
-        next_state = scale_latent(self.dynamics(hidden))
+        next_state = self.scale_latent(self.dynamics(hidden))
         reward, next_latent = self.reward(next_state, memory, reset)
         return NetworkOutput(next_latent, *self._predict(next_state), reward_logits=reward)
