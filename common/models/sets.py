@@ -12,9 +12,9 @@ The table convention: observations [E, F] float32, one row per entity, where
 
 The encoder: one MLP shared by every row embeds it [B, E, H] (H = `algorithm.hidden_size`); per row type,
 the mean and the max of the embeddings of its present rows (zeros for a type with none) [B, T, 2H],
-concatenated and through an MLP to the latent [B, latent_size], scaled as the MLP network's (`algorithm.latent_scale`). The
-pooling makes the latent the same for any order of the rows of a type and any padding; keeping the
-types apart keeps, say, the food from drowning the few opponents.
+concatenated and through an MLP to the latent [B, latent_size], scaled as the MLP network's
+(`algorithm.latent_scale`). The pooling makes the latent the same for any order of the rows of a type and any
+padding; keeping the types apart keeps, say, the food from drowning the few opponents.
 """
 
 from __future__ import annotations
