@@ -18,6 +18,12 @@
 #   searches settled on standing still (action 0 in 93% of the greedy agent's moves) and the replay then
 #   held too few moves for the model to learn what they do; with a final epsilon of 0.2 the evaluations fell
 #   back to random play's return once it had settled, with 0.5 they kept improving (RESULTS);
+# - latents left unscaled (latent_scale: none), 10-step value targets bootstrapped from the collectors' search
+#   values (stored) and the value loss at full weight: the moves' values differ by a few tenths, and with
+#   latents min-max scaled to [0, 1] a network of MuZero's shape did not learn them from random play
+#   (bench/spread_q_structures.py: its greedy agent -68.5 with the scaling, -50.5 without; a plain Q network
+#   -53.6); with these three the run reached half the gap in 14 minutes and ended at 60% over its last 10
+#   rounds after 40, where with the scaled latents and 5-step targets it ended at 35% (RESULTS);
 # - discount 0.97: the episode is cut after 25 steps and nothing in the observation says when, so the
 #   value bootstraps across the cut as in an endless task, and a short horizon keeps that honest;
 # - 25 simulations, 2 collectors of 8 envs (48 agents searched together), segments of one episode;
@@ -38,12 +44,14 @@ algorithm:
   network: mlp
   hidden_size: 256
   latent_size: 128
+  latent_scale: none
   value_support_size: 0
   reward_support_size: 0
+  value_loss_weight: 1.0
   discount: 0.97
   unroll_steps: 5
-  td_steps: 5
-  value_bootstrap: target
+  td_steps: 10
+  value_bootstrap: stored
   num_simulations: 25
   temperature_decay_steps: 6000
   epsilon: 0.5
