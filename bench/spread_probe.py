@@ -54,10 +54,9 @@ def random_replay(config, spec: DataSpec, episodes: int) -> Replay:
     return replay
 
 
-def q_regression(config, episodes: int, horizon: int, steps: int, rng):
-    """Returns a plain Q network (observation -> the 5 actions' Q, two hidden layers of the config's width) fitted
-    by squared error to the discounted `horizon`-step returns of the actions taken in `episodes` random
-    episodes: how well a direct regression ranks an agent's actions from the same kind of data."""
+def random_returns(config, episodes: int, horizon: int, rng):
+    """Returns (observations [N, 18], actions [N], discounted `horizon`-step returns [N]) as tensors, of every
+    agent at every step of `episodes` uniformly random episodes that has `horizon` steps left."""
     import torch
 
     discount = config.algorithm.discount
@@ -79,8 +78,17 @@ def q_regression(config, episodes: int, horizon: int, steps: int, rng):
                 inputs.append(observations[t][slot])
                 actions.append(joints[t][slot])
                 returns.append(sum(discount ** k * rewards[t + k][slot] for k in range(horizon)))
-    x, a = torch.tensor(np.array(inputs)), torch.tensor(np.array(actions))
-    y = torch.tensor(np.array(returns), dtype=torch.float32)
+    return (torch.tensor(np.array(inputs)), torch.tensor(np.array(actions)),
+            torch.tensor(np.array(returns), dtype=torch.float32))
+
+
+def q_regression(config, episodes: int, horizon: int, steps: int, rng):
+    """Returns a plain Q network (observation -> the 5 actions' Q, two hidden layers of the config's width) fitted
+    by squared error to the discounted `horizon`-step returns of the actions taken in `episodes` random
+    episodes: how well a direct regression ranks an agent's actions from the same kind of data."""
+    import torch
+
+    x, a, y = random_returns(config, episodes, horizon, rng)
     width = config.algorithm.hidden_size
     net = torch.nn.Sequential(torch.nn.Linear(x.shape[1], width), torch.nn.ReLU(), torch.nn.Linear(width, width),
                               torch.nn.ReLU(), torch.nn.Linear(width, 5))

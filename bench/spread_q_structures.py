@@ -23,41 +23,15 @@ import sys
 import numpy as np
 import torch
 import torch.nn.functional as F
+from spread_probe import random_returns  # (bench/ is the script's folder)
 from torch import nn
 
 from zenzero.acting.baselines import ScriptedAgent
 from zenzero.acting.evaluation import evaluate
 from zenzero.config import load_config
-from zenzero.envs.adapters import make_env
 
 STRUCTURES = ("out", "in", "muzero", "muzero_nomm", "muzero_noln", "muzero_nomm_lnlat")
 HORIZON, STEPS, WIDTH, LATENT = 10, 6000, 256, 128
-
-
-def random_returns(config, episodes: int, rng: np.random.Generator):
-    """Returns (observations, moves, 10-step returns) of every agent at every step of random episodes that has
-    10 steps left."""
-    discount = config.algorithm.discount
-    inputs, moves, returns = [], [], []
-    for episode in range(episodes):
-        env = make_env(config.env)
-        observations = [{slot: step.obs for slot, step in env.reset(seed=100_000 + episode).items()}]
-        joints, rewards = [], []
-        while True:
-            joint = {slot: np.int64(rng.integers(5)) for slot in observations[-1]}
-            out = env.step(joint)
-            joints.append(joint)
-            rewards.append({slot: step.reward for slot, step in out.acted.items()})
-            observations.append({slot: step.obs for slot, step in out.acted.items()})
-            if any(step.truncated or step.terminated for step in out.acted.values()):
-                break
-        for t in range(len(joints) - HORIZON + 1):
-            for slot in joints[t]:
-                inputs.append(observations[t][slot])
-                moves.append(joints[t][slot])
-                returns.append(sum(discount ** k * rewards[t + k][slot] for k in range(HORIZON)))
-    return (torch.tensor(np.array(inputs)), torch.tensor(np.array(moves)),
-            torch.tensor(np.array(returns), dtype=torch.float32))
 
 
 def q_function(structure: str, obs_size: int):
@@ -102,7 +76,7 @@ def main() -> None:
     torch.set_num_threads(1)
     torch.manual_seed(0)
     config = load_config("configs/mpe/simple_spread_muzero.yaml")
-    x, a, y = random_returns(config, episodes, np.random.default_rng(2))
+    x, a, y = random_returns(config, episodes, HORIZON, np.random.default_rng(2))
     parameters, q = q_function(structure, x.shape[1])
     optimizer = torch.optim.Adam(parameters, 1e-3)
     generator = torch.Generator().manual_seed(0)
