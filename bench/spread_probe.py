@@ -83,9 +83,10 @@ def random_returns(config, episodes: int, horizon: int, rng):
 
 
 def q_regression(config, episodes: int, horizon: int, steps: int, rng):
-    """Returns a plain Q network (observation -> the 5 actions' Q, two hidden layers of the config's width) fitted
-    by squared error to the discounted `horizon`-step returns of the actions taken in `episodes` random
-    episodes: how well a direct regression ranks an agent's actions from the same kind of data."""
+    """Returns a plain Q network (observations [N, obs] -> the 5 actions' Q [N, 5], two hidden layers of the
+    config's width) fitted by squared error to the discounted `horizon`-step returns of the actions taken in
+    `episodes` random episodes: how well a direct regression ranks an agent's actions from the same kind of
+    data."""
     import torch
 
     x, a, y = random_returns(config, episodes, horizon, rng)
@@ -102,7 +103,7 @@ def q_regression(config, episodes: int, horizon: int, steps: int, rng):
         optimizer.step()
     print(f"Q regression: {len(x)} agent positions of {episodes} random episodes, {steps} steps, last loss "
           f"{loss.item():.3f}")
-    return lambda obs: net(torch.tensor(obs[None]))[0].detach().numpy()
+    return lambda obs: net(torch.tensor(obs)).detach().numpy()  # [N, obs] -> [N, 5]
 
 
 def monte_carlo_q(config, seed: int, history: list, rollouts: int, horizon: int, rng) -> np.ndarray:
@@ -177,11 +178,11 @@ def main() -> None:
         if np.ptp(true_q) > 0:  # (an episode cut within the horizon can leave every action the same)
             correlations.append(np.corrcoef(q, true_q)[0, 1])
             if regression is not None:
-                regressed.append(np.corrcoef(regression(obs), true_q)[0, 1])
+                regressed.append(np.corrcoef(regression(obs[None])[0], true_q)[0, 1])
     returns = evaluate(config.env, make_agent(model, config, spec.action, np.random.default_rng(0)), 20, 10_000)
     if regression is not None:
-        greedy = ScriptedAgent(lambda obs, rng: np.array([int(np.argmax(regression(np.asarray(x, np.float32))))
-                                                          for x in obs.obs], np.int64), np.random.default_rng(0))
+        greedy = ScriptedAgent(lambda obs, rng: regression(np.asarray(obs.obs, np.float32)).argmax(axis=1),
+                               np.random.default_rng(0))
         print(f"greedy agent of the plain Q regression: mean return "
               f"{np.mean(evaluate(config.env, greedy, 20, 10_000).totals):.1f} over 20 episodes")
     print(f"Q spread over the 5 actions: model {np.mean(spreads):.3f}, Monte Carlo {np.mean(true_spreads):.3f} "

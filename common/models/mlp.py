@@ -25,7 +25,7 @@ from torch import nn
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.spec import EnvSpec
 from zenzero.models.actions import action_head
-from zenzero.models.parts import Heads, RunningNorm, ValuePrefix, as_float, latent_scaling, mlp, projection_heads
+from zenzero.models.parts import LATENT_SCALES, Heads, RunningNorm, ValuePrefix, as_float, mlp, projection_heads
 from zenzero.models.protocol import NetworkOutput
 
 
@@ -40,7 +40,7 @@ class MLPNetwork(Heads, nn.Module):
         obs_size = int(math.prod(spec.obs_shape))
         hidden, latent = algo.hidden_size, algo.latent_size
         self.obs_norm = RunningNorm(obs_size) if algo.normalize_obs else None
-        self.scale_latent = latent_scaling(algo.latent_scale)
+        self.scale_latent = LATENT_SCALES[algo.latent_scale]
         self.representation = mlp([obs_size, hidden, latent])
         self.num_codes = algo.num_chance_outcomes if algo.search == "stochastic" else 0
         # the dynamics step from (state, action), or for Stochastic MuZero from (afterstate, chance code)

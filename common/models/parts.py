@@ -61,14 +61,13 @@ def scale_latent(latent: torch.Tensor) -> torch.Tensor:
     return (latent - low) / (high - low).clamp(min=1e-5)
 
 
-def latent_scaling(name: str):
-    """Returns the scaling of latent states that `algorithm.latent_scale` names: `scale_latent` (minmax) or
-    none (the identity)."""
-    if name == "minmax":
-        return scale_latent
-    if name == "none":
-        return lambda latent: latent
-    raise ValueError(f"algorithm.latent_scale: expected minmax or none, got {name!r}")
+def unscaled(latent: torch.Tensor) -> torch.Tensor:
+    """Returns the latent as it is (`algorithm.latent_scale: none`)."""
+    return latent
+
+
+# algorithm.latent_scale -> the scaling the networks apply to every latent state they make
+LATENT_SCALES = {"minmax": scale_latent, "none": unscaled}
 
 
 def as_float(obs: torch.Tensor) -> torch.Tensor:

@@ -21,7 +21,7 @@ from torch import nn
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.spec import EnvSpec
 from zenzero.models.actions import action_head
-from zenzero.models.parts import Heads, ValuePrefix, as_float, latent_scaling, mlp, projection_heads
+from zenzero.models.parts import LATENT_SCALES, Heads, ValuePrefix, as_float, mlp, projection_heads
 from zenzero.models.protocol import NetworkOutput
 
 
@@ -85,7 +85,7 @@ class ResNetNetwork(Heads, nn.Module):
         self.value_support = algo.value_support_size
         self.reward_support = algo.reward_support_size
         c_in, channels = spec.obs_shape[0], algo.channels
-        self.scale_latent = latent_scaling(algo.latent_scale)
+        self.scale_latent = LATENT_SCALES[algo.latent_scale]
         stem = DownSample(c_in, channels) if algo.downsample else nn.Sequential(_conv_bn(c_in, channels), nn.ReLU())
         self.representation = nn.Sequential(stem, _blocks(channels, algo.res_blocks))
         with torch.no_grad():
