@@ -33,7 +33,7 @@ def test_every_field_is_documented_with_its_default_and_range():
                        None)
             assert row is not None, f"{section.name}.{f.name} is not in the reference"
             assert f.metadata["doc"].replace("<", "\\<").replace("|", "\\|") in row
-            assert allowed(f.metadata) in row
+            assert allowed(f.metadata).replace("<", "\\<") in row
 
 
 def test_ranges_and_groups_are_read_from_the_options():

@@ -111,32 +111,35 @@ class GumbelPolicy:
         return _decision(result.action, result)
 
 
-def make_sampler(action: ActionSpec, k: int):
-    """Returns the sampler of Sampled MuZero for an action space: categorical draws for discrete actions,
-    one categorical per dimension for factored ones, a tanh-squashed diagonal Gaussian for continuous ones
-    (`zenzero.models.actions`, whose heads give the policy parameters)."""
+def make_sampler(action: ActionSpec, k: int, temperature: float = 1.0):
+    """Returns the sampler of Sampled MuZero for an action space, drawing K actions from pi^(1/temperature):
+    categorical draws for discrete actions, one categorical per dimension for factored ones, a tanh-squashed
+    diagonal Gaussian for continuous ones (`zenzero.models.actions`, whose heads give the policy parameters)."""
     if action.kind == "discrete":
-        return DiscreteSampler(k)
+        return DiscreteSampler(k, temperature)
     if action.kind == "factored":
-        return FactoredSampler(k, action.shape[0], action.num_actions)
-    return GaussianSampler(k, action.low, action.high)
+        return FactoredSampler(k, action.shape[0], action.num_actions, temperature)
+    return GaussianSampler(k, action.low, action.high, temperature)
 
 
 @dataclass(frozen=True)
 class SampledPolicy:
-    """Sampled MuZero: K actions sampled at each node; plays one of the root's K from their visit counts.
+    """Sampled MuZero: K actions sampled at each node from pi^(1/sampling_temperature); plays one of the root's
+    K from their visit counts. Exploring, Dirichlet noise is mixed into the root's K priors, as into pUCT's.
     Illegal discrete actions are never sampled at the root."""
 
     params: SearchParams
     action: ActionSpec
     num_samples: int
+    sampling_temperature: float = 1.0
 
     def __call__(self, model, obs, rng, temperature):
         root = model.initial(obs.obs)
         if self.action.is_discrete:
             root = RootOutput(root.latent, np.where(obs.legal, root.policy_logits, -np.inf), root.value)
-        result, sampled = sampled_search(root, model.recurrent, make_sampler(self.action, self.num_samples),
-                                         self.params, rng, to_play=obs.to_play)
+        sampler = make_sampler(self.action, self.num_samples, self.sampling_temperature)
+        result, sampled = sampled_search(root, model.recurrent, sampler, self.params, rng,
+                                         root_noise=temperature is not None, to_play=obs.to_play)
         slots = _choose(rng, result, result.visit_counts > 0, temperature)
         return _decision(sampled[np.arange(len(slots)), slots], result, sampled)
 
@@ -163,6 +166,7 @@ class AlphaZeroPolicy:
 
     params: SearchParams
     num_samples: int = 0
+    sampling_temperature: float = 1.0
 
     def __call__(self, model, obs, rng, temperature):
         if obs.games is None:
@@ -171,7 +175,8 @@ class AlphaZeroPolicy:
         evaluate = SimulatorModel(model).evaluate
         if self.num_samples:
             result, sampled = alphazero_search(obs.games, evaluate, self.params,
-                                               sampler=DiscreteSampler(self.num_samples), rng=rng)
+                                               sampler=DiscreteSampler(self.num_samples, self.sampling_temperature),
+                                               rng=rng, root_noise=temperature is not None)
             slots = _choose(rng, result, result.visit_counts > 0, temperature)
             return _decision(sampled[np.arange(len(slots)), slots], result, sampled)
         if self.params.gumbel:
@@ -223,10 +228,11 @@ def search_policy(config: Config, action: ActionSpec, *, num_simulations: int | 
     if algo.search == "gumbel":
         return GumbelPolicy(params)
     if algo.search == "sampled":
-        return SampledPolicy(params, action, algo.num_sampled_actions)
+        return SampledPolicy(params, action, algo.num_sampled_actions, algo.sampling_temperature)
     if algo.search == "stochastic":
         return StochasticPolicy(params, algo.num_chance_outcomes)
-    return AlphaZeroPolicy(params, algo.num_sampled_actions if algo.search == "sampled_alphazero" else 0)
+    return AlphaZeroPolicy(params, algo.num_sampled_actions if algo.search == "sampled_alphazero" else 0,
+                           algo.sampling_temperature)
 
 
 def make_agent(model: Model, config: Config, action: ActionSpec, rng: np.random.Generator, *,

@@ -30,7 +30,8 @@ class RunConfig:
     max_env_steps: int = option(0, "the launcher stops the run (exit 0, after evaluating the final weights) once the "
                                    "collectors have made this many env steps: a budget such as Atari 100k "
                                    "(0: no limit)", min=0)
-    seed: int = option(0, "base seed; each service and environment derives its own from it", min=0)
+    seed: int = option(0, "base seed: every service's random stream derives from it through one numpy "
+                             "SeedSequence (zenzero.config.seeds)", min=0)
     # what the launcher starts on one machine
     collectors: int = option(2, "number of collector processes the launcher starts", min=0)
     runs_dir: str = option("runs", "folder under which the launcher creates the run directory")
@@ -163,6 +164,10 @@ class AlgorithmConfig:
     max_considered_actions: int = option(16, "gumbel: actions considered at the root", min=1)
     gumbel_scale: float = option(1.0, "gumbel: scale of the Gumbel noise when collecting (0 in evaluation)", min=0.0)
     num_sampled_actions: int = option(20, "sampled, sampled_alphazero: actions sampled at each node (K)", min=1)
+    sampling_temperature: float = option(1.0, "sampled, sampled_alphazero: the K actions are drawn from "
+                                              "pi^(1/this) (the Sampled MuZero paper's beta; 1: from the policy "
+                                              "itself), the priors corrected by pi / beta", min=0.0,
+                                         min_exclusive=True)
     num_chance_outcomes: int = option(32, "stochastic: size of the chance outcomes' codebook (the LightZero paper's "
                                            "2048: 16 x the chance tiles)", min=1)
     true_chance_codes: bool = option(False, "stochastic: the env's own chance outcomes as codes (num_chance_outcomes "
@@ -239,10 +244,15 @@ class ArrangerConfig:
     priority_beta: float = option(0.4, "importance-weight exponent at the start, annealed to 1", min=0.0, max=1.0)
     beta_anneal_batches: int = option(100_000, "batches over which beta is annealed to 1", min=1)
     # reanalyze: fresh policy targets by re-running the search with the newest weights, in worker processes
-    reanalyze_ratio: float = option(0.0, "fraction of each batch's positions whose policy targets are recomputed",
-                                    min=0.0, max=1.0)
+    reanalyze_ratio: float = option(0.0, "fraction of each batch's positions whose policy targets are recomputed "
+                                         "(and their value targets' bootstraps, with algorithm.value_bootstrap "
+                                         "stored; with target the learner's target network gives them all); "
+                                         "EfficientZero: 0.99", min=0.0, max=1.0)
     reanalyze_workers: int = option(1, "reanalyze worker processes the launcher starts when reanalyze_ratio > 0", min=0)
     reanalyze_ahead: int = option(4, "reanalyzed batches prepared ahead of the learner's requests", min=1)
+    reanalyze_root_noise: bool = option(True, "reanalyze searches add the collectors' root noise (Dirichlet, or the "
+                                              "Gumbel noise of Gumbel search), as EfficientZero and LightZero do "
+                                              "(false: searched as the evaluator does)")
     reanalyzer_metrics_interval_s: float = option(2.0, "seconds between a reanalyze worker's metrics messages",
                                                   min=0.1)
     # datasets (offline training, as MuZero Unplugged): files of length-prefixed segment messages
@@ -262,8 +272,24 @@ class LearnerConfig:
     """Training of the networks: batches, optimiser, weight publications and checkpoints."""
 
     batch_size: int = option(256, "positions per training batch", min=1)
-    learning_rate: float = option(3e-3, "Adam learning rate", min=0.0, min_exclusive=True)
-    weight_decay: float = option(1e-4, "Adam weight decay (L2)", min=0.0)
+    # the optimiser and its schedule (zenzero.learning.optim): LightZero's Adam at 0.003 by default; the MuZero
+    # paper's is sgd (momentum 0.9, 0.05, exponential decay 0.1 over 350,000 steps), EfficientZero's sgd
+    # (0.2, warm-up 1,000 steps, step decay 0.1 at 100,000), UniZero's adamw
+    optimizer: str = option("adam", "adam (L2 weight decay added to the gradient), adamw (decoupled weight decay) "
+                                    "or sgd (with momentum and L2 weight decay)", choices=("adam", "adamw", "sgd"))
+    learning_rate: float = option(3e-3, "learning rate (the schedule's peak)", min=0.0, min_exclusive=True)
+    weight_decay: float = option(1e-4, "weight decay: L2 for adam and sgd, decoupled for adamw", min=0.0)
+    momentum: float = option(0.9, "sgd: momentum", min=0.0, max=1.0)
+    warmup_steps: int = option(0, "learner steps over which the rate rises linearly to learning_rate (0: none)",
+                               min=0)
+    lr_schedule: str = option("constant", "the rate after the warm-up: constant, exponential (times lr_decay_rate "
+                                          "every lr_decay_steps, smoothly: MuZero's), step (the same in steps: "
+                                          "EfficientZero's) or cosine (to 0 over lr_decay_steps)",
+                              choices=("constant", "exponential", "step", "cosine"))
+    lr_decay_steps: int = option(100_000, "the schedule's period in learner steps after the warm-up (exponential, "
+                                          "step: per decay; cosine: to 0)", min=1)
+    lr_decay_rate: float = option(0.1, "exponential, step: the factor the rate falls by every lr_decay_steps",
+                                  min=0.0, max=1.0, min_exclusive=True)
     grad_clip: float = option(10.0, "max gradient norm", min=0.0, min_exclusive=True)
     publish_interval: int = option(50, "learner steps between weight publications", min=1)
     target_update_interval: int = option(100, "learner steps between copies of the network into its target network "

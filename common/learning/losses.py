@@ -10,7 +10,8 @@ MuZero's scaling of the unroll (MuZero paper, appendix G "Training", and its pse
 has similar magnitude irrespective of how many steps we unroll for" (`over_unroll`); the gradient of the
 hidden state passed into each further dynamics step is halved, "so that the total gradient applied to the
 dynamics function stays constant" (`unroll`; the representation's output enters the first step
-unscaled, as in the pseudocode).
+unscaled, as in the pseudocode; a value prefix's LSTM memory, packed in the latent, is not scaled, as in
+EfficientZero).
 
 Terms here: policy, value, reward (or EfficientZero's value prefix: the same term on the arranger's prefix
 targets), policy entropy, and EfficientZero's consistency (MuZero w/ SSL). A term that needs the network
@@ -79,8 +80,9 @@ def scale_gradient(x: torch.Tensor, scale: float) -> torch.Tensor:
 def unroll(net: Network, obs: torch.Tensor, actions: torch.Tensor,
            value_prefix_horizon: int = 0) -> list[NetworkOutput]:
     """Returns the K + 1 steps of the network's unroll: from the observations [B, ...], then after each of
-    the actions [B, K, ...]; the gradient of each hidden state passed on to a further dynamics step is halved.
-    With a value prefix, its memory restarts after every `value_prefix_horizon` steps, as in the search."""
+    the actions [B, K, ...]; the gradient of each hidden state passed on to a further dynamics step is halved
+    (not a value prefix's memory's). With a value prefix, its memory restarts after every
+    `value_prefix_horizon` steps, as in the search."""
     out = net.initial(obs)
     steps = [out]
     latent = out.latent
@@ -91,8 +93,16 @@ def unroll(net: Network, obs: torch.Tensor, actions: torch.Tensor,
         else:
             out = net.recurrent(latent, actions[:, k])
         steps.append(out)
-        latent = scale_gradient(out.latent, 0.5)
+        latent = halve_state_gradient(net, out.latent)
     return steps
+
+
+def halve_state_gradient(net: Network, latent: torch.Tensor) -> torch.Tensor:
+    """Returns the latent passed on to the next dynamics step, its state's gradient halved: through the
+    network's `scale_state_gradient` where it has one (a value prefix's memory packed in the latent keeps its
+    whole gradient, as in EfficientZero), else the whole latent's."""
+    scale = getattr(net, "scale_state_gradient", None)
+    return scale_gradient(latent, 0.5) if scale is None else scale(latent, 0.5)
 
 
 def straight_through(logits: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -121,7 +131,7 @@ def stochastic_unroll(net: Network, obs: torch.Tensor, actions: torch.Tensor, un
             code, soft = straight_through(net.encode(obs if k == 0 else unroll_obs[:, k - 1], unroll_obs[:, k]))
         out = net.chance(after.latent, code)
         steps.append(dataclasses.replace(out, chance=ChanceStep(after.policy_logits, after.value_logits, code, soft)))
-        latent = scale_gradient(out.latent, 0.5)
+        latent = halve_state_gradient(net, out.latent)
     return steps
 
 

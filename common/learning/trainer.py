@@ -20,6 +20,7 @@ from zenzero.bus.messages import BOOTSTRAPS, NEXT_OBS, Batch, DataSpec
 from zenzero.config import Config, ConfigError
 from zenzero.learning.augment import augment
 from zenzero.learning.losses import BatchTensors, make_loss_terms, stochastic_unroll, tensor, unroll
+from zenzero.learning.optim import learning_rate_at, make_optimizer, set_learning_rate
 from zenzero.learning.rnd import IntrinsicReward, add_to_targets
 from zenzero.models.params import ParamsError, check_params
 from zenzero.models.registry import make_model
@@ -40,8 +41,7 @@ class Trainer:
             self.terms = make_loss_terms(config, spec, self.net)
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
-        self.optimizer = torch.optim.Adam(self.net.parameters(), lr=self.config.learning_rate,
-                                          weight_decay=self.config.weight_decay)
+        self.optimizer = make_optimizer(self.net.parameters(), self.config)
         self.target_net = None
         if config.algorithm.value_bootstrap == "target":
             self.target_net = copy.deepcopy(self.net).eval()
@@ -102,6 +102,7 @@ class Trainer:
         loss = (per_sample * data.importance_weights).mean()  # importance weights of prioritized sampling
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
+        set_learning_rate(self.optimizer, learning_rate_at(self.step, self.config))
         grad_norm = torch.nn.utils.clip_grad_norm_(self.net.parameters(), self.config.grad_clip)
         self.optimizer.step()
         self.step += 1
@@ -112,6 +113,7 @@ class Trainer:
             "priority_mean": float(priorities.mean()),
             **{name: value.mean().item() for name, value in per_term.items()},
             "grad_norm": float(grad_norm),
+            "learning_rate": self.optimizer.param_groups[0]["lr"],
             "value_target_mean": float(data.target_values[:, 0].mean()),
             **intrinsic_metrics,
         }, priorities

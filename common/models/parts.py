@@ -12,7 +12,8 @@ two optional heads of EfficientZero.
   multiple of the horizon; the trainer after every `horizon` unroll steps).
 
 `Heads` is what a network gets for both: `split` a latent into its state and memory, `reward` of a
-dynamics step (the reward head's logits, or the value prefix's and the new packed latent), `project`.
+dynamics step (the reward head's logits, or the value prefix's and the new packed latent), `project`, and
+`scale_state_gradient`, the unroll's gradient scaling of the state alone.
 """
 
 from __future__ import annotations
@@ -191,6 +192,16 @@ class Heads:
     def split(self, latent: torch.Tensor):
         """Returns (state, memory) of a latent; memory is None without a value prefix."""
         return (latent, None) if self.prefix is None else self.prefix.unpack(latent)
+
+    def scale_state_gradient(self, latent: torch.Tensor, scale: float) -> torch.Tensor:
+        """Returns the latent unchanged, with the gradient of its state multiplied by `scale` and its value
+        prefix's memory's left as it is (EfficientZero halves the hidden state's gradient at each unroll step,
+        not the LSTM's: its memory only carries the reward sum along)."""
+        if self.prefix is None:
+            return latent * scale + latent.detach() * (1.0 - scale)
+        s = self.prefix.state_size
+        state = latent[:, :s]
+        return torch.cat([state * scale + state.detach() * (1.0 - scale), latent[:, s:]], dim=1)
 
     def reward(self, next_state: torch.Tensor, memory, reset: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor]:
         """Returns the reward (or value prefix) logits of the step that reached next_state, and its latent."""

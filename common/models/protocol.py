@@ -173,7 +173,9 @@ class Network(Protocol):
     a gradient) and `encode(obs, next_obs)` -> [B, C], the chance encoder's logits of the chance outcome of
     the transition between the two observations. Networks trained with the
     consistency loss add `project(latent, with_prediction)` -> [B, P] (`zenzero.models.parts.ProjectionHeads`).
-    Networks with a value prefix take `reset` [B] bool in `recurrent` (see the module's doc). A network that
+    Networks with a value prefix take `reset` [B] bool in `recurrent` (see the module's doc) and have
+    `scale_state_gradient(latent, scale)`, the latent with its state's gradient scaled and its memory's not
+    (without it the trainer scales the whole latent). A network that
     keeps statistics of the observations (`zenzero.models.parts.RunningNorm`) has `observe(obs)`, which the
     trainer calls with each batch's observations before the unroll."""
 

@@ -70,6 +70,9 @@ class Arranger:
         self.counts = {"duplicates": 0, "early_dropped": 0, "batches_served": 0, "priorities_applied": 0,
                        "priorities_ignored": 0, "samples": 0, "reanalyzed_batches": 0, "reanalyze_jobs_expired": 0}
         self.reanalyze_ratio = acfg.reanalyze_ratio
+        # with target-network bootstraps the learner recomputes every batch's value targets, so reanalyzers
+        # refresh the policies alone (EfficientZero computes reanalyzed values with its target network too)
+        self.reanalyze_values = config.algorithm.value_bootstrap == "stored"
         self.jobs: dict[int, _Job] = {}
         self.ready: deque[Batch] = deque()  # reanalyzed batches, in the order they completed
         self.extras: tuple[str, ...] = ()  # what the learner's last request asked batches to carry
@@ -175,8 +178,9 @@ class Arranger:
 
     def make_job(self, sender: str, now: float) -> ReanalyzeJob | None:
         """Samples a batch and returns the observations of its oldest reanalyze_ratio share of positions
-        (their targets are the stalest; LightZero's choice), whose policies and bootstrap values a worker
-        should recompute, or None when reanalyze is off, enough work is under way, or sampling is closed."""
+        (their targets are the stalest; LightZero's choice), whose policies and bootstrap values (with stored
+        bootstraps; with target-network ones the learner's target network gives every batch's) a worker should
+        recompute, or None when reanalyze is off, enough work is under way, or sampling is closed."""
         for job_id in [j for j, job in self.jobs.items() if now - job.created > JOB_MAX_AGE_S]:
             del self.jobs[job_id]  # its worker died: the batch is lost to reanalyze, not to the learner
             self.counts["reanalyze_jobs_expired"] += 1
@@ -190,6 +194,8 @@ class Arranger:
         mask = batch.policy_weights[share] > 0                                  # [n, K+1]
         rows = (start[:, None] + np.arange(mask.shape[1]))[mask]
         partial, discount, boot = self.replay.value_parts(start)
+        if not self.reanalyze_values:
+            discount = np.zeros_like(discount)  # no bootstrap for the worker to evaluate
         job_id = self.next_job_id
         self.next_job_id += 1
         self.jobs[job_id] = _Job(batch, share, mask, partial, discount, now)
@@ -217,11 +223,13 @@ class Arranger:
             rows[job.policy_mask] = result.sampled_actions
             sampled[job.share] = rows
             fields["sampled_actions"] = sampled
-        fresh = np.zeros(job.discount.shape)
-        fresh[bootstraps] = result.values
-        values = np.array(job.batch.target_values)
-        values[job.share] = job.partial + job.discount * fresh
-        self.ready.append(replace(job.batch, target_values=values.astype(np.float32), **fields))
+        if self.reanalyze_values:
+            fresh = np.zeros(job.discount.shape)
+            fresh[bootstraps] = result.values
+            values = np.array(job.batch.target_values)
+            values[job.share] = job.partial + job.discount * fresh
+            fields["target_values"] = values.astype(np.float32)
+        self.ready.append(replace(job.batch, **fields))
         return True
 
     def update_priorities(self, message: Priorities) -> None:

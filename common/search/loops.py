@@ -21,7 +21,7 @@ import numpy as np
 from zenzero.games import Game
 from zenzero.models.protocol import AfterstateOutput, PredictionOutput, RecurrentOutput, RootOutput
 from zenzero.search.trees import SearchTrees
-from zenzero.search.types import SearchParams, SearchResult
+from zenzero.search.types import SearchParams, SearchResult, dirichlet_noise
 
 # recurrent_fn(latent [N, ...], actions [N, *action_shape]) -> the next latents, rewards (or value prefixes),
 # policy logits and values; with a value prefix (SearchParams.value_prefix_horizon > 0) muzero_search passes a
@@ -93,14 +93,24 @@ class ActionSampler(Protocol):
         """Returns K sampled actions per row [N, K, ...], their prior logits [N, K] and legal [N, K]."""
 
 
+def root_noise_mixed(logits: np.ndarray, legal: np.ndarray, rng: np.random.Generator,
+                     params: SearchParams) -> np.ndarray:
+    """Returns the root's prior logits over its K sampled slots [B, K] with Dirichlet(params.dirichlet_alpha)
+    noise over the legal slots mixed in at params.dirichlet_weight (Sampled MuZero's root noise, as pUCT's)."""
+    return mix_noise(logits, legal, dirichlet_noise(rng, legal, params.dirichlet_alpha), params.dirichlet_weight)
+
+
 def sampled_search(root: RootOutput, recurrent_fn: RecurrentFn, sampler: ActionSampler, params: SearchParams,
-                   rng: np.random.Generator, *, to_play: np.ndarray | None = None,
+                   rng: np.random.Generator, *, root_noise: bool = False, to_play: np.ndarray | None = None,
                    implementation: str | None = None) -> tuple[SearchResult, np.ndarray]:
     """Sampled MuZero: each node's children are K actions sampled from its policy (root.policy_logits and
     the recurrent outputs' are the sampler's policy parameters); the trees see their prior logits
-    log(beta_hat * pi / beta). Returns (SearchResult over the K slots, root actions [B, K, ...])."""
+    log(beta_hat * pi / beta), at the root with Dirichlet noise mixed in when `root_noise`. Returns
+    (SearchResult over the K slots, root actions [B, K, ...])."""
     batch = root.latent.shape[0]
     root_actions, root_logits, root_legal = sampler.sample(root.policy_logits, rng)
+    if root_noise:
+        root_logits = root_noise_mixed(root_logits, root_legal, rng, params)
     k = root_logits.shape[1]
     trees = SearchTrees(batch, k, params, implementation=implementation)
     trees.reset(_f32(root_logits), _f32(root.value), root_legal, to_play)
@@ -180,12 +190,14 @@ def stochastic_search(root: RootOutput, legal: np.ndarray, afterstate_fn: Callab
 def alphazero_search(games: Sequence[Game], evaluate_fn: Callable[[list[Game]], PredictionOutput],
                      params: SearchParams, *, noise: np.ndarray | None = None, gumbel: np.ndarray | None = None,
                      sampler: ActionSampler | None = None, rng: np.random.Generator | None = None,
+                     root_noise: bool = False,
                      implementation: str | None = None) -> SearchResult | tuple[SearchResult, np.ndarray]:
     """AlphaZero: every new node is its parent's game, copied, after the action of its slot;
     evaluate_fn(games) gives policy logits [N, A] and values [N] seen from each game's player to move;
     terminal leaves back up their true outcome. With a `sampler` (Sampled AlphaZero), each node's slots are
-    K legal actions sampled from its policy, and the result is (SearchResult over the K slots, root actions
-    [B, K]); else the slots are the actions."""
+    K legal actions sampled from its policy (with `root_noise`, Dirichlet noise mixed into the root's K
+    priors), and the result is (SearchResult over the K slots, root actions [B, K]); else the slots are the
+    actions (and `noise` [B, A] is mixed into the root's priors)."""
     batch = len(games)
     root = evaluate_fn(list(games))
     legal = np.stack([g.acting_mask() for g in games]).astype(bool)  # the root: the moves the agent plays
@@ -199,6 +211,8 @@ def alphazero_search(games: Sequence[Game], evaluate_fn: Callable[[list[Game]], 
         node_actions = None
     else:
         root_actions, root_logits, legal = _sample_legal(sampler, root.policy_logits, legal, rng)
+        if root_noise:
+            root_logits = root_noise_mixed(root_logits, legal, rng, params)
         width = root_actions.shape[1]
         node_actions = _node_table(root_actions, params.num_simulations)  # the action of every node's slots
     trees = SearchTrees(batch, width, params, implementation=implementation)

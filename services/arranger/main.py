@@ -13,6 +13,7 @@ from zenzero.bus import topics
 from zenzero.bus.messages import BatchRequest, LimiterState, Priorities, ReanalyzeResult, Segment, SegmentAck
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.config import ConfigError
+from zenzero.config.seeds import service_seed
 from zenzero.replay.arranger import Arranger
 from zenzero.replay.store import ArrangerStore, StoreError
 
@@ -132,7 +133,8 @@ def run(runtime: ServiceRuntime) -> int:
     config, acfg, spec = runtime.config, runtime.config.arranger, runtime.spec
     store = ArrangerStore(runtime.run_dir / "arranger") if runtime.run_dir else None
     try:
-        arranger = Arranger(spec, config, store, log=runtime.log, rng=np.random.default_rng(config.run.seed + 20_000))
+        rng = np.random.default_rng(service_seed(config.run.seed, "arranger"))
+        arranger = Arranger(spec, config, store, log=runtime.log, rng=rng)
     except ConfigError as exc:  # a replay that does not fit in memory
         runtime.log.error("config error: %s", exc)
         return 2

@@ -4,7 +4,6 @@ weights, and publishes game segments to the arranger."""
 from __future__ import annotations
 
 import time
-import zlib
 
 import numpy as np
 
@@ -14,6 +13,7 @@ from zenzero.acting.segments import SegmentBuilder, final_values
 from zenzero.bus.delivery import SegmentSender
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
+from zenzero.config.seeds import service_seed
 from zenzero.envs.batch import EnvBatch
 from zenzero.models.registry import configure_torch, make_inference_model
 from zenzero.search import default_implementation
@@ -22,7 +22,7 @@ from zenzero.search import default_implementation
 def run(runtime: ServiceRuntime) -> int:
     configure_torch()
     config, spec, ccfg = runtime.config, runtime.spec, runtime.config.collector
-    seed = config.run.seed + zlib.crc32(runtime.ident.encode()) % 100_000
+    seed = service_seed(config.run.seed, "collector", runtime.ident)
     envs = EnvBatch.make(config.env, ccfg.num_envs, seed, step_timeout_s=ccfg.env_step_timeout_s)
     try:
         model = make_inference_model(spec.env, config)

@@ -13,6 +13,7 @@ from zenzero.acting.baselines import make_baseline
 from zenzero.acting.evaluation import Ladder, evaluate, evaluation_round, return_metrics
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
+from zenzero.config.seeds import service_seed
 from zenzero.learning.checkpoint import BestWeights
 from zenzero.models.registry import configure_torch, make_inference_model
 
@@ -33,7 +34,7 @@ def run(runtime: ServiceRuntime) -> int:
     follower = WeightsFollower(runtime, model)
     # the same episode seeds (and search seed) every round: returns compare weights, not luck (and a
     # resumed run's first evaluation replays the last one's episodes)
-    seed = config.run.seed + 10_000
+    seed = service_seed(config.run.seed, "evaluator")
     ladder = None
     if ecfg.ladder and runtime.spec.env.num_players == 2:
         ladder = Ladder(config.env, ecfg.ladder, ecfg.ladder_games, seed, num_envs=ecfg.num_envs)

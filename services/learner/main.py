@@ -9,6 +9,7 @@ from zenzero.bus.messages import Batch, BatchRequest, Priorities
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsPublisher
 from zenzero.config import ConfigError
+from zenzero.config.seeds import service_seed
 from zenzero.learning.checkpoint import LearnerCheckpoints
 from zenzero.learning.trainer import Trainer
 from zenzero.models.params import export_params
@@ -19,7 +20,7 @@ def run(runtime: ServiceRuntime) -> int:
     configure_torch()
     config, lcfg, spec = runtime.config, runtime.config.learner, runtime.spec
     try:
-        trainer = Trainer(spec, config, seed=config.run.seed)
+        trainer = Trainer(spec, config, seed=service_seed(config.run.seed, "learner"))
     except ConfigError as exc:
         runtime.log.error("config error: %s", exc)
         return 2

@@ -14,6 +14,7 @@ from zenzero.bus import topics
 from zenzero.bus.messages import ReanalyzeJob
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
+from zenzero.config.seeds import service_seed
 from zenzero.models.registry import configure_torch, make_inference_model
 
 
@@ -22,7 +23,8 @@ def run(runtime: ServiceRuntime) -> int:
     config, spec = runtime.config, runtime.spec
     model = make_inference_model(spec.env, config)
     follower = WeightsFollower(runtime, model)
-    agent = make_agent(model, config, spec.action, np.random.default_rng(config.run.seed))
+    rng = np.random.default_rng(service_seed(config.run.seed, "reanalyzer", runtime.ident))
+    agent = make_agent(model, config, spec.action, rng)
     results = runtime.bus.publisher(topics.REANALYZE_RESULT, reliable=True)
     if not follower.wait_initial():
         return 0
@@ -34,7 +36,8 @@ def run(runtime: ServiceRuntime) -> int:
             if reply.ok is not None:
                 job = runtime.receive(reply.ok, ReanalyzeJob, spec)
         if job is not None:
-            results.put(reanalyze(agent, job, spec, runtime.ident).to_bytes())
+            result = reanalyze(agent, job, spec, runtime.ident, root_noise=config.arranger.reanalyze_root_noise)
+            results.put(result.to_bytes())
             done += 1
         else:
             time.sleep(0.05)
