@@ -34,8 +34,9 @@ def _expected_values(row: int, t: int, unroll: int, td: int, discount: float, va
 
 
 def test_a_job_replaces_the_targets_of_its_share_of_the_batch():
-    config = load_config(CARTPOLE, ["arranger.min_size=10", "learner.batch_size=8", "arranger.reanalyze_ratio=0.5",
-                                    "arranger.prioritized=false"])
+    overrides = ["arranger.min_size=10", "learner.batch_size=8", "arranger.reanalyze_ratio=0.5",
+                 "arranger.prioritized=false"]
+    config = load_config(CARTPOLE, overrides)
     arranger = Arranger(SPEC, config, None, log=logging.getLogger("t"), rng=np.random.default_rng(0))
     for seq in range(4):
         arranger.offer(_segment(seq, t=10), b"")
@@ -73,7 +74,14 @@ def test_a_job_replaces_the_targets_of_its_share_of_the_batch():
         assert np.allclose(served.target_values[i], _expected_values(segment_rows[i], 10, algo.unroll_steps,
                                                                      algo.td_steps, algo.discount, value), atol=1e-4)
     assert arranger.counts["reanalyzed_batches"] == 1 and arranger.counts["batches_served"] == 1
-    plain = arranger.next_batch(8, "a")  # nothing ready: a fresh batch, not a wait
+    assert not arranger.batch_available(8)  # nothing ready: the learner waits for the workers
+    waiting = Arranger(SPEC, load_config(CARTPOLE, [*overrides, "arranger.reanalyze_wait=false"]), None,
+                       log=logging.getLogger("t"), rng=np.random.default_rng(0))
+    for seq in range(4):
+        waiting.offer(_segment(seq, t=10), b"")
+    waiting.store_pending()
+    assert waiting.batch_available(8)  # unless told to serve a plain batch instead
+    plain = waiting.next_batch(8, "a")
     assert np.allclose(plain.target_policies[plain.policy_weights > 0], 0.5)
     # a result with the wrong number of values is refused, and its job dropped
     job = arranger.make_job("a", now=0.0)

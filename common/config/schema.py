@@ -250,6 +250,11 @@ class ArrangerConfig:
                                          "EfficientZero: 0.99", min=0.0, max=1.0)
     reanalyze_workers: int = option(1, "reanalyze worker processes the launcher starts when reanalyze_ratio > 0", min=0)
     reanalyze_ahead: int = option(4, "reanalyzed batches prepared ahead of the learner's requests", min=1)
+    reanalyze_wait: bool = option(True, "with reanalyze on, the learner is served reanalyzed batches only and waits "
+                                        "for the workers, as EfficientZero's and LightZero's learners do (false: a "
+                                        "plainly sampled batch when none is ready, so that the share reanalyzed, "
+                                        "the arranger's reanalyzed_batches / batches_served, depends on the workers "
+                                        "keeping up)")
     reanalyze_root_noise: bool = option(True, "reanalyze searches add the collectors' root noise (Dirichlet, or the "
                                               "Gumbel noise of Gumbel search), as EfficientZero and LightZero do "
                                               "(false: searched as the evaluator does)")

@@ -162,7 +162,11 @@ class Arranger:
     # reanalyze
 
     def batch_available(self, n: int) -> bool:
-        return bool(self.ready) or self.can_sample(n)
+        """Returns whether a batch of n can be served now: a reanalyzed one is ready, or (reanalyze off, or
+        `arranger.reanalyze_wait` false) one can be sampled."""
+        if self.ready:
+            return True
+        return (not self.reanalyze_ratio or not self.config.reanalyze_wait) and self.can_sample(n)
 
     def next_batch(self, n: int, sender: str, extras=()) -> Batch:
         """Returns a reanalyzed batch if one is ready, else a freshly sampled one, with `extras` (call
