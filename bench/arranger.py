@@ -22,11 +22,11 @@ from pathlib import Path
 import numpy as np
 import zenoh
 
+from zenzero.algorithms import make_trainer
 from zenzero.bus import topics
 from zenzero.bus.messages import Metrics, decode_message
 from zenzero.bus.session import Bus, free_tcp_endpoint
 from zenzero.config import load_config
-from zenzero.learning.trainer import Trainer
 from zenzero.models.registry import configure_torch
 from zenzero.replay.replay import Replay
 from zenzero.testing.peers import Collector, Learner, data_spec, segment, start_arranger, wait_for_member
@@ -46,7 +46,7 @@ def learner_rate(obs_shape: tuple, seconds: float) -> tuple[float, tuple[str, ..
     replay = Replay.of_config(spec, config, np.random.default_rng(0), prioritized=False, capacity=5000)
     for seq in range(8):
         replay.insert(segment("c", 0, seq, 50, obs_shape, 2))
-    trainer = Trainer(spec, config)
+    trainer = make_trainer(spec, config)
     batch = replay.sample(BATCH, 0, "bench", extras=trainer.extras)
     trainer.train_step(batch)
     done, start = 0, time.perf_counter()

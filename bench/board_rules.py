@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from zenzero.acting.agent import make_agent
+from zenzero.algorithms import make_agent
 from zenzero.config import load_config
 from zenzero.envs.adapters import env_spec
 from zenzero.envs.batch import EnvBatch

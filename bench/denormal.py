@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from zenzero.bus.messages import DataSpec
+from zenzero.algorithms import data_spec, make_trainer
 from zenzero.config import load_config
 from zenzero.envs.spec import EnvSpec
 from zenzero.learning.checkpoint import read_checkpoint
@@ -45,14 +45,14 @@ def main() -> None:
     torch.set_num_threads(1)
     default = ROOT / "configs" / "cartpole_muzero.yaml"
     config = load_config(args.checkpoint.parent.parent / "config.yaml" if args.checkpoint else default)
-    spec = DataSpec.of(EnvSpec.discrete((4,), 2), config)
+    spec = data_spec(EnvSpec.discrete((4,), 2), config)
     # the batches' shapes follow the config (a checkpoint's may unroll further)
     replay = Replay.of_config(spec, config, np.random.default_rng(0), prioritized=False, capacity=20_000)
     for seq in range(50):
         replay.insert(segment(spec, 200, seq=seq, rng=np.random.default_rng(seq)))
     batches = [replay.sample(256, i, "bench") for i in range(16)]
     torch.set_flush_denormal(False)
-    trained = Trainer(spec, config)
+    trained = make_trainer(spec, config)
     if args.checkpoint:
         trained.load_state(read_checkpoint(args.checkpoint))
     else:
@@ -61,7 +61,7 @@ def main() -> None:
     state = trained.state()
     for flush in (False, True):
         torch.set_flush_denormal(flush)
-        fresh, again = Trainer(spec, config), Trainer(spec, config)
+        fresh, again = make_trainer(spec, config), make_trainer(spec, config)
         again.load_state(state)
         print(f"denormals {'flushed' if flush else 'kept   '}: fresh network {steps_per_s(fresh, batches[0]):6.1f} "
               f"steps/s, trained (step {again.step}) {steps_per_s(again, batches[0]):6.1f} steps/s")

@@ -32,11 +32,11 @@ from pathlib import Path
 import numpy as np
 import zenoh
 
+from zenzero.algorithms import data_spec
 from zenzero.bus import topics
 from zenzero.bus.messages import (
     Batch,
     Control,
-    DataSpec,
     LimiterState,
     MessageError,
     Priorities,
@@ -63,7 +63,7 @@ QUICK = ["algorithm.num_simulations=8", "collector.num_envs=4", "arranger.min_si
 
 def decoders(per_type: int, seed: int = 0) -> dict:
     config = load_config(CONFIG, ["arranger.min_size=10", "arranger.reanalyze_ratio=0.5", "learner.batch_size=8"])
-    spec = DataSpec.of(env_spec(config.env), config)
+    spec = data_spec(env_spec(config.env), config)
     rng = np.random.default_rng(seed)
     out = {}
     for kind, message in valid_messages(spec, config).items():
@@ -95,7 +95,7 @@ def _launch(runs: Path, endpoint: str) -> subprocess.Popen:
 
 def services(per_topic: int, seconds: float, seed: int = 0) -> dict:
     config = load_config(CONFIG, QUICK)
-    spec = DataSpec.of(env_spec(config.env), config)
+    spec = data_spec(env_spec(config.env), config)
     valid = valid_messages(spec, load_config(CONFIG, [*QUICK, "arranger.min_size=10", "learner.batch_size=8"]))
     rng = np.random.default_rng(seed)
     with tempfile.TemporaryDirectory() as tmp:

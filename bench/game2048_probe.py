@@ -106,21 +106,20 @@ def moves(run_dirs: list[str]) -> None:
 def retrain(run_dir: str, config_path: str, steps: int, out_dir: str, overrides: list[str]) -> None:
     import torch
 
-    from zenzero.bus.messages import DataSpec
+    from zenzero.algorithms import data_spec, make_trainer
     from zenzero.config import load_config
     from zenzero.envs.adapters import env_spec
-    from zenzero.learning.trainer import Trainer
     from zenzero.models.registry import configure_torch
     from zenzero.replay.replay import Replay
     from zenzero.replay.store import read_snapshot
 
     configure_torch()
     config = load_config(config_path, overrides)
-    spec = DataSpec.of(env_spec(config.env), config)
+    spec = data_spec(env_spec(config.env), config)
     replay = Replay.of_config(spec, config, np.random.default_rng(0), prioritized=False)
     replay.load_snapshot(read_snapshot(Path(run_dir) / "arranger" / "snapshot.npz"))
     torch.manual_seed(0)
-    trainer = Trainer(spec, config)
+    trainer = make_trainer(spec, config)
     print(f"{config_path} {overrides}: {replay.num_positions:,} positions of {run_dir}", flush=True)
     start, sums, every = time.monotonic(), {}, max(1, steps // 10)
     for step in range(1, steps + 1):

@@ -202,18 +202,17 @@ def imagine(model, config, grid: Grid, steps: int) -> None:
 
 
 def retrain(run: Path, config, grid: Grid, steps: int, prioritized: bool, resume: bool) -> None:
-    from zenzero.bus.messages import DataSpec
+    from zenzero.algorithms import data_spec, make_trainer
     from zenzero.envs.adapters import env_spec
     from zenzero.learning.checkpoint import read_checkpoint
-    from zenzero.learning.trainer import Trainer
     from zenzero.models.inference import InferenceModel
     from zenzero.replay.replay import Replay
     from zenzero.replay.store import read_snapshot
 
-    spec = DataSpec.of(env_spec(config.env), config)
+    spec = data_spec(env_spec(config.env), config)
     replay = Replay.of_config(spec, config, np.random.default_rng(0), prioritized=prioritized)
     replay.load_snapshot(read_snapshot(run / "arranger" / "snapshot.npz"))
-    trainer = Trainer(spec, config)
+    trainer = make_trainer(spec, config)
     if resume:
         trainer.load_state(read_checkpoint(run / "learner" / "checkpoint.pt"))
     print(f"\nretraining {'the run learner' if resume else 'a fresh network'} on its replay "

@@ -24,15 +24,14 @@ import time
 
 import numpy as np
 
-from zenzero.acting.agent import make_agent
 from zenzero.acting.baselines import ScriptedAgent, make_baseline
 from zenzero.acting.evaluation import evaluate
 from zenzero.acting.segments import SegmentBuilder
+from zenzero.algorithms import data_spec, make_agent, make_trainer
 from zenzero.bus.messages import DataSpec
 from zenzero.config import load_config
 from zenzero.envs.adapters import env_spec, make_env
 from zenzero.envs.batch import EnvBatch
-from zenzero.learning.trainer import Trainer
 from zenzero.models.inference import InferenceModel
 from zenzero.models.registry import configure_torch
 from zenzero.replay.replay import Replay
@@ -146,9 +145,9 @@ def main() -> None:
     args = parser.parse_args()
     configure_torch()
     config = load_config(args.config, args.overrides)
-    spec = DataSpec.of(env_spec(config.env), config)
+    spec = data_spec(env_spec(config.env), config)
     replay = random_replay(config, spec, args.episodes)
-    trainer = Trainer(spec, config)
+    trainer = make_trainer(spec, config)
     started = time.monotonic()
     for step in range(1, args.steps + 1):
         metrics, _ = trainer.train_step(replay.sample(config.learner.batch_size, step, "probe", extras=trainer.extras))

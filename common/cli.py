@@ -96,11 +96,14 @@ def _parser() -> argparse.ArgumentParser:
 
 def check_run_config(config: Config) -> None:
     """Raises ConfigError for settings that the services of a run could not work with together (checked
-    here, above the layers that own each rule, before anything starts)."""
+    here, above the layers that own each rule, before anything starts): the algorithm's rules from its entry
+    in `zenzero.algorithms`, the limiter's band, the network's capabilities, the environment and the
+    evaluator's opponents."""
+    from zenzero.algorithms import check_algorithm
     from zenzero.envs.adapters import EnvError, env_spec
     from zenzero.games import GAMES
     from zenzero.games.opponents import make_opponent
-    from zenzero.models.capabilities import AFTERSTATE, VALUE_PREFIX, built_in_with, network_capabilities
+    from zenzero.models.capabilities import VALUE_PREFIX, built_in_with, network_capabilities
     from zenzero.replay.rate_limiter import LimiterError, build_limiter
 
     try:
@@ -108,22 +111,16 @@ def check_run_config(config: Config) -> None:
     except LimiterError as exc:
         raise ConfigError(f"arranger.error_buffer: {exc}") from None
     algo = config.algorithm
-    can = network_capabilities(algo.network)
-    if algo.search == "stochastic" and AFTERSTATE not in can:
-        raise ConfigError(f"algorithm.search 'stochastic': network {algo.network!r} has no afterstate and chance "
-                          f"steps (Stochastic MuZero needs a network with chance nodes); {built_in_with(AFTERSTATE)} "
-                          "have them")
-    if algo.value_prefix_horizon and VALUE_PREFIX not in can:
+    if algo.value_prefix_horizon and VALUE_PREFIX not in network_capabilities(algo.network):
         raise ConfigError(f"algorithm.value_prefix_horizon: network {algo.network!r} has no value prefix (its "
                           f"recurrent takes no reset); {built_in_with(VALUE_PREFIX)} have one")
-    plans_with_rules = algo.search in ("alphazero", "gumbel_alphazero", "sampled_alphazero")
     # the environment is made once here, before any service starts: an env that cannot be made is one line
     # and exit 2, not five processes that each fail
     try:
         spec = env_spec(config.env)
     except EnvError as exc:
         raise ConfigError(str(exc)) from None
-    action = spec.action
+    check_algorithm(config, spec)
     if config.evaluator.baselines or config.evaluator.versus:
         import numpy as np
 
@@ -136,26 +133,10 @@ def check_run_config(config: Config) -> None:
                                   "evaluator.ladder instead")
             for name in names:
                 try:
-                    make_baseline(str(name), action, config.env.kwargs, np.random.default_rng(0))
+                    make_baseline(str(name), spec.action, config.env.kwargs, np.random.default_rng(0))
                 except ValueError as exc:
                     raise ConfigError(f"evaluator.{key}: {exc}") from None
-    if config.env.id not in GAMES and algo.search != "sampled":
-        codes_are_the_envs = algo.search == "stochastic" and algo.true_chance_codes
-        if codes_are_the_envs and algo.num_chance_outcomes != spec.num_chance_outcomes:
-            raise ConfigError(f"algorithm.true_chance_codes: the codes are the env's chance outcomes, of which "
-                              f"{config.env.id!r} has {spec.num_chance_outcomes}; set algorithm.num_chance_outcomes "
-                              f"to that (it is {algo.num_chance_outcomes})")
-        if not action.is_discrete:
-            raise ConfigError(f"algorithm.search {algo.search!r} searches over every action, which {action.kind} "
-                              f"actions {action.shape} have too many of; use 'sampled' (Sampled MuZero: K actions "
-                              "sampled at each node)")
-    if algo.unroll_steps == 0 and not plans_with_rules:
-        raise ConfigError(f"algorithm.unroll_steps: 0 trains no dynamics, which search {algo.search!r} plans with; "
-                          "only the *alphazero searches (the game's rules as the model) train without one")
-    if plans_with_rules:
-        if config.env.id not in GAMES:
-            raise ConfigError(f"algorithm.search {algo.search!r} plans with a game's rules: env.id must be one of "
-                              f"{', '.join(GAMES)}, got {config.env.id!r}")
+    if config.env.id in GAMES:
         for name in config.evaluator.ladder:
             try:
                 make_opponent(str(name))
@@ -164,9 +145,6 @@ def check_run_config(config: Config) -> None:
         if "perfect" in (config.evaluator.opponent, *config.evaluator.ladder) and config.env.id != "tictactoe":
             raise ConfigError(f"evaluator.opponent 'perfect' searches the whole game tree, which only TicTacToe's "
                               f"is small enough for; env.id is {config.env.id!r} (use lookahead or mcts)")
-        if config.arranger.reanalyze_ratio > 0:
-            raise ConfigError("arranger.reanalyze_ratio: AlphaZero's reanalyze would need the games' states, which "
-                              "reanalyze jobs do not carry; set it to 0")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -228,16 +206,18 @@ def run_service(service: str, config: Config, *, ident: str | None, connect: lis
                 run_dir: str | None, certs: str | None = None, parent_pid: int | None = None) -> int:
     """Runs one service as this process: its own session to the run's router; SIGINT and SIGTERM ask it to
     stop cleanly. Returns its exit status."""
+    from zenzero.algorithms import data_spec
     from zenzero.bus.runtime import ServiceRuntime
     from zenzero.deploy.security import client_settings
+    from zenzero.envs.adapters import env_spec
 
     try:
         settings = client_settings(certs, service)
     except FileNotFoundError as exc:
         raise SystemExit(f"zenzero {service}: {exc}") from None
     run = importlib.import_module(SERVICES[service]).run
-    with ServiceRuntime.open(service, config, ident=ident, connect=connect, run_dir=run_dir,
-                             settings=settings, parent_pid=parent_pid) as runtime:
+    with ServiceRuntime.open(service, config, ident=ident, connect=connect, run_dir=run_dir, settings=settings,
+                             parent_pid=parent_pid, spec=data_spec(env_spec(config.env), config)) as runtime:
         for signum in (signal.SIGINT, signal.SIGTERM):
             signal.signal(signum, lambda sig, _frame: runtime.stop(f"signal {signal.Signals(sig).name}"))
         return run(runtime)

@@ -30,12 +30,21 @@ from zenzero.config import Config
 DEFAULT_SERVICES = ("arranger", "learner", "collector", "evaluator")
 
 
-class LocalRun:
-    """Starts `services` (names of zenzero.cli.SERVICES; a name may repeat) as threads of this process."""
+def default_services(config: Config) -> tuple[str, ...]:
+    """Returns the services a LocalRun of `config` starts by default: DEFAULT_SERVICES, and as the launcher
+    does, `arranger.reanalyze_workers` reanalyzers when reanalyze is on (the learner waits for their batches)."""
+    reanalyzers = config.arranger.reanalyze_workers if config.arranger.reanalyze_ratio > 0 else 0
+    return DEFAULT_SERVICES + ("reanalyzer",) * reanalyzers
 
-    def __init__(self, config: Config, services: tuple[str, ...] = DEFAULT_SERVICES, run_dir: str | Path | None = None):
+
+class LocalRun:
+    """Starts `services` (names of zenzero.cli.SERVICES; a name may repeat; None: `default_services`) as
+    threads of this process."""
+
+    def __init__(self, config: Config, services: tuple[str, ...] | None = None, run_dir: str | Path | None = None):
         from zenzero.cli import SERVICES
 
+        services = default_services(config) if services is None else services
         self.config = config
         self.run_dir = run_dir
         self.plan = []
@@ -49,12 +58,18 @@ class LocalRun:
         self.metrics: dict[str, dict] = {}
 
     def __enter__(self) -> "LocalRun":
+        from zenzero.algorithms import data_spec
+        from zenzero.cli import check_run_config
+        from zenzero.envs.adapters import env_spec
+
+        check_run_config(self.config)  # what `zenzero launch` refuses is refused here too
+        spec = data_spec(env_spec(self.config.env), self.config)
         self.session = Bus.open(self.config.run.name, "peer", listen=[free_tcp_endpoint()]).session
         metrics_key = Bus(self.config.run.name, self.session).key(topics.METRICS, "**")
         self._metrics = self.session.declare_subscriber(metrics_key, zenoh.handlers.FifoChannel(10_000))
         for name, ident, run in self.plan:
             runtime = ServiceRuntime(name, self.config, bus=Bus(self.config.run.name, self.session), ident=ident,
-                                     run_dir=self.run_dir)
+                                     run_dir=self.run_dir, spec=spec)
             self.runtimes[ident] = runtime
             thread = threading.Thread(target=self._serve, args=(ident, runtime, run), name=ident, daemon=True)
             self.threads[ident] = thread

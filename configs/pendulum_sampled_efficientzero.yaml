@@ -10,6 +10,11 @@
 # - a replay ratio of 64 and value targets from a target network (what made the CartPole configs sample
 #   efficient, bench/RESULTS.md).
 # configs/pendulum_sampled_efficientzero_factored.yaml is the same with 11 bins per dimension instead.
+# Reanalyze as EfficientZero does (its training script's --revisit_policy_search_rate 0.99): the policy
+# targets of 99% of each batch's positions searched again by reanalyzer processes, with the collectors' root
+# noise, the learner waiting for them (arranger.reanalyze_wait). EfficientZero searches with its target
+# model; here with the newest published weights (at most learner.publish_interval steps old). Value
+# targets: from the target network with value_bootstrap target (as EfficientZero's), else the workers'.
 run:
   name: pendulum-sampled-efficientzero
   goal_return: -250.0
@@ -39,6 +44,7 @@ collector:
   num_envs: 8
   segment_length: 200
 arranger:
+  reanalyze_ratio: 0.99
   capacity: 200000
   min_size: 2000
   replay_ratio: 64

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 from conftest import CARTPOLE
 
-from zenzero.acting.agent import AlphaZeroPolicy, Decision, GumbelPolicy, PuctPolicy, SampledPolicy, make_agent
+from zenzero.acting.policies import AlphaZeroPolicy, Decision, GumbelPolicy, PuctPolicy, SampledPolicy
 from zenzero.acting.segments import SegmentBuilder, final_values
+from zenzero.algorithms import data_spec, make_agent
 from zenzero.bus.messages import DataSpec
 from zenzero.config import load_config
 from zenzero.envs.adapters import GameEnv
@@ -83,7 +84,7 @@ def _cartpole_model(*overrides):
 def test_the_agent_picks_its_search_from_config_and_plays_legal_actions(search, policy):
     config, model = _cartpole_model(f"algorithm.search={search}", "algorithm.num_simulations=12",
                                     "algorithm.max_considered_actions=3", "algorithm.num_sampled_actions=2")
-    spec = DataSpec.of(EnvSpec.discrete((4,), 3), config)
+    spec = data_spec(EnvSpec.discrete((4,), 3), config)
     agent = make_agent(model, config, spec.action, np.random.default_rng(0))
     assert isinstance(agent.policy, policy)
     legal = np.array([[True, False, True]] * 5)
@@ -161,7 +162,7 @@ def test_final_values_are_searched_where_an_episode_was_truncated():
 
 
 def test_evaluation_plays_the_most_visited_action_and_among_equals_the_one_of_highest_q():
-    from zenzero.acting.agent import _choose
+    from zenzero.acting.policies import _choose
     from zenzero.search import SearchResult
 
     visits = np.array([[1, 1, 1, 0, 1], [3, 1, 0, 0, 0]])

@@ -40,8 +40,6 @@ def _write(tmp_path, text):
     ("base: 3\n", "base: expected the file name of the config this one builds on, got int 3"),
     ("base: nowhere.yaml\n", "cannot read config file"),
     ("base: c.yaml\n", "base: c.yaml leads back to"),
-    ("algorithm:\n  search: stochastic\n  value_prefix_horizon: 5\n",
-     "algorithm.value_prefix_horizon: the 'stochastic' search does not take a value prefix"),
 ])
 def test_bad_config_names_the_key(tmp_path, text, message):
     with pytest.raises(ConfigError) as info:
@@ -134,15 +132,21 @@ def test_temperature_schedule():
 
 @pytest.mark.parametrize("overrides, message", [
     (["algorithm.search=stochastic", "algorithm.network=zenzero.testing.fakes:FakeNetwork"],
-     "network 'zenzero.testing.fakes:FakeNetwork' has no afterstate and chance steps (Stochastic MuZero needs a "
-     "network with chance nodes); mlp and set have them"),
+     "algorithm.search 'stochastic' needs a network with afterstate steps, which algorithm.network "
+     "'zenzero.testing.fakes:FakeNetwork' has not; mlp and set have them"),
     (["env.id=Pendulum-v1"], "algorithm.search 'muzero' searches over every action"),
     (["algorithm.search=alphazero"], "env.id must be one of tictactoe, connect_four, gomoku, go, got 'CartPole-v0'"),
-    (["algorithm.unroll_steps=0"], "unroll_steps: 0 trains no dynamics, which search 'muzero' plans with"),
+    (["algorithm.unroll_steps=0"], "unroll_steps: 0 trains no dynamics, which algorithm.search 'muzero' plans with"),
     (["algorithm.search=alphazero", "env.id=connect_four", "evaluator.opponent=perfect"],
      "evaluator.opponent 'perfect' searches the whole game tree"),
     (["algorithm.search=alphazero", "env.id=tictactoe", "arranger.reanalyze_ratio=0.5"],
-     "AlphaZero's reanalyze would need the games' states"),
+     "arranger.reanalyze_ratio: algorithm.search 'alphazero' plans with the games' rules"),
+    (["algorithm.search=stochastic", "algorithm.value_prefix_horizon=5"],
+     "algorithm.value_prefix_horizon: algorithm.search 'stochastic' does not take a value prefix (muzero, gumbel and "
+     "sampled do)"),
+    (["algorithm.search=gumbel", "algorithm.true_chance_codes=true"],
+     "algorithm.true_chance_codes: algorithm.search 'gumbel' searches no chance nodes (stochastic does)"),
+    (["algorithm.search=mcts"], "algorithm.search: unknown algorithm 'mcts' (known: muzero, gumbel, sampled, "),
     (["algorithm.network=nowhere:Net"], "algorithm.network: cannot import 'nowhere:Net'"),
     (["algorithm.network=zenzero.testing.fakes:FakeNetwork", "algorithm.value_prefix_horizon=5"],
      "network 'zenzero.testing.fakes:FakeNetwork' has no value prefix (its recurrent takes no reset); mlp, resnet "

@@ -7,7 +7,7 @@ import numpy as np
 from conftest import CARTPOLE, last_metrics, launch_command
 
 from zenzero.acting.segments import SegmentBuilder
-from zenzero.bus.messages import DataSpec
+from zenzero.algorithms import data_spec
 from zenzero.bus.session import free_tcp_endpoint
 from zenzero.config import EnvConfig, load_config
 from zenzero.envs.adapters import env_spec
@@ -21,10 +21,10 @@ def _run(kwargs: dict, steps: int, timeout_s: float = 0.0):
     config = EnvConfig(id=FLAKY, kwargs=kwargs)
     envs = EnvBatch.make(config, 3, seed=0, step_timeout_s=timeout_s)
     run_config = load_config(CARTPOLE, [f"env.id={FLAKY}"])
-    spec = DataSpec.of(env_spec(config), run_config)
+    spec = data_spec(env_spec(config), run_config)
     builder = SegmentBuilder("c", spec, len(envs), segment_length=10, tail=2)
     segments, broken, rng = [], 0, np.random.default_rng(0)
-    from zenzero.acting.agent import Decision
+    from zenzero.acting.policies import Decision
 
     for _ in range(steps):
         rows = envs.active

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 import torch
 
-from zenzero.acting.agent import make_agent
 from zenzero.acting.exploration import (
     epsilon_at,
     epsilon_greedy,
@@ -14,13 +13,13 @@ from zenzero.acting.exploration import (
     temperature_schedule,
     unreached_temperatures,
 )
+from zenzero.algorithms import data_spec, make_agent, make_trainer
 from zenzero.bus.messages import NEXT_OBS, Batch, DataSpec, MessageError
 from zenzero.config import ConfigError, load_config
 from zenzero.envs.adapters import EnvError, env_spec, make_env
 from zenzero.envs.batch import EnvBatch, Observations
 from zenzero.envs.spec import ONE_PLAYER, ActionSpec, EnvSpec
 from zenzero.learning.rnd import IntrinsicReward, add_to_targets, min_max
-from zenzero.learning.trainer import Trainer
 from zenzero.models.registry import configure_torch, make_inference_model
 from zenzero.replay.replay import Replay
 from zenzero.testing.fakes import segment
@@ -173,7 +172,7 @@ def test_batch_coefficients_reproduce_the_targets_from_the_rewards(prefix):
     """The targets are linear in the rewards: the batch's coefficients times the stored rewards after each
     action give its reward targets (value prefixes too) and the reward part of its value targets."""
     config = load_config(EMPTY, [f"algorithm.value_prefix_horizon={prefix}"])
-    spec = DataSpec.of(env_spec(config.env), config)
+    spec = data_spec(env_spec(config.env), config)
     replay = _filled_replay(spec, config, value_prefix_horizon=prefix)
     start = np.array([0, 5, 27, 29, 31, 60, 88, 150])
     batch = replay.targets(start, 0, "test", extras=(NEXT_OBS,))
@@ -192,7 +191,7 @@ def test_batch_coefficients_reproduce_the_targets_from_the_rewards(prefix):
 
 def test_batch_with_part_of_the_next_obs_extra_is_refused():
     config = load_config(EMPTY)
-    spec = DataSpec.of(env_spec(config.env), config)
+    spec = data_spec(env_spec(config.env), config)
     batch = _filled_replay(spec, config).targets(np.array([0, 1]), 0, "test", extras=(NEXT_OBS,))
     fields = {name: getattr(batch, name) for name in batch.__dataclass_fields__ if name != "KIND"}
     with pytest.raises(MessageError, match="give all four or none"):
@@ -204,8 +203,8 @@ def test_batch_with_part_of_the_next_obs_extra_is_refused():
 def test_trainer_with_rnd_adds_intrinsic_rewards_and_never_changes_the_target_network():
     configure_torch()
     config = load_config(INTRINSIC, ["learner.batch_size=32"])
-    spec = DataSpec.of(env_spec(config.env), config)
-    trainer = Trainer(spec, config, seed=0)
+    spec = data_spec(env_spec(config.env), config)
+    trainer = make_trainer(spec, config, seed=0)
     assert NEXT_OBS in trainer.extras
     target = {k: v.clone() for k, v in trainer.intrinsic.rnd.target.state_dict().items()}
     predictor = {k: v.clone() for k, v in trainer.intrinsic.rnd.predictor.state_dict().items()}
@@ -218,11 +217,11 @@ def test_trainer_with_rnd_adds_intrinsic_rewards_and_never_changes_the_target_ne
         assert torch.equal(v, target[k]), k
     assert any(not torch.equal(v, predictor[k]) for k, v in trainer.intrinsic.rnd.predictor.state_dict().items())
     # a checkpoint carries RND; one without it does not fit a trainer with it
-    restored = Trainer(spec, config, seed=1)
+    restored = make_trainer(spec, config, seed=1)
     restored.load_state(trainer.state())
     for k, v in restored.intrinsic.rnd.state_dict().items():
         assert torch.equal(v, trainer.intrinsic.rnd.state_dict()[k]), k
-    plain = Trainer(spec, load_config(EMPTY, ["learner.batch_size=32"]), seed=0)
+    plain = make_trainer(spec, load_config(EMPTY, ["learner.batch_size=32"]), seed=0)
     with pytest.raises(ValueError, match="no RND state"):
         restored.load_state(plain.state())
 

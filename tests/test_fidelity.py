@@ -11,15 +11,14 @@ import pytest
 import torch
 from conftest import CARTPOLE
 
-from zenzero.acting.agent import make_agent
 from zenzero.acting.reanalyze import reanalyze
+from zenzero.algorithms import make_agent, make_trainer
 from zenzero.bus.messages import DataSpec, ReanalyzeJob, ReanalyzeResult
 from zenzero.config import ConfigError, load_config
 from zenzero.config.seeds import service_seed
 from zenzero.envs.spec import EnvSpec
 from zenzero.learning.losses import unroll
 from zenzero.learning.optim import learning_rate_at, make_optimizer
-from zenzero.learning.trainer import Trainer
 from zenzero.models.protocol import RecurrentOutput, RootOutput
 from zenzero.models.registry import make_inference_model, make_model
 from zenzero.replay.arranger import Arranger
@@ -162,10 +161,10 @@ def test_the_trainer_follows_the_schedule_and_a_resumed_one_goes_on_from_its_ste
     config = load_config(CARTPOLE, overrides)
     replay = Replay(SPEC, capacity=100, discount=0.9, unroll_steps=2, td_steps=2, rng=np.random.default_rng(0))
     replay.insert(segment(SPEC, 10))
-    trainer = Trainer(SPEC, config)
+    trainer = make_trainer(SPEC, config)
     rates = [trainer.train_step(replay.sample(4, i, "t"))[0]["learning_rate"] for i in range(4)]
     assert rates == pytest.approx([0.2 / 3, 0.4 / 3, 0.2, 0.2])
-    resumed = Trainer(SPEC, config)
+    resumed = make_trainer(SPEC, config)
     resumed.load_state(trainer.state())
     assert [resumed.train_step(replay.sample(4, i, "t"))[0]["learning_rate"] for i in range(3)] == \
         pytest.approx([0.2, 0.1, 0.1])  # steps 4-6: 1-3 after the warm-up
@@ -175,6 +174,13 @@ def test_the_trainer_follows_the_schedule_and_a_resumed_one_goes_on_from_its_ste
 def test_a_consistency_loss_without_an_unroll_is_refused_naming_both_keys():
     with pytest.raises(ConfigError, match="consistency_loss_weight.*unroll_steps is 0"):
         load_config(CARTPOLE, ["algorithm.consistency_loss_weight=2", "algorithm.unroll_steps=0"])
+
+
+def test_a_learner_waiting_for_reanalyzers_that_no_launcher_starts_is_refused():
+    with pytest.raises(ConfigError, match="reanalyze_workers: 0 with arranger.reanalyze_ratio above 0"):
+        load_config(CARTPOLE, ["arranger.reanalyze_ratio=0.5", "arranger.reanalyze_workers=0"])
+    plain = ["arranger.reanalyze_ratio=0.5", "arranger.reanalyze_workers=0", "arranger.reanalyze_wait=false"]
+    assert load_config(CARTPOLE, plain).arranger.reanalyze_workers == 0
 
 
 def test_every_stream_of_a_run_derives_from_its_seed():

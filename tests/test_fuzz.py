@@ -10,13 +10,14 @@ from conftest import CARTPOLE
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from zenzero.bus.messages import DataSpec, MessageError, decode_message
+from zenzero.algorithms import data_spec
+from zenzero.bus.messages import MessageError, decode_message
 from zenzero.config import load_config
 from zenzero.envs.adapters import env_spec
 from zenzero.testing.fuzz import mutate, valid_messages
 
 CONFIG = load_config(CARTPOLE, ["arranger.min_size=10", "arranger.reanalyze_ratio=0.5", "learner.batch_size=8"])
-SPEC = DataSpec.of(env_spec(CONFIG.env), CONFIG)
+SPEC = data_spec(env_spec(CONFIG.env), CONFIG)
 VALID = valid_messages(SPEC, CONFIG)
 
 

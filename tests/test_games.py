@@ -4,8 +4,8 @@ opponents, and matches against them."""
 import numpy as np
 import pytest
 
-from zenzero.acting.agent import make_agent
 from zenzero.acting.evaluation import match_metrics, play_match
+from zenzero.algorithms import make_agent
 from zenzero.config import EnvConfig, load_config
 from zenzero.envs.adapters import EnvError, GameEnv
 from zenzero.envs.batch import EnvBatch

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from zenzero.acting.agent import make_agent
+from zenzero.algorithms import make_agent
 from zenzero.config import load_config
 from zenzero.envs.adapters import env_spec
 from zenzero.models.registry import make_inference_model, make_model

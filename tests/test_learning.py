@@ -7,6 +7,7 @@ import pytest
 import torch
 from conftest import CARTPOLE
 
+from zenzero.algorithms import make_trainer
 from zenzero.bus.messages import BOOTSTRAPS, UNROLL_OBS, DataSpec
 from zenzero.config import ConfigError, load_config
 from zenzero.learning.augment import augment
@@ -19,7 +20,6 @@ from zenzero.learning.losses import (
     ValueLoss,
     unroll,
 )
-from zenzero.learning.trainer import Trainer
 from zenzero.models.support import value_transform
 from zenzero.replay.replay import Replay
 from zenzero.testing.fakes import segment
@@ -36,7 +36,7 @@ def _batch(extras=(), seed=0):
 
 
 def test_the_loss_is_the_weighted_sum_of_the_enabled_terms():
-    trainer = Trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.entropy_loss_weight=0.5"]))
+    trainer = make_trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.entropy_loss_weight=0.5"]))
     assert [type(t) for t in trainer.terms] == [PolicyLoss, ValueLoss, RewardLoss, EntropyBonus]
     assert trainer.extras == ()
     losses, priorities = trainer.train_step(_batch())
@@ -46,12 +46,12 @@ def test_the_loss_is_the_weighted_sum_of_the_enabled_terms():
     assert losses["loss"] == pytest.approx(expected, rel=1e-5)  # importance weights are 1 without priorities
     assert priorities.shape == (6,) and (priorities >= 0).all()
     assert losses["policy_entropy_loss"] < 0  # minus the entropy
-    plain = Trainer(SPEC, load_config(CARTPOLE, FAKE))
+    plain = make_trainer(SPEC, load_config(CARTPOLE, FAKE))
     assert "policy_entropy_loss" not in plain.train_step(_batch())[0]  # weight 0: not a term at all
 
 
 def test_target_network_bootstraps_against_hand_computed_values():
-    trainer = Trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.value_bootstrap=target"]))
+    trainer = make_trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.value_bootstrap=target"]))
     assert trainer.extras == (BOOTSTRAPS,)
     # a target network whose value is 2 on the support for every observation: its value is h^-1(2)
     with torch.no_grad():
@@ -73,7 +73,7 @@ def test_target_network_bootstraps_against_hand_computed_values():
 
 
 def test_the_target_network_follows_the_network_every_n_steps():
-    trainer = Trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.value_bootstrap=target",
+    trainer = make_trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.value_bootstrap=target",
                                                    "learner.target_update_interval=3"]))
     batch = _batch(extras=(BOOTSTRAPS,))
 
@@ -89,7 +89,7 @@ def test_the_target_network_follows_the_network_every_n_steps():
     assert same()
     state = trainer.state()
     assert "target_net" in state
-    again = Trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.value_bootstrap=target",
+    again = make_trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.value_bootstrap=target",
                                                  "learner.target_update_interval=3"]))
     again.load_state(state)
     assert all(torch.equal(a, b) for a, b in zip(again.target_net.state_dict().values(),
@@ -108,7 +108,7 @@ def test_reward_priorities_add_the_largest_reward_error_of_the_unroll():
     batch = replay.sample(32, 0, "test")
     priorities = {}
     for weight in (0.0, 2.0):
-        trainer = Trainer(SPEC, load_config(CARTPOLE, [*FAKE, f"learner.priority_reward_weight={weight}"]))
+        trainer = make_trainer(SPEC, load_config(CARTPOLE, [*FAKE, f"learner.priority_reward_weight={weight}"]))
         with torch.no_grad():
             for head, zero_bin in ((trainer.net.value, 5), (trainer.net.reward, 2)):  # the middle bin is 0
                 head.weight.zero_()
@@ -122,7 +122,7 @@ def test_reward_priorities_add_the_largest_reward_error_of_the_unroll():
 
 
 def test_the_consistency_loss_is_minus_the_cosine_of_the_projections_inside_the_episode():
-    trainer = Trainer(SPEC, load_config(CARTPOLE, CONSISTENT))
+    trainer = make_trainer(SPEC, load_config(CARTPOLE, CONSISTENT))
     assert trainer.extras == (UNROLL_OBS,)  # the learner asks batches for the unroll's observations
     term = trainer.terms[-1]
     assert isinstance(term, ConsistencyLoss) and term.weight == 2
@@ -148,7 +148,7 @@ def test_the_consistency_loss_is_minus_the_cosine_of_the_projections_inside_the_
     net.zero_grad()
     (term(steps, data).sum()).backward()
     assert net.projection.prediction[0].weight.grad.abs().sum() > 0
-    frozen = Trainer(SPEC, load_config(CARTPOLE, CONSISTENT)).net
+    frozen = make_trainer(SPEC, load_config(CARTPOLE, CONSISTENT)).net
     frozen.load_state_dict(net.state_dict())
     obs = data.unroll_obs.flatten(0, 1)
     with torch.no_grad():
@@ -157,7 +157,7 @@ def test_the_consistency_loss_is_minus_the_cosine_of_the_projections_inside_the_
 
 
 def test_training_on_consistency_makes_the_dynamics_predict_the_next_representation():
-    trainer = Trainer(SPEC, load_config(CARTPOLE, [*CONSISTENT, "algorithm.policy_loss_weight=0",
+    trainer = make_trainer(SPEC, load_config(CARTPOLE, [*CONSISTENT, "algorithm.policy_loss_weight=0",
                                                    "algorithm.value_loss_weight=0", "algorithm.reward_loss_weight=0"]))
     assert [type(t) for t in trainer.terms] == [ConsistencyLoss]
     replay = Replay(SPEC, capacity=100, discount=0.9, unroll_steps=2, td_steps=2, rng=np.random.default_rng(0))
@@ -171,8 +171,8 @@ def test_training_on_consistency_makes_the_dynamics_predict_the_next_representat
 
 def test_the_consistency_loss_needs_projection_heads():
     with pytest.raises(ConfigError, match="consistency_loss_weight.*no projection heads"):
-        Trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.consistency_loss_weight=2"]))
-    assert Trainer(SPEC, load_config(CARTPOLE, CONSISTENT[:-1])).net.projection is None  # off: no parameters
+        make_trainer(SPEC, load_config(CARTPOLE, [*FAKE, "algorithm.consistency_loss_weight=2"]))
+    assert make_trainer(SPEC, load_config(CARTPOLE, CONSISTENT[:-1])).net.projection is None  # off: no parameters
 
 
 def test_random_shift_moves_each_image_by_at_most_four_pixels_with_its_channels_together():
@@ -202,7 +202,7 @@ def test_random_intensity_scales_each_image_within_ten_percent_and_uint8_becomes
 def test_augmentation_is_for_images_only():
     config = load_config(CARTPOLE, ["algorithm.augmentation=[shift]"])
     with pytest.raises(ConfigError, match="augments images"):
-        Trainer(DataSpec.discrete((4,), 2), config)
+        make_trainer(DataSpec.discrete((4,), 2), config)
 
 
 def test_a_support_of_zero_is_a_scalar_head_regressed_by_squared_error():
@@ -235,7 +235,7 @@ def test_the_sampled_policy_loss_reads_the_heads_log_probabilities_at_the_sample
                                     "algorithm.unroll_steps=2", "algorithm.value_loss_weight=0",
                                     "algorithm.reward_loss_weight=0", "algorithm.value_support_size=5",
                                     "algorithm.reward_support_size=2"])
-    trainer = Trainer(spec, config)
+    trainer = make_trainer(spec, config)
     assert [type(t) for t in trainer.terms] == [PolicyLoss]
     policies = np.zeros((10, 4), np.float32)
     policies[:, 0] = 1.0  # the search put every visit on the first sampled action

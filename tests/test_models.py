@@ -7,6 +7,7 @@ import pytest
 import torch
 from conftest import CARTPOLE
 
+from zenzero.algorithms import make_trainer
 from zenzero.config import AlgorithmConfig, ConfigError, load_config
 from zenzero.envs.spec import ActionSpec, EnvSpec
 from zenzero.games import TicTacToe
@@ -233,7 +234,6 @@ def test_the_value_prefix_lstm_restarts_every_horizon_in_the_unroll():
 
 def test_running_observation_statistics_merge_batches_and_travel_with_the_weights():
     from zenzero.bus.messages import DataSpec
-    from zenzero.learning.trainer import Trainer
     from zenzero.models.parts import RunningNorm
 
     rng = np.random.default_rng(0)
@@ -250,7 +250,7 @@ def test_running_observation_statistics_merge_batches_and_travel_with_the_weight
     # the trainer updates them from each batch, and they are published and checkpointed with the weights
     config = load_config(CARTPOLE, ["algorithm.normalize_obs=true", "algorithm.unroll_steps=2", "algorithm.td_steps=2"])
     spec = DataSpec.discrete((4,), 2)
-    trainer = Trainer(spec, config)
+    trainer = make_trainer(spec, config)
     from zenzero.replay.replay import Replay
     from zenzero.testing.fakes import segment
 
@@ -263,6 +263,6 @@ def test_running_observation_statistics_merge_batches_and_travel_with_the_weight
     model = InferenceModel(make_model(spec.env, config))
     model.load(params, version=1, learner_step=1)
     assert torch.equal(model.net.obs_norm.mean, trainer.net.obs_norm.mean)
-    fresh = Trainer(spec, config)
+    fresh = make_trainer(spec, config)
     fresh.load_state(trainer.state())
     assert torch.equal(fresh.net.obs_norm.var, trainer.net.obs_norm.var)

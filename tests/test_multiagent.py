@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from conftest import short_launch
 
-from zenzero.acting.agent import make_agent
 from zenzero.acting.baselines import ScriptedAgent, make_baseline
 from zenzero.acting.evaluation import Recorder, evaluate, return_metrics
 from zenzero.acting.segments import SegmentBuilder, final_values
+from zenzero.algorithms import make_agent
 from zenzero.bus.messages import DataSpec
 from zenzero.cli import check_run_config as check_config
 from zenzero.config import ConfigError, EnvConfig, load_config

@@ -6,7 +6,8 @@ import pytest
 import torch
 from conftest import CARTPOLE
 
-from zenzero.bus.messages import UNROLL_OBS, DataSpec
+from zenzero.algorithms import data_spec, make_trainer
+from zenzero.bus.messages import UNROLL_OBS
 from zenzero.config import ConfigError, load_config
 from zenzero.envs.adapters import env_spec, make_env
 from zenzero.learning.losses import (
@@ -20,7 +21,6 @@ from zenzero.learning.losses import (
     stochastic_unroll,
     straight_through,
 )
-from zenzero.learning.trainer import Trainer
 from zenzero.models.support import scalar_to_support, support_to_scalar
 from zenzero.replay.replay import Replay
 from zenzero.testing.fakes import segment
@@ -60,7 +60,7 @@ def play_2048(steps: int, seed: int = 0):
 
 
 def batch_of(config, seed=0, size=16):
-    spec = DataSpec.of(env_spec(config.env), config)
+    spec = data_spec(env_spec(config.env), config)
     obs, actions, rewards, chances = play_2048(60, seed)
     n = len(actions)
     replay = Replay(spec, capacity=200, discount=0.999, unroll_steps=3, td_steps=3, rng=np.random.default_rng(seed))
@@ -72,7 +72,7 @@ def batch_of(config, seed=0, size=16):
 def test_the_stochastic_terms_by_hand():
     config = load_config(CARTPOLE, STOCHASTIC)
     spec, batch = batch_of(config)
-    trainer = Trainer(spec, config)
+    trainer = make_trainer(spec, config)
     assert [type(t) for t in trainer.terms] == [PolicyLoss, ValueLoss, RewardLoss, ChanceLoss, AfterstateValueLoss,
                                                 CommitmentLoss]
     assert UNROLL_OBS in trainer.extras
@@ -102,14 +102,14 @@ def test_the_stochastic_terms_by_hand():
 def test_the_encoder_learns_through_the_dynamics_and_the_chance_head_learns_the_envs_odds():
     config = load_config(CARTPOLE, STOCHASTIC)
     spec, batch = batch_of(config)
-    trainer = Trainer(spec, config)
+    trainer = make_trainer(spec, config)
     trainer.train_step(batch)
     encoder_grads = [p.grad for p in trainer.net.encoder.parameters()]
     assert all(g is not None for g in encoder_grads) and sum(g.abs().sum() for g in encoder_grads) > 0
     # with the env's own outcomes as codes the chance head learns their distribution: a tile 2 (p 0.9) or 4
     # on an empty cell, so its cross-entropy falls towards that entropy
     truth = load_config(CARTPOLE, [*STOCHASTIC, "algorithm.true_chance_codes=true"])
-    trainer = Trainer(spec, truth)
+    trainer = make_trainer(spec, truth)
     assert "CommitmentLoss" not in [type(t).__name__ for t in trainer.terms]
     first = trainer.train_step(batch)[0]["chance_loss"]
     for _ in range(60):
@@ -135,7 +135,7 @@ def test_the_chance_encoder_reads_the_observation_before_the_transition_as_well_
     # which tile chance placed shows only against the board before it (the paper's e(o<=t+1))
     config = load_config(CARTPOLE, STOCHASTIC)
     spec, batch = batch_of(config)
-    net = Trainer(spec, config).net
+    net = make_trainer(spec, config).net
     data = BatchTensors.of(batch)
     after = data.unroll_obs[:, 0]
     with torch.no_grad():

@@ -16,7 +16,7 @@ from typing import Callable
 
 import numpy as np
 
-from zenzero.acting.agent import Decision
+from zenzero.acting.policies import Decision
 from zenzero.envs.batch import Observations
 from zenzero.envs.spec import ActionSpec
 

@@ -6,7 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from zenzero.acting.agent import Agent, Decision
+from zenzero.acting.agent import Agent
+from zenzero.acting.policies import Decision
 from zenzero.bus.messages import DataSpec, Segment
 from zenzero.envs.batch import Observations, StepResult
 

@@ -14,15 +14,12 @@ unroll step or the bootstrap observations when a loss term asks for them (`Batch
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
 from zenzero.bus.codec import DecodeError, decode, encode
 from zenzero.envs.spec import OBS_DTYPES, ActionSpec, EnvSpec
-
-if TYPE_CHECKING:
-    from zenzero.config import Config
 
 SCHEMA_VERSION = 3
 
@@ -39,7 +36,8 @@ class MessageError(ValueError):
 
 @dataclass(frozen=True)
 class DataSpec:
-    """What receivers need to validate the arrays of a run's messages.
+    """What receivers need to validate the arrays of a run's messages (`zenzero.algorithms.data_spec` gives
+    a run's, from the entry of its algorithm).
 
     env          the environment's spec (observations, actions, players, chance outcomes)
     policy_size  P, the width of search policies: the number of actions, or K for sampled search
@@ -49,13 +47,6 @@ class DataSpec:
     env: EnvSpec
     policy_size: int
     num_sampled: int = 0
-
-    @classmethod
-    def of(cls, env: EnvSpec, config: "Config") -> "DataSpec":
-        """Returns the data spec of a run of `config` on the environment."""
-        if config.algorithm.search in ("sampled", "sampled_alphazero"):
-            return cls(env, config.algorithm.num_sampled_actions, config.algorithm.num_sampled_actions)
-        return cls(env, env.num_actions)
 
     @classmethod
     def discrete(cls, obs_shape: tuple[int, ...], num_actions: int, obs_dtype: str = "float32") -> "DataSpec":

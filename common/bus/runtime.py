@@ -15,7 +15,6 @@ import re
 import socket
 import sys
 import time
-from functools import cached_property
 from pathlib import Path
 from typing import TypeVar
 
@@ -25,7 +24,6 @@ from zenzero.bus import topics
 from zenzero.bus.messages import Control, DataSpec, Message, MessageError, Metrics, decode_message
 from zenzero.bus.session import Bus, endpoint_is_open
 from zenzero.config import Config
-from zenzero.envs.adapters import env_spec
 
 HOST = socket.gethostname()[:256] or "unknown"
 LAUNCHER = "launcher"  # the membership alive/launcher/<launch id> of the launcher of a run
@@ -97,13 +95,14 @@ class ServiceRuntime:
 
     def __init__(self, service: str, config: Config, *, bus: Bus, ident: str | None = None,
                  run_dir: str | Path | None = None, owns_bus: bool = False, endpoints: list[str] = (),
-                 parent_pid: int | None = None):
+                 parent_pid: int | None = None, spec: DataSpec | None = None):
         self.service = service
         self.ident = ident or default_id(service)
         if not self.ident or any(c in self.ident for c in "/*$#?@ "):
             raise SystemExit(f"{service}: --id {self.ident!r} may not be empty or contain / * $ # ? @ or spaces "
                              "(it becomes part of key expressions)")
         self.config = config
+        self._spec = spec
         self.bus = bus
         self.run_dir = Path(run_dir) if run_dir else None
         self.owns_bus = owns_bus
@@ -118,7 +117,7 @@ class ServiceRuntime:
     @classmethod
     def open(cls, service: str, config: Config, *, ident: str | None = None, connect: list[str] | None = None,
              run_dir: str | Path | None = None, settings: dict | None = None,
-             parent_pid: int | None = None) -> "ServiceRuntime":
+             parent_pid: int | None = None, spec: DataSpec | None = None) -> "ServiceRuntime":
         """Returns the runtime of a service process with a session of its own to the run's router (waiting up
         to bus.connect_timeout_s for the router to answer); `settings` are zenoh's (the TLS credentials of a
         multi-host run)."""
@@ -138,7 +137,7 @@ class ServiceRuntime:
             raise SystemExit(f"{service}: cannot open a session to {', '.join(endpoints)}: {exc} (with TLS: is "
                              "this host's certificate signed by the run's CA?)") from None
         return cls(service, config, bus=bus, ident=ident, run_dir=run_dir, owns_bus=True, endpoints=endpoints,
-                   parent_pid=parent_pid)
+                   parent_pid=parent_pid, spec=spec)
 
     def __enter__(self) -> "ServiceRuntime":
         self.token = self.bus.alive_token(self.service, self.ident)
@@ -162,10 +161,12 @@ class ServiceRuntime:
             self.bus.close()
         self.log.info("closed")
 
-    @cached_property
+    @property
     def spec(self) -> DataSpec:
-        """Returns the run's data spec (the configured environment is made once to read its spec)."""
-        return DataSpec.of(env_spec(self.config.env), self.config)
+        """Returns the run's data spec, which whoever opened the runtime gave it (`zenzero.algorithms.data_spec`)."""
+        if self._spec is None:
+            raise RuntimeError(f"{self.service}: this runtime was opened without the run's data spec (give spec=)")
+        return self._spec
 
     def every(self, seconds: float) -> Timer:
         """Returns a timer that is due once every `seconds`."""

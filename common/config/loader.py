@@ -182,13 +182,15 @@ def _check_consistency(config: Config) -> None:
     unknown = [kind for kind in algo.augmentation if kind not in ("shift", "intensity")]
     if unknown:
         raise ConfigError(f"algorithm.augmentation: expected a list of shift and intensity, got {unknown[0]!r}")
-    if algo.value_prefix_horizon and algo.search not in ("muzero", "gumbel", "sampled"):
-        raise ConfigError(f"algorithm.value_prefix_horizon: the {algo.search!r} search does not take a value prefix "
-                          "(muzero, gumbel and sampled do)")
     if algo.consistency_loss_weight > 0 and algo.unroll_steps == 0:
         raise ConfigError("algorithm.consistency_loss_weight: the consistency loss compares the latents the dynamics "
                           "reach in the unroll with the next observations', and algorithm.unroll_steps is 0 (set "
                           "unroll_steps to 1 or more, or the weight to 0)")
+    acfg = config.arranger
+    if acfg.reanalyze_ratio > 0 and acfg.reanalyze_wait and acfg.reanalyze_workers == 0:
+        raise ConfigError("arranger.reanalyze_workers: 0 with arranger.reanalyze_ratio above 0 and reanalyze_wait: the "
+                          "learner would wait for reanalyzed batches that no launched worker makes (start at least "
+                          "one, or set reanalyze_wait false to serve plain batches while none joins)")
     if config.env.training_reward == "difference" and config.env.id not in DIFFERENCE_WORLDS:
         raise ConfigError(f"env.training_reward: difference splits the team reward of {', '.join(DIFFERENCE_WORLDS)}; "
                           f"env.id {config.env.id!r} is not one of them")

@@ -145,13 +145,12 @@ class AlgorithmConfig:
                                                "rows written since it (one per env step, one per segment); "
                                                "EfficientZero: 0.3 x the run's env steps, 30,000 for Atari 100k "
                                                "(0: off)", min=0)
-    # search (see zenzero.acting.agent)
-    search: str = option("muzero", "search loop: muzero (pUCT), gumbel (Gumbel MuZero), sampled (Sampled MuZero), "
-                                   "stochastic (Stochastic MuZero), alphazero (pUCT with the game's rules as the "
-                                   "model), gumbel_alphazero (the Gumbel rule with the game's rules) or "
-                                   "sampled_alphazero (K sampled actions per node with the game's rules)",
-                         choices=("muzero", "gumbel", "sampled", "stochastic", "alphazero", "gumbel_alphazero",
-                                  "sampled_alphazero"))
+    # search (see zenzero.algorithms: the table of algorithms, whose entries this names)
+    search: str = option("muzero", "the algorithm, an entry of zenzero.algorithms.ALGORITHMS: muzero (pUCT), gumbel "
+                                   "(Gumbel MuZero), sampled (Sampled MuZero), stochastic (Stochastic MuZero), "
+                                   "alphazero (pUCT with the game's rules as the model), gumbel_alphazero (the "
+                                   "Gumbel rule with the game's rules) or sampled_alphazero (K sampled actions per "
+                                   "node with the game's rules)")
     num_simulations: int = option(50, "simulations per search", min=1)
     pb_c_init: float = option(1.25, "pUCT c1", min=0.0)
     pb_c_base: float = option(19652.0, "pUCT c2", min=1.0)

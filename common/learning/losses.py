@@ -16,7 +16,9 @@ EfficientZero).
 Terms here: policy, value, reward (or EfficientZero's value prefix: the same term on the arranger's prefix
 targets), policy entropy, and EfficientZero's consistency (MuZero w/ SSL). A term that needs the network
 itself (not only its unroll) holds it. Stochastic MuZero's chance and commitment terms read the
-`ChanceStep` of each step of its unroll (`stochastic_unroll`). RND is not a term of this loss: it changes
+`ChanceStep` of each step of its unroll (`stochastic_unroll`). Which unroll and which extra terms an
+algorithm trains with is its entry's in the table of algorithms (`zenzero.algorithms`, through
+`zenzero.learning.strategies`). RND is not a term of this loss: it changes
 the targets and trains a predictor of its own (`zenzero.learning.rnd`, applied by the trainer).
 """
 
@@ -308,9 +310,9 @@ class CommitmentLoss:
                             * batch.reward_weights[:, k] for k, out in enumerate(steps[1:])], first_is_initial=False)
 
 
-def make_loss_terms(config: Config, spec: DataSpec, net: Network) -> list[LossTerm]:
-    """Returns the terms the config enables (weight > 0), with their weights; raises ValueError when the
-    network lacks what an enabled term needs."""
+def make_loss_terms(config: Config, spec: DataSpec, net: Network, extra: list[LossTerm] = ()) -> list[LossTerm]:
+    """Returns the common terms the config enables and the algorithm's `extra` ones, those whose weight is
+    above 0; raises ValueError when the network lacks what an enabled term needs."""
     algo = config.algorithm
     head = getattr(net, "action_head", None) or action_head(spec.action)
     terms = [PolicyLoss(algo.policy_loss_weight, head, sampled=spec.num_sampled > 0),
@@ -318,12 +320,7 @@ def make_loss_terms(config: Config, spec: DataSpec, net: Network) -> list[LossTe
              RewardLoss(algo.reward_loss_weight if algo.unroll_steps else 0.0,  # AlphaZero's no unroll: no rewards
                         algo.reward_support_size,
                         name="value_prefix_loss" if algo.value_prefix_horizon else "reward_loss"),
-             EntropyBonus(algo.entropy_loss_weight, head)]
-    if algo.search == "stochastic":
-        terms += [ChanceLoss(algo.chance_loss_weight),
-                  AfterstateValueLoss(algo.value_loss_weight, algo.value_support_size)]
-        if not algo.true_chance_codes:
-            terms.append(CommitmentLoss(algo.commitment_loss_weight))
+             EntropyBonus(algo.entropy_loss_weight, head), *extra]
     if algo.consistency_loss_weight > 0:
         if not callable(getattr(net, "project", None)):
             raise ValueError(f"algorithm.consistency_loss_weight: network {algo.network!r} has no projection heads "

@@ -12,33 +12,45 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+from typing import Protocol
 
 import numpy as np
 import torch
 
 from zenzero.bus.messages import BOOTSTRAPS, NEXT_OBS, Batch, DataSpec
-from zenzero.config import Config, ConfigError
+from zenzero.config import AlgorithmConfig, Config, ConfigError
 from zenzero.learning.augment import augment
-from zenzero.learning.losses import BatchTensors, make_loss_terms, stochastic_unroll, tensor, unroll
+from zenzero.learning.losses import BatchTensors, LossTerm, make_loss_terms, tensor
 from zenzero.learning.optim import learning_rate_at, make_optimizer, set_learning_rate
 from zenzero.learning.rnd import IntrinsicReward, add_to_targets
 from zenzero.models.params import ParamsError, check_params
+from zenzero.models.protocol import Network, NetworkOutput
 from zenzero.models.registry import make_model
 from zenzero.models.support import support_to_scalar
 
 
+class Training(Protocol):
+    """What the trainer asks of an algorithm (its entry in the table of `zenzero.algorithms`): the network
+    capabilities it needs, its unroll, and its loss terms beyond the common ones."""
+
+    needs: frozenset[str]
+
+    def unroll(self, net: Network, data: BatchTensors, algo: AlgorithmConfig) -> list[NetworkOutput]: ...
+    def extra_terms(self, algo: AlgorithmConfig) -> list[LossTerm]: ...
+
+
 class Trainer:
     """Owns the network, its optimiser and (with target bootstraps) its target network; `train_step`
-    applies one batch."""
+    applies one batch, unrolled and scored as `algorithm` says (`zenzero.algorithms.make_trainer` builds
+    the trainer of a config)."""
 
-    def __init__(self, spec: DataSpec, config: Config, seed: int = 0):
+    def __init__(self, spec: DataSpec, config: Config, algorithm: Training, *, seed: int = 0):
         self.config = config.learner
-        self.value_prefix_horizon = config.algorithm.value_prefix_horizon
-        self.stochastic = config.algorithm.search == "stochastic"
-        self.true_chance_codes = config.algorithm.true_chance_codes
-        self.net = make_model(spec.env, config, seed=seed)
+        self.algo = config.algorithm
+        self.algorithm = algorithm
+        self.net = make_model(spec.env, config, needs=algorithm.needs, seed=seed)
         try:
-            self.terms = make_loss_terms(config, spec, self.net)
+            self.terms = make_loss_terms(config, spec, self.net, algorithm.extra_terms(config.algorithm))
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
         self.optimizer = make_optimizer(self.net.parameters(), self.config)
@@ -46,18 +58,24 @@ class Trainer:
         if config.algorithm.value_bootstrap == "target":
             self.target_net = copy.deepcopy(self.net).eval()
         self.intrinsic = IntrinsicReward(spec.env.obs_shape, config.algorithm) if config.algorithm.rnd else None
-        needs = {need for term in self.terms for need in term.needs}
-        if self.target_net is not None:
-            needs.add(BOOTSTRAPS)
-        if self.intrinsic is not None:
-            needs.add(NEXT_OBS)
-        self.extras = tuple(sorted(needs))  # what the learner asks batches to carry
         self.augmentation = tuple(config.algorithm.augmentation)
         if self.augmentation and len(spec.env.obs_shape) != 3:
             raise ConfigError(f"algorithm.augmentation: augments images [C, H, W]; this environment's observations "
                               f"are {spec.env.obs_shape}")
         self.generator = torch.Generator().manual_seed(seed)
         self.step = 0
+
+    @property
+    def extras(self) -> tuple[str, ...]:
+        """Returns what the learner asks batches to carry: what its terms need (read from the terms each time,
+        so that a term added to `terms` gets it), the bootstrap observations of a target network, RND's next
+        observations."""
+        needs = {need for term in self.terms for need in term.needs}
+        if self.target_net is not None:
+            needs.add(BOOTSTRAPS)
+        if self.intrinsic is not None:
+            needs.add(NEXT_OBS)
+        return tuple(sorted(needs))
 
     @torch.no_grad()
     def bootstrapped_values(self, batch: Batch) -> np.ndarray:
@@ -86,11 +104,7 @@ class Trainer:
         observe = getattr(self.net, "observe", None)
         if observe is not None:  # networks that learn the observations' statistics (normalize_obs)
             observe(data.obs)
-        if self.stochastic:
-            steps = stochastic_unroll(self.net, data.obs, data.actions, data.unroll_obs,
-                                      data.chance_outcomes if self.true_chance_codes else None)
-        else:
-            steps = unroll(self.net, data.obs, data.actions, self.value_prefix_horizon)
+        steps = self.algorithm.unroll(self.net, data, self.algo)
         with torch.no_grad():
             predicted = support_to_scalar(steps[0].value_logits, self.net.value_support)
             priorities = (predicted - data.target_values[:, 0]).abs()

@@ -11,8 +11,7 @@ from __future__ import annotations
 
 import inspect
 
-AFTERSTATE = "afterstate"      # `afterstate` and `chance` steps (Stochastic MuZero's chance nodes)
-VALUE_PREFIX = "value_prefix"  # `recurrent` takes `reset` (EfficientZero's value prefix)
+from zenzero.models.protocol import AFTERSTATE, VALUE_PREFIX
 
 BUILT_IN: dict[str, frozenset[str]] = {
     "mlp": frozenset({AFTERSTATE, VALUE_PREFIX}),

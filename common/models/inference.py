@@ -11,11 +11,13 @@ from zenzero.models.support import support_to_scalar
 
 
 def _tensor(array: np.ndarray) -> torch.Tensor:
-    """Returns a tensor of the array: uint8 stays uint8 (images), other numbers become float32 or int64."""
+    """Returns a tensor of the array: uint8 stays uint8 (images), other numbers become float32 or int64. A
+    read-only array (a decoded message's) is copied: torch takes no read-only memory."""
     array = np.asarray(array)
     if array.dtype != np.uint8:
         array = array.astype(np.int64 if array.dtype.kind in "iu" else np.float32, copy=False)
-    return torch.from_numpy(np.ascontiguousarray(array))
+    array = np.ascontiguousarray(array)
+    return torch.from_numpy(array if array.flags.writeable else array.copy())
 
 
 class InferenceModel:

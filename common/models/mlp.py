@@ -3,16 +3,15 @@
 Latent states are min-max scaled to [0, 1] per sample, as in the MuZero paper, so that the dynamics
 network's inputs stay in the same range however deep the unroll (`algorithm.latent_scale`; none leaves them
 unscaled, for values that hang on small differences between states: the LayerNorm inside the MLPs keeps the
-activations in range). Values and rewards are categorical
-over the supports of `zenzero.models.support`. Any action space: the policy head and the dynamics' action
-input come from its `zenzero.models.actions` head (categorical, factored or Gaussian). Observations are
-normalised by running statistics with `algorithm.normalize_obs` (`RunningNorm`). With `algorithm.search`
-stochastic, Stochastic MuZero's parts: afterstate dynamics and prediction (chance logits and Q), a chance
-encoder (a two-layer MLP, the LightZero paper's, of the observations before and after the transition: the
-Stochastic MuZero paper's e(o<=t+1), since which tile chance placed shows only against the board it was
-placed on), and dynamics from (afterstate, code).
-EfficientZero's
-projection heads and value prefix are there when the config turns them on (`zenzero.models.parts`).
+activations in range). Values and rewards are categorical over the supports of `zenzero.models.support`.
+Any action space: the policy head and the dynamics' action input come from its `zenzero.models.actions`
+head (categorical, factored or Gaussian). Observations are normalised by running statistics with
+`algorithm.normalize_obs` (`RunningNorm`). When its algorithm needs chance nodes (`needs` holds
+`protocol.AFTERSTATE`: Stochastic MuZero), Stochastic MuZero's parts: afterstate dynamics and prediction
+(chance logits and Q), a chance encoder (a two-layer MLP, the LightZero paper's, of the observations before
+and after the transition: the Stochastic MuZero paper's e(o<=t+1), since which tile chance placed shows only
+against the board it was placed on), and dynamics from (afterstate, code). EfficientZero's projection heads
+and value prefix are there when the config turns them on (`zenzero.models.parts`).
 """
 
 from __future__ import annotations
@@ -26,13 +25,13 @@ from zenzero.config import AlgorithmConfig
 from zenzero.envs.spec import EnvSpec
 from zenzero.models.actions import action_head
 from zenzero.models.parts import LATENT_SCALES, Heads, RunningNorm, ValuePrefix, as_float, mlp, projection_heads
-from zenzero.models.protocol import NetworkOutput
+from zenzero.models.protocol import AFTERSTATE, NetworkOutput
 
 
 class MLPNetwork(Heads, nn.Module):
     """Implements `zenzero.models.protocol.Network` for vector (or flattened) observations."""
 
-    def __init__(self, spec: EnvSpec, algo: AlgorithmConfig):
+    def __init__(self, spec: EnvSpec, algo: AlgorithmConfig, needs: frozenset[str] = frozenset()):
         super().__init__()
         self.action_head = action_head(spec.action)
         self.value_support = algo.value_support_size
@@ -42,7 +41,7 @@ class MLPNetwork(Heads, nn.Module):
         self.obs_norm = RunningNorm(obs_size) if algo.normalize_obs else None
         self.scale_latent = LATENT_SCALES[algo.latent_scale]
         self.representation = mlp([obs_size, hidden, latent])
-        self.num_codes = algo.num_chance_outcomes if algo.search == "stochastic" else 0
+        self.num_codes = algo.num_chance_outcomes if AFTERSTATE in needs else 0
         # the dynamics step from (state, action), or for Stochastic MuZero from (afterstate, chance code)
         self.dynamics = mlp([latent + (self.num_codes or self.action_head.feature_size), hidden, hidden, latent])
         self.prefix = ValuePrefix((latent,), nn.Identity(), latent, algo) if algo.value_prefix_horizon else None
@@ -105,7 +104,8 @@ class MLPNetwork(Heads, nn.Module):
 
     def _require_chance(self) -> None:
         if not self.num_codes:
-            raise TypeError("this network has no afterstate and chance steps (algorithm.search is not 'stochastic')")
+            raise TypeError("this network was built without afterstate and chance steps (its algorithm does not "
+                            "search chance nodes)")
 
     def recurrent(self, latent: torch.Tensor, action: torch.Tensor, reset: torch.Tensor | None = None) -> NetworkOutput:
         """latent, action [B, *action_shape] (and with a value prefix reset [B] bool) -> next latent, policy,

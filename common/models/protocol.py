@@ -30,6 +30,12 @@ if TYPE_CHECKING:
     from zenzero.games import Game
 
 
+# the optional parts of a network, which an algorithm may need (`zenzero.models.capabilities` reads which a
+# network has; `zenzero.models.registry.make_model` passes the ones its algorithm needs to its constructor)
+AFTERSTATE = "afterstate"      # `afterstate` and `chance` steps (Stochastic MuZero's chance nodes)
+VALUE_PREFIX = "value_prefix"  # `recurrent` takes `reset` (EfficientZero's value prefix)
+
+
 # numpy side: what the search reads
 
 

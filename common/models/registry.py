@@ -1,7 +1,8 @@
 """The one place a network is built: `make_model(spec, config)`.
 
 `algorithm.network` names a network of `NETWORKS` or a `module:Class` of your own; either is a class
-taking (EnvSpec, AlgorithmConfig) that implements `zenzero.models.protocol.Network`. A new network is one
+taking (EnvSpec, AlgorithmConfig, needs) that implements `zenzero.models.protocol.Network`, `needs` being
+the capabilities (`zenzero.models.capabilities`) its algorithm uses, which it builds the parts of. A new network is one
 file, one line here and one in `capabilities.BUILT_IN` (what it can do, for the launcher's checks; a test
 holds the two together).
 """
@@ -50,14 +51,16 @@ def configure_torch() -> None:
     torch.set_flush_denormal(True)
 
 
-def make_model(spec: EnvSpec, config: Config, *, seed: int | None = None) -> torch.nn.Module:
-    """Returns a new network for the environment, with its weights initialised from `seed` when given.
-    Raises ConfigError when the network cannot take this environment."""
+def make_model(spec: EnvSpec, config: Config, *, needs: frozenset[str] = frozenset(),
+               seed: int | None = None) -> torch.nn.Module:
+    """Returns a new network for the environment with the capabilities its algorithm `needs`
+    (`zenzero.models.capabilities`; the algorithm's entry in `zenzero.algorithms` says which), its weights
+    initialised from `seed` when given. Raises ConfigError when the network cannot take this environment."""
     cls = network_class(config.algorithm.network)
     if seed is not None:
         torch.manual_seed(seed)
     try:
-        net = cls(spec, config.algorithm)
+        net = cls(spec, config.algorithm, needs)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     if config.algorithm.zero_init_heads:
@@ -65,6 +68,6 @@ def make_model(spec: EnvSpec, config: Config, *, seed: int | None = None) -> tor
     return net
 
 
-def make_inference_model(spec: EnvSpec, config: Config) -> InferenceModel:
+def make_inference_model(spec: EnvSpec, config: Config, *, needs: frozenset[str] = frozenset()) -> InferenceModel:
     """Returns a new network wrapped for search (what collectors, the evaluator and reanalyzers act with)."""
-    return InferenceModel(make_model(spec, config))
+    return InferenceModel(make_model(spec, config, needs=needs))

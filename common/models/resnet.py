@@ -77,7 +77,7 @@ class _Head(nn.Module):
 class ResNetNetwork(Heads, nn.Module):
     """Implements `zenzero.models.protocol.Network` for observations [C, H, W] (uint8 frames or float planes)."""
 
-    def __init__(self, spec: EnvSpec, algo: AlgorithmConfig):
+    def __init__(self, spec: EnvSpec, algo: AlgorithmConfig, needs: frozenset[str] = frozenset()):
         super().__init__()
         self.action_head = action_head(spec.action)
         if len(spec.obs_shape) != 3:

@@ -61,7 +61,7 @@ class SetNetwork(MLPNetwork):
 
     row_types: int = len(ROW_TYPES)
 
-    def __init__(self, spec: EnvSpec, algo: AlgorithmConfig):
+    def __init__(self, spec: EnvSpec, algo: AlgorithmConfig, needs: frozenset[str] = frozenset()):
         if len(spec.obs_shape) != 2:
             raise ValueError(f"algorithm.network 'set': needs observations [E, F], a table of entities (one row "
                              f"each: a present flag, a one-hot of {self.row_types} row types, features), got shape "
@@ -75,6 +75,6 @@ class SetNetwork(MLPNetwork):
         if algo.normalize_obs:
             raise ValueError("algorithm.normalize_obs: the set network reads the present flags and type one-hots "
                              "as they are; scale the features in the environment instead")
-        super().__init__(spec, algo)
+        super().__init__(spec, algo, needs)
         # replaces the MLP's representation; it reads the flat observations of MLPNetwork._inputs as tables
         self.representation = SetEncoder(spec.obs_shape[1], self.row_types, algo.hidden_size, algo.latent_size)

@@ -32,12 +32,12 @@ class SearchParams:
 
     @classmethod
     def from_config(cls, algo: AlgorithmConfig, num_simulations: int | None = None) -> "SearchParams":
+        """Returns the config's knobs (`gumbel` stays off: the Gumbel policies turn it on)."""
         return cls(num_simulations=num_simulations or algo.num_simulations, discount=algo.discount,
                    pb_c_init=algo.pb_c_init, pb_c_base=algo.pb_c_base,
                    dirichlet_alpha=algo.dirichlet_alpha, dirichlet_weight=algo.dirichlet_weight,
-                   gumbel=algo.search in ("gumbel", "gumbel_alphazero"), max_considered=algo.max_considered_actions,
-                   gumbel_scale=algo.gumbel_scale, value_prefix_horizon=algo.value_prefix_horizon,
-                   q_range_floor=algo.q_range_floor)
+                   max_considered=algo.max_considered_actions, gumbel_scale=algo.gumbel_scale,
+                   value_prefix_horizon=algo.value_prefix_horizon, q_range_floor=algo.q_range_floor)
 
 
 @dataclass(frozen=True)

@@ -134,7 +134,7 @@ class Arrivals:
 class FakeNetwork(nn.Module):
     """Implements `zenzero.models.protocol.Network` with one linear layer per function (discrete actions)."""
 
-    def __init__(self, spec: EnvSpec, algo: AlgorithmConfig):
+    def __init__(self, spec: EnvSpec, algo: AlgorithmConfig, needs: frozenset[str] = frozenset()):
         super().__init__()
         self.num_actions = spec.num_actions
         self.value_support, self.reward_support = algo.value_support_size, algo.reward_support_size

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from zenzero.acting.agent import make_agent
 from zenzero.acting.evaluation import Recorder, evaluate, match_metrics, play_match
+from zenzero.algorithms import algorithm_of, check_algorithm, make_agent
 from zenzero.bus.runtime import Timer
 from zenzero.config import EnvConfig
 from zenzero.envs.adapters import EnvError, make_env
@@ -91,7 +91,7 @@ def model_of(state: dict, path: Path, config, spec) -> InferenceModel:
     from zenzero.models.params import ParamsError, load_params
     from zenzero.models.registry import make_model
 
-    net = make_model(spec, config)
+    net = make_model(spec, config, needs=algorithm_of(config).needs)
     try:
         load_params(net, {name: t.detach().numpy() for name, t in state["net"].items()})
     except ParamsError as exc:
@@ -161,7 +161,7 @@ def _eval(args) -> int:
     agent, simulations = evaluation_agent(config, spec, model, args.seed)
     episodes = f"{args.episodes} episode{'s' if args.episodes > 1 else ''}"
     print(f"checkpoint {checkpoint} (learner step {model.learner_step}, weights v{model.version}), config "
-          f"{config_path}: {config.env.id}, {config.algorithm.search} search, {episodes}, {simulations} "
+          f"{config_path}: {config.env.id}, {algorithm_of(config).name} search, {episodes}, {simulations} "
           f"simulations, seed {args.seed}", flush=True)
     configure_torch()  # as the services
     if spec.num_players == 2:
@@ -239,6 +239,7 @@ def load_for_eval(checkpoint: Path, config: str | None, overrides: list[str]):
     try:
         loaded = load_config(config_path, overrides)
         spec = env_spec(loaded.env)
+        check_algorithm(loaded, spec)
         return config_path, loaded, spec, model_of(state, checkpoint, loaded, spec)
     except (ConfigError, EnvError) as exc:
         raise EvalError(f"{config_path}: {exc}") from None

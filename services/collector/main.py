@@ -7,9 +7,9 @@ import time
 
 import numpy as np
 
-from zenzero.acting.agent import make_agent
 from zenzero.acting.exploration import epsilon_at, temperature_at, temperature_schedule
 from zenzero.acting.segments import SegmentBuilder, final_values
+from zenzero.algorithms import algorithm_of, make_agent
 from zenzero.bus.delivery import SegmentSender
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
@@ -25,14 +25,14 @@ def run(runtime: ServiceRuntime) -> int:
     seed = service_seed(config.run.seed, "collector", runtime.ident)
     envs = EnvBatch.make(config.env, ccfg.num_envs, seed, step_timeout_s=ccfg.env_step_timeout_s)
     try:
-        model = make_inference_model(spec.env, config)
+        model = make_inference_model(spec.env, config, needs=algorithm_of(config).needs)
         follower = WeightsFollower(runtime, model)
         agent = make_agent(model, config, spec.action, np.random.default_rng(seed))
         sender = SegmentSender(runtime, ccfg.max_unacked_segments, ccfg.resend_after_s)
         builder = SegmentBuilder(runtime.ident, spec, len(envs), ccfg.segment_length,
                                  tail=config.algorithm.unroll_steps + config.algorithm.td_steps,
                                  incarnation=sender.incarnation)
-        runtime.log.info("search: %s (%s), %d envs of %s%s", config.algorithm.search, default_implementation(),
+        runtime.log.info("search: %s (%s), %d envs of %s%s", algorithm_of(config).name, default_implementation(),
                          len(envs.envs), config.env.id, f", {envs.slots} agents each" if envs.slots > 1 else "")
         if not runtime.wait_for_member("arranger", "the arranger") or not follower.wait_initial():
             return 0

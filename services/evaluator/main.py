@@ -8,9 +8,9 @@ import time
 
 import numpy as np
 
-from zenzero.acting.agent import make_agent
 from zenzero.acting.baselines import make_baseline
 from zenzero.acting.evaluation import Ladder, evaluate, evaluation_round, return_metrics
+from zenzero.algorithms import algorithm_of, make_agent
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.weights import WeightsFollower
 from zenzero.config.seeds import service_seed
@@ -30,7 +30,7 @@ def _rates(metrics: dict) -> str:
 def run(runtime: ServiceRuntime) -> int:
     configure_torch()
     config, ecfg = runtime.config, runtime.config.evaluator
-    model = make_inference_model(runtime.spec.env, config)
+    model = make_inference_model(runtime.spec.env, config, needs=algorithm_of(config).needs)
     follower = WeightsFollower(runtime, model)
     # the same episode seeds (and search seed) every round: returns compare weights, not luck (and a
     # resumed run's first evaluation replays the last one's episodes)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 
+from zenzero.algorithms import make_trainer
 from zenzero.bus import topics
 from zenzero.bus.messages import Batch, BatchRequest, Priorities
 from zenzero.bus.runtime import ServiceRuntime
@@ -11,7 +12,6 @@ from zenzero.bus.weights import WeightsPublisher
 from zenzero.config import ConfigError
 from zenzero.config.seeds import service_seed
 from zenzero.learning.checkpoint import LearnerCheckpoints
-from zenzero.learning.trainer import Trainer
 from zenzero.models.params import export_params
 from zenzero.models.registry import configure_torch
 
@@ -20,7 +20,7 @@ def run(runtime: ServiceRuntime) -> int:
     configure_torch()
     config, lcfg, spec = runtime.config, runtime.config.learner, runtime.spec
     try:
-        trainer = Trainer(spec, config, seed=service_seed(config.run.seed, "learner"))
+        trainer = make_trainer(spec, config, seed=service_seed(config.run.seed, "learner"))
     except ConfigError as exc:
         runtime.log.error("config error: %s", exc)
         return 2

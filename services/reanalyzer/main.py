@@ -8,8 +8,8 @@ import time
 
 import numpy as np
 
-from zenzero.acting.agent import make_agent
 from zenzero.acting.reanalyze import reanalyze
+from zenzero.algorithms import algorithm_of, make_agent
 from zenzero.bus import topics
 from zenzero.bus.messages import ReanalyzeJob
 from zenzero.bus.runtime import ServiceRuntime
@@ -21,7 +21,7 @@ from zenzero.models.registry import configure_torch, make_inference_model
 def run(runtime: ServiceRuntime) -> int:
     configure_torch()
     config, spec = runtime.config, runtime.spec
-    model = make_inference_model(spec.env, config)
+    model = make_inference_model(spec.env, config, needs=algorithm_of(config).needs)
     follower = WeightsFollower(runtime, model)
     rng = np.random.default_rng(service_seed(config.run.seed, "reanalyzer", runtime.ident))
     agent = make_agent(model, config, spec.action, rng)
