@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import logging
+import time
 
 import numpy as np
-from conftest import CARTPOLE, MetricsWatcher, quick_config_file, start_service, stop
+from conftest import CARTPOLE, QUICK, MetricsWatcher, quick_config_file, start_service, stop
 
 from zenzero.bus.messages import DataSpec, ReanalyzeResult, Segment
 from zenzero.config import load_config
@@ -126,3 +127,23 @@ def test_reanalyzer_processes_feed_the_learner(router, tmp_path):
     finally:
         codes = [stop(p) for p in procs]
     assert codes == [0, 0, 0, 0]
+
+
+def test_a_learner_waiting_for_reanalyzed_batches_still_answers_a_late_joiners_weights_query():
+    """The learner waits for reanalyzed batches that no worker makes yet; a reanalyzer that joins then, after
+    the weights' only publication so far, must still get them by query, or the run would never start."""
+    from zenzero.bus import topics
+    from zenzero.bus.messages import Weights, decode_message
+    from zenzero.bus.session import Bus
+    from zenzero.local import LocalRun
+
+    config = load_config(CARTPOLE, [*QUICK, "arranger.reanalyze_ratio=0.5", f"run.name=late-{time.monotonic_ns()}"])
+    with LocalRun(config, services=("arranger", "learner", "collector")) as run:
+        assert run.wait(lambda m: m.get("arranger", {}).get("replay_positions", 0) >= 64, timeout=60), run.errors
+        time.sleep(1.0)  # the learner has asked for a batch, which the arranger holds for the workers
+        started = time.monotonic()
+        replies = [r for r in Bus(config.run.name, run.session).get(topics.WEIGHTS_LATEST, timeout=2.0)
+                   if r.ok is not None]
+        assert replies and time.monotonic() - started < 2.0
+        assert decode_message(replies[0].ok.payload.to_bytes(), Weights).version == 0
+        assert run.metrics.get("learner", {}).get("learner_step", 0) == 0

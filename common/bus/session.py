@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import json
 import socket
+import time
+from typing import Callable, Iterator
 
 import zenoh
 
@@ -103,6 +105,23 @@ class Bus:
         self.queries_sent[topic] = self.queries_sent.get(topic, 0) + 1
         return self.session.get(self.key(*parts), zenoh.handlers.FifoChannel(16), payload=payload,
                                 timeout=timeout, congestion_control=zenoh.CongestionControl.BLOCK)
+
+    @staticmethod
+    def replies(handler, idle: Callable[[], None], poll_s: float = 0.002) -> Iterator[zenoh.Reply]:
+        """Yields the replies of a query (the handler `get` returned) as they arrive, until the query ends
+        (all answered, or its timeout), calling `idle()` while none is waiting: a service that waits on a
+        query keeps answering its own queryables meanwhile (the learner waiting for a batch still serves
+        `weights/latest` to a worker that joined after its last publication)."""
+        while True:
+            try:
+                reply = handler.try_recv()
+            except zenoh.ZError:  # the channel is closed: the query is over
+                return
+            if reply is None:
+                idle()
+                time.sleep(poll_s)
+            else:
+                yield reply
 
     def alive_token(self, service: str, ident: str) -> zenoh.LivelinessToken:
         """Declares this process's membership token alive/<service>/<id>."""

@@ -14,7 +14,8 @@ import zlib
 import numpy as np
 
 # the first word of each stream's spawn key; the second is a hash of the process's id (0 for one of a kind)
-STREAMS = {"learner": 0, "arranger": 1, "collector": 2, "evaluator": 3, "reanalyzer": 4}
+STREAMS = {"learner": 0, "arranger": 1, "collector": 2, "evaluator": 3, "reanalyzer": 4,
+           "offline_eval": 5}  # offline evaluations of a run's checkpoints (the benchmarks'): episodes of their own
 
 
 def service_seed(run_seed: int, service: str, ident: str = "") -> int:

@@ -55,7 +55,9 @@ def run(runtime: ServiceRuntime) -> int:
     while runtime.running:
         weights.serve()
         batch, error = None, None
-        for reply in pending:  # the first valid batch is taken: a queryable answering late or never is not waited for
+        # the first valid batch is taken (a queryable answering late or never is not waited for); while none is
+        # there, late joiners' queries for the weights are answered
+        for reply in runtime.bus.replies(pending, weights.serve):
             if reply.ok is not None:
                 batch = runtime.receive(reply.ok, Batch, spec)
                 if batch is not None:
