@@ -21,8 +21,8 @@ import numpy as np
 
 from zenzero.acting.agent import make_agent
 from zenzero.config import load_config
-from zenzero.envs.adapters import env_spec
 from zenzero.envs.batch import EnvBatch
+from zenzero.envs.factory import env_spec
 from zenzero.games.spiel import SpielGame
 from zenzero.models.inference import InferenceModel
 from zenzero.models.registry import configure_torch, make_inference_model

@@ -49,7 +49,7 @@ from zenzero.bus.messages import (
 from zenzero.bus.runtime import reason_key
 from zenzero.bus.session import Bus, free_tcp_endpoint
 from zenzero.config import load_config
-from zenzero.envs.adapters import env_spec
+from zenzero.envs.factory import env_spec
 from zenzero.testing.fuzz import mutate, valid_messages
 from zenzero.tools.run_log import read_jsonl
 

@@ -108,7 +108,7 @@ def retrain(run_dir: str, config_path: str, steps: int, out_dir: str, overrides:
 
     from zenzero.bus.messages import DataSpec
     from zenzero.config import load_config
-    from zenzero.envs.adapters import env_spec
+    from zenzero.envs.factory import env_spec
     from zenzero.learning.trainer import Trainer
     from zenzero.models.registry import configure_torch
     from zenzero.replay.replay import Replay

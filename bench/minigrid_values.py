@@ -52,7 +52,7 @@ class Grid:
     """Places the agent anywhere in the env's (fixed) layout and returns its observation there."""
 
     def __init__(self, config):
-        from zenzero.envs.adapters import make_env
+        from zenzero.envs.factory import make_env
 
         if not config.env.id.startswith("MiniGrid-Empty"):
             raise SystemExit(f"{config.env.id}: this probe reads MiniGrid-Empty layouts only")
@@ -203,7 +203,7 @@ def imagine(model, config, grid: Grid, steps: int) -> None:
 
 def retrain(run: Path, config, grid: Grid, steps: int, prioritized: bool, resume: bool) -> None:
     from zenzero.bus.messages import DataSpec
-    from zenzero.envs.adapters import env_spec
+    from zenzero.envs.factory import env_spec
     from zenzero.learning.checkpoint import read_checkpoint
     from zenzero.learning.trainer import Trainer
     from zenzero.models.inference import InferenceModel

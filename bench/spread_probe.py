@@ -30,8 +30,8 @@ from zenzero.acting.evaluation import evaluate
 from zenzero.acting.segments import SegmentBuilder
 from zenzero.bus.messages import DataSpec
 from zenzero.config import load_config
-from zenzero.envs.adapters import env_spec, make_env
 from zenzero.envs.batch import EnvBatch
+from zenzero.envs.factory import env_spec, make_env
 from zenzero.learning.trainer import Trainer
 from zenzero.models.inference import InferenceModel
 from zenzero.models.registry import configure_torch

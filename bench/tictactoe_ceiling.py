@@ -78,8 +78,8 @@ def best_player(game):
 
 def agent_player(checkpoint: str, simulations: int) -> tuple[Player, int]:
     """The checkpoint's agent as `zenzero eval` plays it, and its number of simulations."""
-    from zenzero.envs.adapters import make_env
     from zenzero.envs.batch import EnvBatch
+    from zenzero.envs.factory import make_env
     from zenzero.tools.eval import evaluation_agent, load_for_eval
 
     _, config, spec, model = load_for_eval(checkpoint, None, [])

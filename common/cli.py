@@ -97,7 +97,8 @@ def _parser() -> argparse.ArgumentParser:
 def check_run_config(config: Config) -> None:
     """Raises ConfigError for settings that the services of a run could not work with together (checked
     here, above the layers that own each rule, before anything starts)."""
-    from zenzero.envs.adapters import EnvError, env_spec
+    from zenzero.envs.base import EnvError
+    from zenzero.envs.factory import env_spec
     from zenzero.games import GAMES
     from zenzero.games.opponents import make_opponent
     from zenzero.models.capabilities import AFTERSTATE, VALUE_PREFIX, built_in_with, network_capabilities

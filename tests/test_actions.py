@@ -9,7 +9,8 @@ import torch
 from torch import distributions as D
 
 from zenzero.config import EnvConfig
-from zenzero.envs.adapters import EnvError, make_env
+from zenzero.envs.base import EnvError
+from zenzero.envs.factory import make_env
 from zenzero.envs.spec import ActionSpec
 from zenzero.models.actions import LOG_STD_MAX, LOG_STD_MIN, Categorical, Factored, Gaussian, action_head
 from zenzero.search import DiscreteSampler, FactoredSampler, GaussianSampler

@@ -71,8 +71,8 @@ def test_every_shipped_config_makes_its_environment_and_steps_it():
 
     import numpy as np
 
-    from zenzero.envs.adapters import make_env
     from zenzero.envs.batch import EnvBatch
+    from zenzero.envs.factory import make_env
 
     envs = {}
     for path in sorted(CARTPOLE.parent.rglob("*.yaml")):

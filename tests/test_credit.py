@@ -9,8 +9,8 @@ import pytest
 
 from zenzero.config import ConfigError, EnvConfig, load_config
 from zenzero.config.schema import DIFFERENCE_WORLDS
-from zenzero.envs.adapters import make_env
 from zenzero.envs.credit import WITHOUT, DifferenceRewards
+from zenzero.envs.factory import make_env
 from zenzero.envs.multiagent import PettingZooEnv
 
 SPREAD = EnvConfig(id="mpe2.simple_spread_v4", kwargs={"N": 3, "max_cycles": 25, "continuous_actions": False},

@@ -27,7 +27,7 @@ from zenzero.bus import topics
 from zenzero.bus.messages import Control, Metrics, Weights
 from zenzero.bus.session import free_tcp_endpoint
 from zenzero.config import load_config
-from zenzero.envs.adapters import env_spec
+from zenzero.envs.factory import env_spec
 from zenzero.models.params import export_params
 from zenzero.models.registry import make_model
 from zenzero.tools.launch import Progress

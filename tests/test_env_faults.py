@@ -10,8 +10,8 @@ from zenzero.acting.segments import SegmentBuilder
 from zenzero.bus.messages import DataSpec
 from zenzero.bus.session import free_tcp_endpoint
 from zenzero.config import EnvConfig, load_config
-from zenzero.envs.adapters import env_spec
 from zenzero.envs.batch import EnvBatch
+from zenzero.envs.factory import env_spec
 from zenzero.testing.fakes import UniformModel  # noqa: F401  (the fakes module must import cleanly)
 
 FLAKY = "zenzero.testing.fakes:FlakyCartPole"

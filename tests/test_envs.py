@@ -7,8 +7,10 @@ import numpy as np
 import pytest
 
 from zenzero.config import EnvConfig
-from zenzero.envs.adapters import EnvError, GameEnv, GymEnv, env_spec, make_env
+from zenzero.envs.adapters import GameEnv, GymEnv
+from zenzero.envs.base import EnvError
 from zenzero.envs.batch import EnvBatch
+from zenzero.envs.factory import env_spec, make_env
 from zenzero.envs.spec import ONE_PLAYER
 
 

@@ -17,7 +17,7 @@ from PIL import Image
 
 from zenzero import cli
 from zenzero.config import load_config
-from zenzero.envs.adapters import env_spec
+from zenzero.envs.factory import env_spec
 from zenzero.learning.checkpoint import BestWeights
 from zenzero.models.registry import make_model
 from zenzero.tools.eval import ProgressLine, return_statistics

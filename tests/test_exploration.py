@@ -16,8 +16,9 @@ from zenzero.acting.exploration import (
 )
 from zenzero.bus.messages import NEXT_OBS, Batch, DataSpec, MessageError
 from zenzero.config import ConfigError, load_config
-from zenzero.envs.adapters import EnvError, env_spec, make_env
+from zenzero.envs.base import EnvError
 from zenzero.envs.batch import EnvBatch, Observations
+from zenzero.envs.factory import env_spec, make_env
 from zenzero.envs.spec import ONE_PLAYER, ActionSpec, EnvSpec
 from zenzero.learning.rnd import IntrinsicReward, add_to_targets, min_max
 from zenzero.learning.trainer import Trainer

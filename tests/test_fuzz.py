@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from zenzero.bus.messages import DataSpec, MessageError, decode_message
 from zenzero.config import load_config
-from zenzero.envs.adapters import env_spec
+from zenzero.envs.factory import env_spec
 from zenzero.testing.fuzz import mutate, valid_messages
 
 CONFIG = load_config(CARTPOLE, ["arranger.min_size=10", "arranger.reanalyze_ratio=0.5", "learner.batch_size=8"])

@@ -6,7 +6,8 @@ import pytest
 from scipy.stats import chi2
 
 from zenzero.config import EnvConfig
-from zenzero.envs.adapters import EnvError, make_env
+from zenzero.envs.base import EnvError
+from zenzero.envs.factory import make_env
 from zenzero.envs.game2048 import PLANES, chance_probabilities, legal_moves, observe, slide, spawn
 
 UP, RIGHT, DOWN, LEFT = range(4)

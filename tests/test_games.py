@@ -7,7 +7,8 @@ import pytest
 from zenzero.acting.agent import make_agent
 from zenzero.acting.evaluation import match_metrics, play_match
 from zenzero.config import EnvConfig, load_config
-from zenzero.envs.adapters import EnvError, GameEnv
+from zenzero.envs.adapters import GameEnv
+from zenzero.envs.base import EnvError
 from zenzero.envs.batch import EnvBatch
 from zenzero.games import TicTacToe, make_game
 from zenzero.games.opponents import LookaheadPlayer, PerfectPlayer, make_opponent

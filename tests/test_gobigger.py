@@ -14,8 +14,9 @@ import torch
 
 from zenzero.bus.session import free_tcp_endpoint
 from zenzero.config import ConfigError, EnvConfig, load_config
-from zenzero.envs.adapters import EnvError, make_env
+from zenzero.envs.base import EnvError
 from zenzero.envs.batch import EnvBatch
+from zenzero.envs.factory import make_env
 from zenzero.envs.gobigger import FIRST_FEATURE, NUM_ACTIONS, REWARD_SCALE, ROW_TYPES, SCORE_SCALE, GoBiggerEnv
 from zenzero.envs.multiagent import team_of
 from zenzero.envs.spec import EnvSpec

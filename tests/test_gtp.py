@@ -10,7 +10,7 @@ import torch
 
 from zenzero.acting.agent import make_agent
 from zenzero.config import load_config
-from zenzero.envs.adapters import env_spec
+from zenzero.envs.factory import env_spec
 from zenzero.models.registry import make_inference_model, make_model
 from zenzero.tools.gtp import GtpEngine
 

@@ -16,8 +16,9 @@ from zenzero.acting.segments import SegmentBuilder, final_values
 from zenzero.bus.messages import DataSpec
 from zenzero.cli import check_run_config as check_config
 from zenzero.config import ConfigError, EnvConfig, load_config
-from zenzero.envs.adapters import EnvError, env_spec, make_env
+from zenzero.envs.base import EnvError
 from zenzero.envs.batch import EnvBatch
+from zenzero.envs.factory import env_spec, make_env
 from zenzero.envs.multiagent import PettingZooEnv, team_of
 from zenzero.models.registry import configure_torch, make_inference_model
 from zenzero.testing.fakes import Arrivals

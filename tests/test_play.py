@@ -13,7 +13,7 @@ import torch
 import yaml
 
 from zenzero.config import load_config
-from zenzero.envs.adapters import env_spec
+from zenzero.envs.factory import env_spec
 from zenzero.games import TicTacToe
 from zenzero.models.registry import make_model
 

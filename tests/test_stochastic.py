@@ -8,7 +8,7 @@ from conftest import CARTPOLE
 
 from zenzero.bus.messages import UNROLL_OBS, DataSpec
 from zenzero.config import ConfigError, load_config
-from zenzero.envs.adapters import env_spec, make_env
+from zenzero.envs.factory import env_spec, make_env
 from zenzero.learning.losses import (
     AfterstateValueLoss,
     BatchTensors,

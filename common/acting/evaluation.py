@@ -16,8 +16,9 @@ from zenzero.acting.agent import Agent
 from zenzero.acting.baselines import make_baseline
 from zenzero.acting.rating import ladder_ratings, rate
 from zenzero.config import Config, EnvConfig, EvaluatorConfig
-from zenzero.envs.adapters import Env, Wrapper, make_env
+from zenzero.envs.base import Env, Wrapper
 from zenzero.envs.batch import EnvBatch
+from zenzero.envs.factory import make_env
 from zenzero.envs.multiagent import AgentSteps, team_of
 from zenzero.games import make_game
 from zenzero.games.opponents import Opponent, make_opponent, play_games

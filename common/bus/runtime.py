@@ -25,7 +25,7 @@ from zenzero.bus import topics
 from zenzero.bus.messages import Control, DataSpec, Message, MessageError, Metrics, decode_message
 from zenzero.bus.session import Bus, endpoint_is_open
 from zenzero.config import Config
-from zenzero.envs.adapters import env_spec
+from zenzero.envs.factory import env_spec
 
 HOST = socket.gethostname()[:256] or "unknown"
 LAUNCHER = "launcher"  # the membership alive/launcher/<launch id> of the launcher of a run

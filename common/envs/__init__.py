@@ -1,2 +1,3 @@
-"""Environments behind one interface: specs of observations and actions, adapters for gymnasium and for
-the two-player games of `zenzero.games`, and the batch stepping loop shared by collectors and evaluation."""
+"""Environments behind one interface: specs of observations and actions, the base types (`base`), adapters for
+gymnasium and for the two-player games of `zenzero.games`, the factory that picks one for `env.id`, and the
+batch stepping loop shared by collectors and evaluation."""

@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from zenzero.config import EnvConfig
-from zenzero.envs.adapters import EnvError, TimeStep, make_env
+from zenzero.envs.base import EnvError, TimeStep
+from zenzero.envs.factory import make_env
 from zenzero.envs.multiagent import as_multi_agent
 from zenzero.envs.spec import EnvSpec
 from zenzero.games import Game

@@ -24,7 +24,7 @@ from dataclasses import replace
 import numpy as np
 
 from zenzero.config.schema import DIFFERENCE_WORLDS
-from zenzero.envs.adapters import EnvError, Wrapper
+from zenzero.envs.base import EnvError, Wrapper
 
 _TAG_CATCH = 10.0  # mpe2 simple_tag: an adversary's reward for each collision of an adversary with a good agent
 

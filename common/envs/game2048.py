@@ -22,6 +22,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from zenzero.envs.base import EnvError, TimeStep
 from zenzero.envs.spec import ActionSpec, EnvSpec
 
 SIZE = 4
@@ -145,7 +146,7 @@ def observe(boards: np.ndarray) -> np.ndarray:
 
 
 class Game2048:
-    """2048 behind `zenzero.envs.adapters.Env` (env.id `2048`); env.kwargs: `num_chances` (2: tiles 2 and 4),
+    """2048 behind `zenzero.envs.base.Env` (env.id `2048`); env.kwargs: `num_chances` (2: tiles 2 and 4),
     `tile_probabilities`, `max_moves` (0: none; a game cut there is truncated)."""
 
     def __init__(self, num_chances: int = 2, tile_probabilities: list[float] | None = None, max_moves: int = 0):
@@ -160,8 +161,6 @@ class Game2048:
         self.moves = 0
 
     def _timestep(self, reward: float = 0.0, chance: int = -1):
-        from zenzero.envs.adapters import TimeStep
-
         legal = legal_moves(self.board[None])[0]
         terminated = not legal.any()
         truncated = not terminated and self.max_moves > 0 and self.moves >= self.max_moves
@@ -178,8 +177,6 @@ class Game2048:
         return self._timestep()
 
     def step(self, action):
-        from zenzero.envs.adapters import EnvError
-
         action = int(action)
         if not 0 <= action < len(ACTIONS):
             raise EnvError(f"env.id '2048': action {action} is not one of 0..3 ({', '.join(ACTIONS)})")

@@ -53,7 +53,7 @@ from contextlib import contextmanager
 import numpy as np
 
 from zenzero.config import EnvConfig
-from zenzero.envs.adapters import EnvError, TimeStep, check_reward
+from zenzero.envs.base import EnvError, TimeStep, check_reward
 from zenzero.envs.multiagent import AgentSteps
 from zenzero.envs.spec import EnvSpec
 

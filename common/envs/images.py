@@ -24,7 +24,7 @@ import gymnasium as gym
 import numpy as np
 
 from zenzero.config import EnvConfig
-from zenzero.envs.adapters import EnvError, TimeStep
+from zenzero.envs.base import EnvError, TimeStep
 from zenzero.envs.spec import ActionSpec, EnvSpec
 
 MINATAR_GAMES = ("asterix", "breakout", "freeway", "seaquest", "space_invaders")
@@ -61,7 +61,7 @@ def make_atari(config: EnvConfig, training: bool, **kwargs) -> gym.Env:
 
 
 class MinAtarEnv:
-    """A MinAtar game behind `zenzero.envs.adapters.Env`: frames [C * frame_stack, 10, 10] uint8 (0 or 255),
+    """A MinAtar game behind `zenzero.envs.base.Env`: frames [C * frame_stack, 10, 10] uint8 (0 or 255),
     the game's minimal actions."""
 
     def __init__(self, config: EnvConfig, **kwargs):

@@ -1,5 +1,5 @@
 """MiniGrid (the `minigrid` package; `env.id` `MiniGrid-...` or `BabyAI-...`) behind
-`zenzero.envs.adapters.Env`, with observations MuZero can model.
+`zenzero.envs.base.Env`, with observations MuZero can model.
 
 MiniGrid shows the agent a 7x7 view in front of it as a dict: a symbolic `image` (object, colour, state
 per cell), the agent's `direction` and a `mission` string. `env.minigrid_obs` picks what the networks see:
@@ -26,7 +26,7 @@ import gymnasium as gym
 import numpy as np
 
 from zenzero.config import EnvConfig
-from zenzero.envs.adapters import EnvError, TimeStep, action_spec_of, check_reward
+from zenzero.envs.base import EnvError, TimeStep, action_spec_of, check_reward
 from zenzero.envs.spec import EnvSpec
 
 OBSERVATIONS = ("symbolic", "image")

@@ -30,7 +30,7 @@ import gymnasium as gym
 import numpy as np
 
 from zenzero.config import EnvConfig
-from zenzero.envs.adapters import (
+from zenzero.envs.base import (
     EnvError,
     TimeStep,
     Wrapper,

@@ -1,6 +1,6 @@
 """What an environment looks like to the rest of the system: its observations, its actions and its players.
 
-`EnvSpec` is made by the env adapters (`zenzero.envs.adapters.env_spec`) and read by everything that
+`EnvSpec` is made by the env adapters (`zenzero.envs.factory.env_spec`) and read by everything that
 shapes or checks arrays: the models, the replay, the data schema of the bus (`zenzero.bus.messages`).
 """
 

@@ -16,7 +16,7 @@ from torch import nn
 
 from zenzero.bus.messages import DataSpec, Segment
 from zenzero.config import AlgorithmConfig
-from zenzero.envs.adapters import TimeStep
+from zenzero.envs.base import TimeStep
 from zenzero.envs.spec import ONE_PLAYER, EnvSpec
 from zenzero.models.protocol import NetworkOutput, RootOutput
 
@@ -37,7 +37,7 @@ class UniformModel:
 
 
 class FakeEnv:
-    """Implements `zenzero.envs.adapters.Env`: a corridor of `length` cells; action 1 steps right (reward 1
+    """Implements `zenzero.envs.base.Env`: a corridor of `length` cells; action 1 steps right (reward 1
     when it reaches the end, which terminates), action 0 stays, action 2 is illegal at the start. Episodes
     are truncated after `limit` steps. Observations [2] float32: the position and the step, scaled to [0, 1]."""
 

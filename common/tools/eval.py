@@ -15,7 +15,8 @@ from zenzero.acting.agent import make_agent
 from zenzero.acting.evaluation import Recorder, evaluate, match_metrics, play_match
 from zenzero.bus.runtime import Timer
 from zenzero.config import EnvConfig
-from zenzero.envs.adapters import EnvError, make_env
+from zenzero.envs.base import EnvError
+from zenzero.envs.factory import make_env
 from zenzero.models.inference import InferenceModel
 
 CVAR_LEVEL = 0.10  # CVaR 10%: the mean of the worst 10% of the returns
@@ -232,7 +233,7 @@ def load_for_eval(checkpoint: Path, config: str | None, overrides: list[str]):
     """Returns (config path, Config, EnvSpec, InferenceModel) of a checkpoint; raises EvalError naming what is
     wrong."""
     from zenzero.config import ConfigError, load_config
-    from zenzero.envs.adapters import env_spec
+    from zenzero.envs.factory import env_spec
 
     state = load_checkpoint(checkpoint)
     config_path = find_config(checkpoint, config)

@@ -15,8 +15,8 @@ from typing import TextIO
 
 import numpy as np
 
-from zenzero.envs.adapters import make_env
 from zenzero.envs.batch import EnvBatch
+from zenzero.envs.factory import make_env
 from zenzero.tools.eval import EvalError, evaluation_agent, load_for_eval
 
 COMMANDS = ("protocol_version", "name", "version", "known_command", "list_commands", "boardsize", "clear_board",

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from zenzero.envs.adapters import make_env
 from zenzero.envs.batch import EnvBatch
+from zenzero.envs.factory import make_env
 from zenzero.games.spiel import MARKS
 from zenzero.tools.eval import EvalError, evaluation_agent, load_for_eval
 
