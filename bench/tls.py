@@ -26,10 +26,11 @@ from pathlib import Path
 import zenoh
 
 from zenzero.bus.session import Bus
-from zenzero.deploy.certs import Credentials, make_for_hosts
+from zenzero.deploy.certs import make_for_hosts
 from zenzero.deploy.denials import LOG_FILTER, DenialCounter, OutputTap
 from zenzero.deploy.hosts import load_hosts
-from zenzero.deploy.security import ROUTER, access_control, client_tls, router_tls
+from zenzero.deploy.identities import ROUTER, Credentials
+from zenzero.deploy.security import access_control, client_tls, router_tls
 from zenzero.testing.netns import Network
 from zenzero.testing.peers import segment
 

@@ -21,9 +21,10 @@ from conftest import ROOT, quick_config_file
 
 from zenzero.bus.session import Bus, free_tcp_endpoint
 from zenzero.cli import _parser
-from zenzero.deploy.certs import Credentials, common_name, make_for_hosts
+from zenzero.deploy.certs import common_name, make_for_hosts
 from zenzero.deploy.denials import DenialCounter
 from zenzero.deploy.hosts import HostsError, load_hosts
+from zenzero.deploy.identities import Credentials
 from zenzero.deploy.security import access_control, client_tls, router_tls
 
 

@@ -2,8 +2,9 @@
 of every host, signed by it (the `cryptography` package makes them; zenoh's TLS links check them).
 
 The certificate's common name is the identity the router's access control sees (`learner`,
-`collector@worker-1`, `monitor`; see zenzero.deploy.security). The router's certificate also names the
-head's address, which the services check when they connect. Keys are ECDSA P-256, written 0600.
+`collector@worker-1`, `monitor`; see zenzero.deploy.identities and zenzero.deploy.security). The router's
+certificate also names the head's address, which the services check when they connect. Keys are ECDSA
+P-256, written 0600.
 """
 
 from __future__ import annotations
@@ -11,7 +12,6 @@ from __future__ import annotations
 import datetime
 import ipaddress
 import os
-from dataclasses import dataclass
 from pathlib import Path
 
 from cryptography import x509
@@ -19,29 +19,17 @@ from cryptography.hazmat.primitives import hashes, serialization
 from cryptography.hazmat.primitives.asymmetric import ec
 from cryptography.x509.oid import ExtendedKeyUsageOID, NameOID
 
-CA_CERT, CA_KEY = "ca.pem", "ca.key"
+from zenzero.deploy.identities import (
+    CA_CERT,
+    HEAD_SERVICES,
+    ROUTER,
+    Credentials,
+    collector_identity,
+    monitor_identity,
+)
+
+CA_KEY = "ca.key"
 VALID_DAYS = 825
-
-
-@dataclass(frozen=True)
-class Credentials:
-    """The files of one role on one host: the CA's certificate (to check the other side) and the role's key
-    and certificate (to prove who it is)."""
-
-    ca: Path
-    certificate: Path
-    key: Path
-
-    @classmethod
-    def of(cls, directory: str | Path, role: str) -> "Credentials":
-        """Returns the credentials of `role` in a host's directory; raises FileNotFoundError naming what lacks."""
-        directory = Path(directory)
-        found = cls(directory / CA_CERT, directory / f"{role}.pem", directory / f"{role}.key")
-        missing = [str(p) for p in (found.ca, found.certificate, found.key) if not p.is_file()]
-        if missing:
-            raise FileNotFoundError(f"credentials of {role!r}: missing {', '.join(missing)} (make them with "
-                                    "`python deploy/make_certs.py --hosts HOSTS_FILE`)")
-        return found
 
 
 def _name(common_name: str) -> x509.Name:
@@ -129,8 +117,6 @@ def make_for_hosts(hosts) -> list[Path]:
     """Makes (or reuses) the CA in `<certs>/ca/` and writes every host's credentials in `<certs>/<host>/`: on
     the head the router's (naming the head's address) and each head service's; on each worker its collectors';
     one directory per monitor. Returns the directories to copy, one per host (never `ca/`: its key signs)."""
-    from zenzero.deploy.security import HEAD_SERVICES, ROUTER, collector_identity, monitor_identity
-
     ca = _load_or_make_ca(hosts.certs / "ca")
     head = hosts.certs_of(hosts.head)
     issue(ca, head, ROUTER, ROUTER, [hosts.address])

@@ -1,8 +1,9 @@
-"""Who may do what on a multi-host run's bus: the identities of the roles, the zenoh settings of mutual TLS,
-and the router's access control, which denies by default.
+"""Who may do what on a multi-host run's bus: the zenoh settings of mutual TLS, and the router's access
+control, which denies by default.
 
-Every service connects to the router with a certificate of its role (zenzero.deploy.certs); the router
-reads the certificate's common name and applies the rules of that identity:
+Every service connects to the router with a certificate of its role (zenzero.deploy.certs makes them for
+the identities of zenzero.deploy.identities); the router reads the certificate's common name and applies
+the rules of that identity:
 
 | identity | may |
 | --- | --- |
@@ -24,19 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from zenzero.bus import topics
-from zenzero.deploy.certs import Credentials
-
-HEAD_SERVICES = ("arranger", "learner", "evaluator", "reanalyzer")
-ROUTER = "router"
-
-
-def collector_identity(host: str) -> str:
-    """Returns the certificate common name of the collectors of `host`."""
-    return f"collector@{host}"
-
-
-def monitor_identity(name: str) -> str:
-    return f"monitor@{name}"
+from zenzero.deploy.identities import HEAD_SERVICES, Credentials, collector_identity, monitor_identity
 
 
 def collector_ids(host: str) -> str:

@@ -25,10 +25,10 @@ from zenzero.bus.messages import Metrics
 from zenzero.bus.runtime import HOST, Timer
 from zenzero.bus.session import endpoint_is_open
 from zenzero.config import Config
-from zenzero.deploy.certs import Credentials
 from zenzero.deploy.denials import LOG_FILTER, DenialCounter, OutputTap
 from zenzero.deploy.hosts import Hosts, Worker
-from zenzero.deploy.security import ROUTER, access_control, router_tls
+from zenzero.deploy.identities import ROUTER, Credentials
+from zenzero.deploy.security import access_control, router_tls
 from zenzero.tools.launch import Child, Placement, _start, _stop_all, launch
 
 RESTART_DELAY_S = 2.0
