@@ -15,7 +15,7 @@ from conftest import launch_command, start_service, stop
 
 from zenzero.bus import topics
 from zenzero.bus.session import Bus, free_tcp_endpoint
-from zenzero.tools.monitor import Monitor
+from zenzero.tools.monitor.state import Monitor
 
 RUN = "monitored"
 PUBSUB = (topics.SEGMENT, topics.SEGMENT_ACK, topics.WEIGHTS, topics.PRIORITIES, topics.LIMITER, topics.METRICS)

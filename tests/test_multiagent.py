@@ -22,7 +22,7 @@ from zenzero.envs.factory import env_spec, make_env
 from zenzero.envs.multiagent import PettingZooEnv, team_of
 from zenzero.models.registry import configure_torch, make_inference_model
 from zenzero.testing.fakes import Arrivals
-from zenzero.tools.monitor import eval_sides
+from zenzero.tools.monitor.snapshot import eval_sides
 from zenzero.tools.plot import learning_curves_figure, read_run
 
 ARRIVALS = EnvConfig(id="zenzero.testing.fakes:Arrivals")

@@ -1,21 +1,8 @@
-"""`zenzero monitor`: a live view of a run, from this machine or another, built from the bus alone.
-
-It only listens. One subscriber on `zenzero/<run>/**` counts every message (key, size, time) and one
-liveliness subscriber follows the members; both use zenoh RingChannels, which drop the oldest sample in
-this process when it falls behind, so a slow or stopped monitor never makes the run's BLOCK publishers
-wait. Decoding is limited to the small `metrics` and `limiter` messages, in the monitor's own loop.
-
-Request-reply topics (`batch`, `weights/latest`, `reanalyze/job`) are invisible to a subscriber: their
-rates come from counters in the services' metrics (queries sent, counted by `Bus.get`; replies served,
-where the serving service counts them), so they are as fresh as the metrics interval.
-"""
+"""What `zenzero monitor` accumulates from the bus: traffic per key, each sender's metrics, the limiter's
+state and the members (`Monitor`), and the snapshots it returns of them."""
 
 from __future__ import annotations
 
-import dataclasses
-import json
-import os
-import sys
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -24,15 +11,21 @@ import zenoh
 
 from zenzero.bus import topics
 from zenzero.bus.messages import LimiterState, MessageError, Metrics, decode_message
-from zenzero.bus.session import Bus, endpoint_is_open
-from zenzero.config import BusConfig
-from zenzero.deploy.security import client_settings
+from zenzero.bus.session import Bus
+from zenzero.tools.monitor.snapshot import (
+    CollectorView,
+    EvalView,
+    LearnerView,
+    LimiterView,
+    Member,
+    Snapshot,
+    TopicRow,
+    eval_sides,
+)
 
 TRAFFIC_RING = 4096     # samples held between two drains (a drain runs every POLL_S)
 LIVELINESS_RING = 1024
 POLL_S = 0.05
-REFRESH_S = 1.0
-RUN_WAIT_S = 5.0        # how long to look for a run when --run is not given
 # a run's pub/sub topics in display order; those with no traffic yet are listed as silent
 PUBSUB_TOPICS = (topics.SEGMENT, topics.SEGMENT_ACK, topics.WEIGHTS, topics.PRIORITIES, topics.LIMITER,
                  topics.METRICS, topics.REANALYZE_RESULT, topics.CONTROL)
@@ -71,126 +64,6 @@ def split_key(key: str) -> tuple[str, str] | None:
     if len(parts) < 3 or parts[0] != "zenzero":
         return None
     return parts[1], parts[2]
-
-
-# ---- snapshot records ---------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class TopicRow:
-    """One topic's traffic over the window; None where this kind of topic cannot tell."""
-
-    topic: str
-    kind: str                          # "pubsub" or "query"
-    messages_per_s: float | None       # query topics: queries sent per second, from the requesters' metrics
-    mb_per_s: float | None             # payload megabytes (1e6) per second; None for query topics
-    last_s: float | None               # seconds since the last message (query topics: since a counter last grew)
-    messages: int | None = None        # pub/sub: messages since the monitor started
-    keys: int | None = None            # pub/sub: distinct key expressions (e.g. one per collector)
-    replies_per_s: float | None = None  # query topics: answered queries per second, where a service counts them
-    source: str = ""                   # query topics: which metrics the numbers come from
-
-
-@dataclass(frozen=True)
-class Member:
-    """A live member of the run (a liveliness token), with what its metrics say about it."""
-
-    service: str
-    id: str
-    host: str | None
-    uptime_s: float | None
-
-
-@dataclass(frozen=True)
-class LimiterView:
-    ratio: float
-    replay_ratio: float
-    inserts: int
-    samples: int
-    size: int
-    insert_open: bool
-    sample_open: bool
-    age_s: float
-
-
-@dataclass(frozen=True)
-class LearnerView:
-    id: str
-    learner_step: int
-    steps_per_s: float | None
-    weights_version: int | None
-    losses: dict            # name -> value, the learner's metrics whose name contains "loss"
-    age_s: float
-
-
-@dataclass(frozen=True)
-class CollectorView:
-    id: str
-    env_steps: int
-    env_steps_per_s: float | None
-    model_version: int | None
-
-
-@dataclass(frozen=True)
-class EvalView:
-    id: str
-    return_mean: float
-    return_std: float | None
-    episodes: int | None
-    model_version: int | None
-    learner_step: int | None
-    age_s: float
-    sides: tuple[tuple[str, float], ...] = ()   # many agents: (team, or agent where one team, its mean return)
-
-
-def eval_sides(values: dict) -> tuple[tuple[str, float], ...]:
-    """Returns each team's mean eval return from an evaluator's metrics, or each agent's where the agents form
-    one team (`zenzero.acting.evaluation.return_metrics`); () for one agent."""
-    for prefix in ("eval_team_return_", "eval_agent_return_"):
-        sides = tuple((k[len(prefix):], float(v)) for k, v in sorted(values.items()) if k.startswith(prefix))
-        if sides:
-            return sides
-    return ()
-
-
-@dataclass(frozen=True)
-class Snapshot:
-    """What the monitor knows of a run at one moment."""
-
-    run: str
-    time: float                 # unix time of the snapshot
-    listened_s: float           # how long the monitor has listened
-    window_s: float             # rates are measured over (about) this many seconds
-    topics: tuple[TopicRow, ...]
-    silent_topics: tuple[str, ...]  # pub/sub topics of a run on which nothing was seen yet
-    members: tuple[Member, ...]
-    limiter: LimiterView | None
-    learner: LearnerView | None
-    collectors: tuple[CollectorView, ...]
-    evaluator: EvalView | None
-    bad_messages: int           # metrics or limiter messages that did not decode
-    restarts: dict = dataclasses.field(default_factory=dict)  # service name -> restarts by its launcher
-    acl_denied: int | None = None  # messages the head's router denied (a run across hosts with security on)
-
-    @property
-    def env_steps_per_s(self) -> float | None:
-        """Returns the collectors' env steps per second together (None if no collector has a rate yet)."""
-        rates = [c.env_steps_per_s for c in self.collectors if c.env_steps_per_s is not None]
-        return sum(rates) if rates else None
-
-    def to_json(self) -> dict:
-        """Returns the snapshot as plain JSON-able data: topics keyed by name, everything else as fields."""
-        data = dataclasses.asdict(self)
-        data["topics"] = {row.pop("topic"): row for row in data["topics"]}
-        data["collectors"] = {
-            "each": {row.pop("id"): row for row in data["collectors"]},
-            "env_steps": sum(c.env_steps for c in self.collectors),
-            "env_steps_per_s": self.env_steps_per_s,
-        }
-        return data
-
-
-# ---- what the monitor accumulates ---------------------------------------------------------------------
 
 
 @dataclass
@@ -482,197 +355,3 @@ def _int_or_none(value) -> int | None:
 
 def _float_or_none(value) -> float | None:
     return None if value is None else float(value)
-
-
-# ---- finding the run ----------------------------------------------------------------------------------
-
-
-def runs_on_bus(bus: Bus, timeout: float = 1.0) -> list[str]:
-    """Returns the names of the runs with at least one live member, from a liveliness query."""
-    runs = set()
-    for reply in bus.session.liveliness().get(f"zenzero/*/{topics.ALIVE}/**", timeout=timeout):
-        if reply.ok is not None and (parts := split_key(str(reply.ok.key_expr))) is not None:
-            runs.add(parts[0])
-    return sorted(runs)
-
-
-def pick_run(bus: Bus, endpoints: list[str], wait_s: float = RUN_WAIT_S) -> str:
-    """Returns the only run in progress on the router; raises MonitorError if there is none or several."""
-    deadline = time.monotonic() + wait_s
-    while True:
-        runs = runs_on_bus(bus)
-        if len(runs) == 1:
-            return runs[0]
-        if len(runs) > 1:
-            raise MonitorError(f"several runs on {', '.join(endpoints)}: {', '.join(runs)}; choose one with --run")
-        if time.monotonic() > deadline:
-            raise MonitorError(f"no run has members on {', '.join(endpoints)} after {wait_s:.0f} s "
-                               "(is it launched? name it with --run to wait for it)")
-        time.sleep(0.2)
-
-
-def open_bus(endpoints: list[str], settings: dict | None = None) -> Bus:
-    """Returns a client session on the router (`settings`: zenoh's, the TLS credentials of a monitor); raises
-    MonitorError if no router answers or it refuses the session."""
-    if not any(endpoint_is_open(e, timeout=1.0) for e in endpoints):
-        raise MonitorError(f"no router answers at {', '.join(endpoints)} (is the run launched? "
-                           "give its router with --connect tcp/HOST:PORT)")
-    try:
-        return Bus.open("*", "client", connect=endpoints, multicast_scouting=False, settings=settings)
-    except zenoh.ZError as exc:
-        raise MonitorError(f"cannot open a zenoh session on {', '.join(endpoints)}: {exc}") from exc
-
-
-# ---- rendering ----------------------------------------------------------------------------------------
-
-
-def _num(value, spec: str = ",.1f") -> str:
-    return "-" if value is None else format(value, spec)
-
-
-def _megabytes(value: float | None) -> str:
-    if value is None:
-        return "-"
-    return "<0.001" if 0 < value < 0.001 else f"{value:.3f}"
-
-
-def _duration(seconds: float | None) -> str:
-    if seconds is None:
-        return "-"
-    if seconds < 120:
-        return f"{seconds:.1f} s"
-    minutes, secs = divmod(int(seconds), 60)
-    hours, minutes = divmod(minutes, 60)
-    return f"{hours}h{minutes:02d}m" if hours else f"{minutes}m{secs:02d}s"
-
-
-def render(snap: Snapshot):
-    """Returns the rich renderable of a snapshot: topics, members and training tables."""
-    from rich.console import Group
-    from rich.table import Table
-
-    head = (f"[bold]zenzero run {snap.run}[/] · {time.strftime('%H:%M:%S', time.localtime(snap.time))} · "
-            f"listening {_duration(snap.listened_s)} · rates over {snap.window_s:g} s")
-    topic_table = Table(title="topics", title_justify="left", expand=False)
-    topic_table.add_column("topic", no_wrap=True)
-    for name, justify in (("kind", "left"), ("msg/s", "right"), ("MB/s", "right"), ("last", "right"),
-                          ("replies/s", "right"), ("note", "left")):
-        topic_table.add_column(name, justify=justify)
-    notes = []
-    for row in snap.topics:
-        if row.kind == "query":
-            notes.append(f"{row.topic}: {row.source}")
-            note = f"see [{len(notes)}]"
-        else:
-            note = f"{row.keys} key{'s' if row.keys != 1 else ''}"
-        topic_table.add_row(row.topic, row.kind, _num(row.messages_per_s), _megabytes(row.mb_per_s),
-                            _duration(row.last_s), _num(row.replies_per_s), note,
-                            style=None if row.messages_per_s else "dim")
-    caption = [f"[{i}] {note}" for i, note in enumerate(notes, 1)]
-    if snap.silent_topics:
-        caption.append(f"no traffic seen on: {', '.join(snap.silent_topics)}")
-    topic_table.caption, topic_table.caption_justify = "\n".join(caption), "left"
-    member_table = Table(title=f"members ({len(snap.members)})", title_justify="left")
-    for name in ("role", "id", "host", "uptime"):
-        member_table.add_column(name)
-    for m in snap.members:
-        member_table.add_row(m.service, m.id, m.host or "-", _duration(m.uptime_s))
-    return Group(head, topic_table, member_table, _training_table(snap))
-
-
-def _training_table(snap: Snapshot):
-    from rich.table import Table
-
-    table = Table(title="training", title_justify="left", show_header=False)
-    table.add_column("what", style="bold")
-    table.add_column("value")
-    lim = snap.limiter
-    if lim is None:
-        table.add_row("limiter", "-")
-    else:
-        state = f"inserts {'open' if lim.insert_open else '[red]closed[/]'}, samples " + \
-                ("open" if lim.sample_open else "[red]closed[/]")
-        target = f"target {lim.replay_ratio:g}" if lim.replay_ratio else "no limit"
-        table.add_row("limiter", f"replay ratio {lim.ratio:.2f} ({target}) · {state} · "
-                                 f"replay {lim.size:,} · inserts {lim.inserts:,} · samples {lim.samples:,}")
-    learner = snap.learner
-    if learner is None:
-        table.add_row("learner", "-")
-    else:
-        losses = " · ".join(f"{k} {v:.4f}" for k, v in learner.losses.items())
-        table.add_row("learner", f"step {learner.learner_step:,} · {_num(learner.steps_per_s, '.2f')} steps/s · "
-                                 f"weights v{_num(learner.weights_version, 'd')}" + (f"\n{losses}" if losses else ""))
-    for c in snap.collectors:
-        table.add_row(f"collector {c.id}", f"{c.env_steps:,} env steps · {_num(c.env_steps_per_s)} /s · "
-                                           f"weights v{_num(c.model_version, 'd')}")
-    total = sum(c.env_steps for c in snap.collectors)
-    table.add_row("collectors", f"{len(snap.collectors)} · {total:,} env steps · {_num(snap.env_steps_per_s)} /s")
-    ev = snap.evaluator
-    table.add_row("eval", "-" if ev is None else
-                  f"return {ev.return_mean:.1f} ± {_num(ev.return_std)} over {_num(ev.episodes, 'd')} episodes · "
-                  f"weights v{_num(ev.model_version, 'd')} (learner step {_num(ev.learner_step, ',d')}) · "
-                  f"{_duration(ev.age_s)} ago"
-                  + "".join(f" · {side} {value:.1f}" for side, value in ev.sides))
-    if snap.restarts:
-        table.add_row("restarts", " · ".join(f"{name} {n}" for name, n in snap.restarts.items()))
-    if snap.acl_denied is not None:
-        table.add_row("denied", f"{snap.acl_denied:,} messages dropped by the router's access control")
-    return table
-
-
-# ---- the command --------------------------------------------------------------------------------------
-
-
-def _live(monitor: Monitor, as_json: bool) -> None:
-    """Shows a snapshot every REFRESH_S until Ctrl-C (as JSON lines with `as_json`)."""
-    if as_json:
-        while True:
-            monitor.listen(REFRESH_S)
-            print(json.dumps(monitor.snapshot().to_json()), flush=True)
-    from rich.live import Live
-
-    with Live(render(monitor.snapshot()), auto_refresh=False, redirect_stdout=False) as live:
-        while True:
-            monitor.listen(REFRESH_S)
-            live.update(render(monitor.snapshot()), refresh=True)
-
-
-def main(args) -> int:
-    """Runs `zenzero monitor`; returns the exit status (1 with a one-line message when it cannot)."""
-    endpoints = list(args.connect) if args.connect else [BusConfig().router]
-    bus = monitor = None
-    try:
-        try:
-            settings = client_settings(getattr(args, "certs", None), "monitor")
-        except FileNotFoundError as exc:
-            raise MonitorError(str(exc)) from None
-        bus = open_bus(endpoints, settings)
-        run = args.run or pick_run(bus, endpoints, max(RUN_WAIT_S, args.window))
-        monitor = Monitor(bus, run, args.window)
-        if not args.once:
-            _live(monitor, args.json)
-        monitor.listen(args.window)
-        snap = monitor.snapshot()
-        if not snap.members:
-            others = ", ".join(runs_on_bus(bus)) or "none"
-            print(f"zenzero monitor: run {run} has no members on {', '.join(endpoints)} (runs with members: "
-                  f"{others})", file=sys.stderr)
-        if args.json:
-            print(json.dumps(snap.to_json(), indent=2))
-        else:
-            from rich.console import Console
-            Console().print(render(snap))
-        return 0
-    except MonitorError as exc:
-        print(f"zenzero monitor: {exc}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        return 0
-    except BrokenPipeError:  # the reader of the JSON lines went away (`| head`)
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
-    finally:
-        if monitor is not None:
-            monitor.close()
-        if bus is not None:
-            bus.close()
