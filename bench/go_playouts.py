@@ -2,7 +2,7 @@
 
     python bench/go_playouts.py [--games 10000] [--board-size 9] [--check-every 1] [--seed 0]
 
-zenzero's Go (`zenzero.games.spiel.Go`) plays on OpenSpiel's state but adds rules of its own: positional
+zenzero's Go (`zenzero.games.go.Go`) plays on OpenSpiel's state but adds rules of its own: positional
 superko in the legal moves (OpenSpiel plays such a move and ends the game as a draw) and `area_score()`.
 Each random game (uniform over our legal moves, a pass with probability 0.03) checks, at every move:
 

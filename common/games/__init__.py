@@ -1,8 +1,9 @@
 """Board games with a copyable simulator, for AlphaZero search, self-play through `GameEnv`, evaluation
 opponents and people (`zenzero play`, `zenzero gtp`).
 
-The rules are OpenSpiel's (`zenzero.games.spiel`); a game is a few lines there and one line in `GAMES`
-(its `env.id`; `env.kwargs` go to its constructor, Gomoku's `size` say).
+The rules are OpenSpiel's (`zenzero.games.spiel`; what Go adds to them in `zenzero.games.go`); a game is a
+few lines there and one line in `GAMES` (its `env.id`; `env.kwargs` go to its constructor, Gomoku's `size`
+say).
 """
 
 from __future__ import annotations
@@ -11,7 +12,8 @@ from typing import Hashable, Protocol
 
 import numpy as np
 
-from zenzero.games.spiel import ConnectFour, Go, Gomoku, SpielGame, TicTacToe
+from zenzero.games.go import Go
+from zenzero.games.spiel import ConnectFour, Gomoku, SpielGame, TicTacToe
 
 
 class Game(Protocol):
