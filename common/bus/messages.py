@@ -579,10 +579,6 @@ class ReanalyzeResult(Message):
                                (self.policies.shape[0], spec.num_sampled if spec else self.policies.shape[1]))
 
 
-_KINDS = {cls.KIND: cls for cls in (Segment, SegmentAck, Weights, BatchRequest, Batch, Priorities, LimiterState,
-                                     ReanalyzeJob, ReanalyzeResult, Metrics, Control)}
-
-
 def decode_message(payload: bytes, expected: type[Message], spec: DataSpec | None = None) -> Message:
     """Returns the validated record of type `expected` in `payload`; raises MessageError."""
     try:

@@ -105,20 +105,24 @@ class _Tree:
         disc = 1.0 if self.chance[c] else discount
         return self.reward[c] + disc * sign * self.value(c)
 
-    def add_node(self, par, slot, logits, mask, pred, rew, pre, is_terminal, is_chance, is_reset, who) -> int:
+    def add_node(self, logits, mask, *, parent: int = UNEXPANDED, slot: int = -1, predicted: float = 0.0,
+                 reward: float = 0.0, prefix: float = 0.0, terminal: bool = False, chance: bool = False,
+                 reset: bool = False, player: int = 0) -> int:
+        """Adds a node whose priors are softmax(logits) over the legal slots (`mask`), as the core's
+        `Tree::add_node` with its `NewNode`; returns its id."""
         n = len(self.visits)
         width = len(logits)
         self.visits.append(0)
-        self.parent.append(par)
-        self.player.append(who)
+        self.parent.append(parent)
+        self.player.append(player)
         self.value_sum.append(0.0)
-        self.reward.append(rew)
-        self.predicted.append(pred)
-        self.prefix.append(pre)
-        self.terminal.append(is_terminal)
-        self.chance.append(is_chance)
-        self.reset.append(is_reset)
-        if is_terminal:
+        self.reward.append(reward)
+        self.predicted.append(predicted)
+        self.prefix.append(prefix)
+        self.terminal.append(terminal)
+        self.chance.append(chance)
+        self.reset.append(reset)
+        if terminal:
             self.slots.append([])
             self.prior.append([])
             self.logit.append([])
@@ -136,8 +140,8 @@ class _Tree:
             self.logit.append([logits[a] - top if mask[a] else -INF for a in range(width)])
             self.slots.append([UNEXPANDED] * width)
             self.legal.append([bool(m) for m in mask])
-        if par != UNEXPANDED:
-            self.slots[par][slot] = n
+        if parent != UNEXPANDED:
+            self.slots[parent][slot] = n
         return n
 
     def backup(self, v: float, discount: float) -> None:
@@ -191,8 +195,8 @@ class ReferenceBatch:
         for b in range(self.batch):
             t = _Tree()
             t.two_player = int(to_play[b]) >= 0
-            t.add_node(UNEXPANDED, -1, [float(x) for x in logits[b]], legal[b].tolist(), float(values[b]), 0.0, 0.0,
-                       False, False, True, int(to_play[b]) if t.two_player else 0)
+            t.add_node([float(x) for x in logits[b]], legal[b].tolist(), predicted=float(values[b]), reset=True,
+                       player=int(to_play[b]) if t.two_player else 0)
             t.gumbel = [float(x) for x in gumbel[b]] if gumbel is not None else [0.0] * self.width
             m = min(self.max_considered, int(np.count_nonzero(legal[b])))
             self.considered.append(m)
@@ -267,9 +271,9 @@ class ReferenceBatch:
                 pre = float(rewards[b])
                 rew = pre if t.reset[par] else pre - t.prefix[par]
             mask = legal[b].tolist() if legal is not None else [True] * self.width
-            n = t.add_node(par, t.leaf_slot, [float(x) for x in logits[b]], mask, value, rew, pre,
-                           bool(terminal[b]) if terminal is not None else False, is_chance,
-                           bool(reset[b]) if reset is not None else False, who)
+            n = t.add_node([float(x) for x in logits[b]], mask, parent=par, slot=t.leaf_slot, predicted=value,
+                           reward=rew, prefix=pre, terminal=bool(terminal[b]) if terminal is not None else False,
+                           chance=is_chance, reset=bool(reset[b]) if reset is not None else False, player=who)
             t.path.append(n)
             t.backup(value, self.discount)
         self.sim += 1

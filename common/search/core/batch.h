@@ -42,8 +42,11 @@ class Batch {
       Tree& t = trees_[b];
       t.clear(params_.num_simulations + 1, width_);
       t.two_player = to_play[b] >= 0;
-      t.add_node(kUnexpanded, -1, logits + size_t(b) * width_, legal + size_t(b) * width_, width_, values[b], 0.0,
-                 0.0, false, false, true, t.two_player ? to_play[b] : 0);
+      NewNode root;
+      root.predicted = values[b];
+      root.reset = true;
+      root.player = t.two_player ? to_play[b] : 0;
+      t.add_node(root, logits + size_t(b) * width_, legal + size_t(b) * width_, width_);
       t.gumbel.assign(width_, 0.0);
       int num_legal = 0;
       for (int a = 0; a < width_; ++a) {
@@ -135,22 +138,23 @@ class Batch {
         continue;
       }
       int32_t par = t.leaf_parent;
-      bool is_chance = stochastic_ && !t.chance[par];
-      int32_t who = is_chance ? t.player[par] : (t.two_player ? 1 - t.player[par] : t.player[par]);
-      double value = values[b];
-      double rew = rewards[b];
-      double pre = 0.0;
+      NewNode leaf;
+      leaf.parent = par;
+      leaf.slot = t.leaf_slot;
+      leaf.chance = stochastic_ && !t.chance[par];
+      leaf.player = leaf.chance ? t.player[par] : (t.two_player ? 1 - t.player[par] : t.player[par]);
+      leaf.predicted = values[b];
+      leaf.reward = rewards[b];
       if (params_.value_prefix) {
-        pre = rewards[b];
-        rew = t.reset[par] ? pre : pre - t.prefix[par];
+        leaf.prefix = rewards[b];
+        leaf.reward = t.reset[par] ? leaf.prefix : leaf.prefix - t.prefix[par];
       }
-      bool is_terminal = terminal && terminal[b];
-      bool is_reset = reset ? bool(reset[b]) : false;
+      leaf.terminal = terminal && terminal[b];
+      leaf.reset = reset ? bool(reset[b]) : false;
       const uint8_t* mask = legal ? legal + size_t(b) * width_ : ones.data();
-      int32_t n = t.add_node(par, t.leaf_slot, logits + size_t(b) * width_, mask, width_, value, rew, pre, is_terminal,
-                             is_chance, is_reset, who);
+      int32_t n = t.add_node(leaf, logits + size_t(b) * width_, mask, width_);
       t.path.push_back(n);
-      t.backup(value, params_.discount);
+      t.backup(leaf.predicted, params_.discount);
     }
     ++sim_;
   }

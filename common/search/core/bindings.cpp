@@ -72,7 +72,7 @@ py::array view(std::vector<T>& v, py::handle owner) {
 }  // namespace
 
 PYBIND11_MODULE(_core, m) {
-  m.doc() = "zenzero's batched search trees (see zenzero.search.core for the Python interface)";
+  m.doc() = "zenzero's batched search trees (see zenzero.search.trees.SearchTrees for the Python interface)";
 
   py::class_<Batch>(m, "Batch")
       .def(py::init([](int batch, int width, int num_simulations, double discount, double pb_c_init, double pb_c_base,

@@ -55,6 +55,19 @@ struct MinMax {
   }
 };
 
+// What a node is given when it is added, besides its priors: where it hangs and what is known of it.
+struct NewNode {
+  int32_t parent = kUnexpanded;  // the node it is a child of (kUnexpanded: a root)
+  int32_t slot = -1;             // the parent's slot it fills
+  double predicted = 0.0;        // the value predicted for it, seen from `player`
+  double reward = 0.0;           // the reward of the edge into it
+  double prefix = 0.0;           // the value prefix there (EfficientZero)
+  bool terminal = false;         // a terminal state: no slots, its value is `predicted`
+  bool chance = false;           // a chance node (Stochastic MuZero): its slots are chance outcomes
+  bool reset = false;            // the value prefix starts again below it
+  int32_t player = 0;            // the player to move there
+};
+
 struct Tree {
   // per node
   std::vector<int32_t> first_slot, num_slots, visits, parent, player;
@@ -92,23 +105,22 @@ struct Tree {
     return reward[c] + disc * sign * value(c);
   }
 
-  // Adds a node with `width` slots whose priors are softmax(logits) over the legal slots.
-  int32_t add_node(int32_t par, int32_t slot, const float* logits, const uint8_t* mask, int width, double pred,
-                   double rew, double pre, bool is_terminal, bool is_chance, bool is_reset, int32_t who) {
+  // Adds the node `node` with `width` slots whose priors are softmax(logits) over the legal slots (`mask`).
+  int32_t add_node(const NewNode& node, const float* logits, const uint8_t* mask, int width) {
     int32_t n = int32_t(visits.size());
     first_slot.push_back(int32_t(prior.size()));
-    num_slots.push_back(is_terminal ? 0 : width);
+    num_slots.push_back(node.terminal ? 0 : width);
     visits.push_back(0);
-    parent.push_back(par);
-    player.push_back(who);
+    parent.push_back(node.parent);
+    player.push_back(node.player);
     value_sum.push_back(0.0);
-    reward.push_back(rew);
-    predicted.push_back(pred);
-    prefix.push_back(pre);
-    terminal.push_back(is_terminal);
-    chance.push_back(is_chance);
-    reset.push_back(is_reset);
-    if (!is_terminal) {
+    reward.push_back(node.reward);
+    predicted.push_back(node.predicted);
+    prefix.push_back(node.prefix);
+    terminal.push_back(node.terminal);
+    chance.push_back(node.chance);
+    reset.push_back(node.reset);
+    if (!node.terminal) {
       double top = -kInf;
       for (int a = 0; a < width; ++a)
         if (mask[a] && double(logits[a]) > top) top = double(logits[a]);
@@ -124,7 +136,7 @@ struct Tree {
       }
       for (int a = 0; a < width; ++a) prior[base + a] = total > 0.0 ? prior[base + a] / total : 0.0;
     }
-    if (par != kUnexpanded) child[size_t(first_slot[par]) + slot] = n;
+    if (node.parent != kUnexpanded) child[size_t(first_slot[node.parent]) + node.slot] = n;
     return n;
   }
 
