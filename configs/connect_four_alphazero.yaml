@@ -7,7 +7,7 @@
 #   0.3 for chess's ~35; Connect Four has 7), td_steps 42 (the longest game);
 # - Adam at 0.001 and a replay ratio of 8;
 # - 48 games per collector (16 before): the network is most of a move's time and a batch of 48 costs less
-#   than twice one of 16 (bench/board_rules.py, on Gomoku: 14.5, 24.0, 34.4 env steps/s at 16, 32, 48);
+#   than twice one of 16 (bench/perf/board_rules.py, on Gomoku: 14.5, 24.0, 34.4 env steps/s at 16, 32, 48);
 # - evaluation: 100 games against pure MCTS with 200 random-rollout simulations (issue 11's bar: at least
 #   70% won as each side), a round every 4 minutes at most; the run goes on to max_wall_s unless it wins 95%
 #   (mean outcome 0.9). No ladder: `--set evaluator.ladder=[random,lookahead,mcts200,mcts1000]` adds an

@@ -15,8 +15,8 @@
 # - the goal is out of reach: a run trains until run.max_wall_s; the evaluator's return is the game's score.
 # configs/game2048_muzero.yaml is the same with MuZero's deterministic dynamics: the paper's observation O8.
 # Measured (bench/RESULTS.md, O8): this config, one seed, 2,373.5 for its final weights at 90,064 env steps
-# (random play 1,082, fixed move orders 686-2,662: bench/game2048_probe.py); MuZero at this temperature, one
-# seed, 2,133.5 at 90,016 env steps (at the old schedule: 2,270 and 1,646).
+# (random play 1,082, fixed move orders 686-2,662: bench/game2048_probe.py, retired; at commit 22005bd); MuZero
+# at this temperature, one seed, 2,133.5 at 90,016 env steps (at the old schedule: 2,270 and 1,646).
 run:
   name: game2048-stochastic-muzero
   goal_return: 1000000.0

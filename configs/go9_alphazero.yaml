@@ -18,7 +18,7 @@
 #   50 min alone, 236,688 env steps, 93% of 100 games against random (81% with the same weights and
 #   pass_rule always); 0 of 20 against GNU Go level 1;
 # - evaluation: 20 games against random moves every 25 minutes (a round takes a core for minutes);
-#   `zenzero gtp` and bench/gnugo_match.py play GNU Go.
+#   `zenzero gtp` and bench/probes/gnugo_match.py play GNU Go.
 run:
   name: go9-alphazero
   goal_return: 2.0       # out of reach: the run goes on to max_wall_s

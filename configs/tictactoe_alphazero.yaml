@@ -12,7 +12,7 @@
 # - 120,000 env steps (about 14 minutes alone here) and no goal: the evaluator plays 200 games against the
 #   perfect player each round (issue 11's bar: no loss, a mean outcome of 0, reached by about 20,000 env
 #   steps), but the agent needs the rest to win as often as it can against random (the bar's 95%). Run with
-#   `python bench/tictactoe_ceiling.py RUN/weights_final.pt --simulations 25 50 100` for its exact rates
+#   `python bench/probes/tictactoe_ceiling.py RUN/weights_final.pt --simulations 25 50 100` for its exact rates
 #   (bench/RESULTS.md: 95.09% against random at 50 simulations, 95.30% at 100, never a loss; one seed).
 run:
   name: tictactoe-alphazero

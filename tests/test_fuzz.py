@@ -1,5 +1,5 @@
 """Hostile payloads of every message type (zenzero.testing.fuzz) are rejected with a MessageError, never anything
-else, and never accepted as something they are not. bench/fuzz.py runs the same at 100,000 per type and
+else, and never accepted as something they are not. bench/robustness/fuzz.py runs the same at 100,000 per type and
 against live services."""
 
 from __future__ import annotations

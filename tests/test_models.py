@@ -198,7 +198,7 @@ def test_the_unroll_halves_the_gradient_only_of_hidden_states_passed_on_by_the_d
 
 
 def test_services_flush_denormal_floats_to_zero():
-    """Denormals slow CPU arithmetic several times (bench/denormal.py: a trained CartPole learner 6.7 -> 69
+    """Denormals slow CPU arithmetic several times (bench/perf/denormal.py: a trained CartPole learner 6.7 -> 69
     steps/s); every service sets torch up through configure_torch."""
     from zenzero.models.registry import configure_torch
 

@@ -1,4 +1,5 @@
-"""Hostile payloads for every message type: mutations of valid messages, for the fuzz test and bench/fuzz.py.
+"""Hostile payloads for every message type: mutations of valid messages, for the fuzz test and
+bench/robustness/fuzz.py.
 
 `valid_messages(spec, config)` builds one valid message of each type a service accepts (Segment, Weights,
 BatchRequest, Batch, SegmentAck, Priorities, LimiterState, Metrics, Control, ReanalyzeJob, ReanalyzeResult);

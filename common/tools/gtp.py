@@ -1,5 +1,5 @@
 """`zenzero gtp CHECKPOINT`: the agent as a Go engine speaking the Go Text Protocol (version 2) on stdin and
-stdout, so that Go programs and GUIs can play it (`bench/gnugo_match.py` plays it against GNU Go).
+stdout, so that Go programs and GUIs can play it (`bench/probes/gnugo_match.py` plays it against GNU Go).
 
 Commands: protocol_version, name, version, known_command, list_commands, boardsize (only the board size the
 network was trained for), clear_board, komi, play, genmove, showboard, final_score (area scoring, as the

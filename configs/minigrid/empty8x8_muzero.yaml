@@ -27,7 +27,7 @@
 # - MuZero with SSL: EfficientZero's consistency loss at weight 2, as the paper's exploration study (MuZero
 #   w/ SSL) and LightZero's MiniGrid RND config; without it the dynamics learned to ignore the action (the
 #   value predicted after left, right and forward within 0.01-0.09 where the real next observations' differed
-#   by up to 0.5; bench/minigrid_values.py), so that search could not tell the moves apart: IntrinsicExploration
+#   by up to 0.5; bench/probes/minigrid_values.py), so that search could not tell the moves apart: IntrinsicExploration
 #   reached 0.9 on none of 3 seeds without it, on 2 of 3 with it (bench/RESULTS.md, "Why the runs lose the goal");
 # - a replay ratio of 16 (one learner step per 16 env steps), so that strategies compare at equal env steps;
 #   the temperature schedule over the 3,000 learner steps of the study's budget (50,000 env steps);

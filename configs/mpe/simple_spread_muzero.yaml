@@ -12,8 +12,8 @@
 #   evaluator reports the env's rewards;
 # - scalar value and reward heads trained by squared error (supports of 0) and a learning rate of 0.001:
 #   an agent's moves differ in value by a few tenths on values of 0 to 15, and with categorical supports
-#   (10 and 5) at 0.003 the model hardly ranked them (bench/spread_probe.py: within-state correlation with
-#   Monte Carlo 0.02, against 0.38 with these; RESULTS, "Many agents");
+#   (10 and 5) at 0.003 the model hardly ranked them (bench/spread_probe.py, retired; at commit 22005bd:
+#   within-state correlation with Monte Carlo 0.02, against 0.38 with these; RESULTS, "Many agents");
 # - epsilon-greedy collection, from 1 to 0.5 over each collector's first 10,000 env steps: without it the
 #   searches settled on standing still (action 0 in 93% of the greedy agent's moves) and the replay then
 #   held too few moves for the model to learn what they do; with a final epsilon of 0.2 the evaluations fell
@@ -21,9 +21,10 @@
 # - latents left unscaled (latent_scale: none), 10-step value targets bootstrapped from the collectors' search
 #   values (stored) and the value loss at full weight: the moves' values differ by a few tenths, and with
 #   latents min-max scaled to [0, 1] a network of MuZero's shape did not learn them from random play
-#   (bench/spread_q_structures.py: its greedy agent -68.5 with the scaling, -50.5 without; a plain Q network
-#   -53.6); with these three the run reached half the gap in 14 minutes and ended at 60% over its last 10
-#   rounds after 40, where with the scaled latents and 5-step targets it ended at 35% (RESULTS);
+#   (bench/spread_q_structures.py, retired; at commit 22005bd: its greedy agent -68.5 with the scaling, -50.5
+#   without; a plain Q network -53.6); with these three the run reached half the gap in 14 minutes and ended
+#   at 60% over its last 10 rounds after 40, where with the scaled latents and 5-step targets it ended at 35%
+#   (RESULTS);
 # - discount 0.97: the episode is cut after 25 steps and nothing in the observation says when, so the
 #   value bootstraps across the cut as in an endless task, and a short horizon keeps that honest;
 # - 25 simulations, 2 collectors of 8 envs (48 agents searched together), segments of one episode;

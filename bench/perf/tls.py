@@ -4,7 +4,7 @@ zenoh's access-control log read back), between two
 network namespaces joined by a veth pair (needs root and iproute2; nothing leaves the namespaces). Shared
 memory is off: namespaces share /dev/shm, which two hosts would not.
 
-    sudo python bench/tls.py [--seconds 8]
+    sudo python bench/perf/tls.py [--seconds 8]
 
 For CartPole-sized segments (200 positions of 4 floats) and Atari-sized ones (400 positions of 4 stacked
 64x64 frames), the sender publishes real Segment messages with congestion control BLOCK as fast as the link

@@ -1,16 +1,16 @@
 """The LightZero paper's exploration study on MiniGrid: its seven strategies at one env-step budget, N seeds
 each, as collection-return curves in one PNG (the paper's exploration figure) and a table.
 
-    python bench/exploration.py [--seeds 2] [--first-seed 0] [--budget 50000] [--max-wall-s 1500] [--out DIR]
-                                [--strategies NAME ...] [--collect DIR] [--plot PNG] [--json FILE]
-    python bench/exploration.py --worlds RUN_DIR [RUN_DIR ...] --plot PNG
+    python bench/studies/exploration.py [--seeds 2] [--first-seed 0] [--budget 50000] [--max-wall-s 1500]
+                                        [--out DIR] [--strategies NAME ...] [--collect DIR] [--plot PNG] [--json FILE]
+    python bench/studies/exploration.py --worlds RUN_DIR [RUN_DIR ...] --plot PNG
 
 Every strategy is a config of `configs/minigrid/` (`STRATEGIES`), launched as `zenzero launch CONFIG --set
 run.seed=SEED --set run.max_env_steps=BUDGET --set run.goal_return=2` (no early stop at the goal, so that
 every run has the same budget), one after the other, seed-major (`--strategies NAME ...`: only those, in that
 order); a run already finished under `--out` (one with a summary) is kept, so a study that was stopped goes on
-where it was. `--collect DIR` reads the runs of an earlier `--out DIR` (or of `bench/study.py --out DIR` with the
-same cell names) without running anything.
+where it was. `--collect DIR` reads the runs of an earlier `--out DIR` (or of `bench/studies/study.py --out DIR`
+with the same cell names) without running anything.
 The curves: the collectors' mean return over their last 20 episodes (`train_return_mean`, extrinsic only)
 against the run's env steps, mean over seeds with a +-1 std band. The table (bench/RESULTS.md's): per run the final
 and highest collection return, the evaluator's final and best mean return, how many of its evaluations reached

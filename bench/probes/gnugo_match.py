@@ -1,7 +1,7 @@
 """A Go checkpoint against GNU Go over the Go Text Protocol: N games, colours alternating.
 
-    python bench/gnugo_match.py CHECKPOINT [--games 20] [--level 1] [--gnugo /usr/games/gnugo]
-                                [--simulations N] [--komi 7.5] [--max-moves 324]
+    python bench/probes/gnugo_match.py CHECKPOINT [--games 20] [--level 1] [--gnugo /usr/games/gnugo]
+                                       [--simulations N] [--komi 7.5] [--max-moves 324]
 
 Starts `zenzero gtp CHECKPOINT` and `gnugo --mode gtp --level L` (Debian's `gnugo` package), and for each
 game sends `boardsize`, `clear_board` and `komi` to both, then asks the side to move for `genmove` and plays

@@ -1,6 +1,6 @@
 """Bad input on every topic, at scale: do the decoders and the services reject it all and stay correct?
 
-    python bench/fuzz.py [--per-type 100000] [--bus 2000] [--seconds 20]
+    python bench/robustness/fuzz.py [--per-type 100000] [--bus 2000] [--seconds 20]
 
 Two parts.
 
@@ -53,7 +53,7 @@ from zenzero.envs.factory import env_spec
 from zenzero.testing.fuzz import mutate, valid_messages
 from zenzero.tools.run_log import read_jsonl
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"
 QUICK = ["algorithm.num_simulations=8", "collector.num_envs=4", "arranger.min_size=64", "learner.batch_size=32",
          "arranger.reanalyze_ratio=0.5", "arranger.reanalyze_workers=1", "collector.metrics_interval_s=0.5",

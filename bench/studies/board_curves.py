@@ -2,7 +2,7 @@
 first, moving second) and, when the run had a ladder, the Elo-style ladder rating, against env steps.
 Given several runs, their overall win rates side by side instead, one line each (`--labels`, one a run).
 
-    python bench/board_curves.py RUN_DIR [RUN_DIR ...] --out PNG [--title TEXT] [--labels A B ...]
+    python bench/studies/board_curves.py RUN_DIR [RUN_DIR ...] --out PNG [--title TEXT] [--labels A B ...]
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """LightZero's own shipped CartPole MuZero, one seed: run with the python of a venv where the PyPI package
-`lightzero` is installed (bench/e2e.py does). It imports nothing of zenzero.
+`lightzero` is installed (bench/studies/e2e.py does). It imports nothing of zenzero.
 
-    LIGHTZERO_VENV/bin/python bench/lightzero_cartpole.py --seed 0 --exp DIR [--max-env-step 100000]
+    LIGHTZERO_VENV/bin/python bench/studies/lightzero_cartpole.py --seed 0 --exp DIR [--max-env-step 100000]
 
 The config is `zoo.classic_control.cartpole.config.cartpole_muzero_config` as shipped (8 collector envs,
 25 simulations, batch 256, 100 updates per collect of 8 episodes, 3 evaluation episodes, stop value 200),

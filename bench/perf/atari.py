@@ -1,6 +1,6 @@
 """Every Atari config end to end: all services, real ALE frames, the conv network, for N learner steps.
 
-    python bench/atari.py [--steps 200] [--configs configs/atari/*.yaml] [--set KEY=VALUE ...] [--out DIR]
+    python bench/perf/atari.py [--steps 200] [--configs configs/atari/*.yaml] [--set KEY=VALUE ...] [--out DIR]
 
 For each config, `zenzero launch CONFIG --set learner.max_steps=N` on a port of its own (the run stops when
 the learner has made its N steps; the evaluator plays one whole game at a time), then from the run's
@@ -23,7 +23,7 @@ from pathlib import Path
 from zenzero.bus.session import free_tcp_endpoint
 from zenzero.tools.run_log import read_jsonl
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def rate(rows: list[dict], service: str, field: str, *, from_first_growth: bool) -> float | None:

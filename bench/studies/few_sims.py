@@ -1,9 +1,9 @@
 """The LightZero paper's observation O7: with few simulations Gumbel MuZero learns where MuZero's pUCT
 struggles. Both searches, the same configs otherwise, the same env-step budget.
 
-    python bench/few_sims.py [--envs cartpole lunarlander] [--sims 2 5] [--seeds 3] [--first-seed 0]
-                             [--budget ENV_STEPS] [--set KEY=VALUE ...] [--out DIR] [--json FILE]
-                             [--from-json FILE ...] [--plot PNG]
+    python bench/studies/few_sims.py [--envs cartpole lunarlander] [--sims 2 5] [--seeds 3] [--first-seed 0]
+                                     [--budget ENV_STEPS] [--set KEY=VALUE ...] [--out DIR] [--json FILE]
+                                     [--from-json FILE ...] [--plot PNG]
 
 For each env (its MuZero config: configs/cartpole_muzero.yaml, configs/lunarlander_muzero.yaml), number of
 simulations, search (`muzero`, `gumbel`) and seed, one `zenzero launch` to the env's budget

@@ -1,6 +1,6 @@
 """Stop a CartPole run part-way and resume it: does it go on where it stopped?
 
-    python bench/resume.py [--band 50 195] [--runs 3] [--set KEY=VALUE ...]
+    python bench/robustness/resume.py [--band 50 195] [--runs 3] [--set KEY=VALUE ...]
 
 Launches the shipped CartPole config and sends Ctrl-C (SIGINT) at the first evaluation whose mean return
 falls in the band (mid-training: above the untrained agent, below the goal of 195), then runs
@@ -23,7 +23,7 @@ from pathlib import Path
 
 from zenzero.tools.run_log import read_jsonl
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"
 
 

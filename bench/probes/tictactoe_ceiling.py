@@ -1,7 +1,7 @@
 """How often can a TicTacToe player that never loses beat the random player (issue 11's bar asks 95%), and
 how often do trained agents?
 
-    python bench/tictactoe_ceiling.py [CHECKPOINT ...] [--simulations N ...] [--gaps K]
+    python bench/probes/tictactoe_ceiling.py [CHECKPOINT ...] [--simulations N ...] [--gaps K]
 
 Exact chances over the whole game tree (no sampling), half the games as each side, against a uniformly
 random opponent and against the perfect player (`zenzero.games.opponents.PerfectPlayer`, a random move

@@ -1,10 +1,10 @@
 """A study of a few systems at one env-step budget, N seeds each: the paper's comparisons (O3 value prefix on
 and off, O6 Gaussian against factored, O8 Stochastic MuZero against MuZero, O2 the consistency loss).
 
-    python bench/study.py --cell NAME=CONFIG[,KEY=VALUE ...] --cell ... [--seeds 2] [--first-seed 0] [--budget 50000]
-                          [--max-wall-s 3600] [--set KEY=VALUE ...] [--title TEXT]
-                          [--out DIR] [--json FILE] [--from-json FILE ...] [--plot PNG]
-    python bench/study.py --from-json A.json B.json --title ENV_A --title ENV_B --plot PNG
+    python bench/studies/study.py --cell NAME=CONFIG[,KEY=VALUE ...] --cell ... [--seeds 2] [--first-seed 0]
+                                  [--budget 50000] [--max-wall-s 3600] [--set KEY=VALUE ...] [--title TEXT]
+                                  [--out DIR] [--json FILE] [--from-json FILE ...] [--plot PNG]
+    python bench/studies/study.py --from-json A.json B.json --title ENV_A --title ENV_B --plot PNG
 
 For every cell and seed one `zenzero launch CONFIG --set run.seed=SEED --set run.max_env_steps=BUDGET` with
 the cell's settings and then --set's (a run that reaches its config's goal first stops there and counts at
@@ -17,9 +17,9 @@ side in one PNG (O6: Pendulum and LunarLanderContinuous).
 
 Example (O6 on Pendulum):
 
-    python bench/study.py --cell gaussian=configs/pendulum_sampled_efficientzero.yaml \\
+    python bench/studies/study.py --cell gaussian=configs/pendulum_sampled_efficientzero.yaml \\
         --cell factored=configs/pendulum_sampled_efficientzero_factored.yaml --budget 50000 --seeds 2 \\
-        --title Pendulum-v1 --json bench/o6_pendulum.json --plot bench/o6_pendulum.png
+        --title Pendulum-v1 --json bench/studies/o6_pendulum.json --plot bench/studies/o6_pendulum.png
 """
 
 from __future__ import annotations

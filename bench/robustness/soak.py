@@ -1,6 +1,6 @@
 """A long run under load: is memory stable, is every segment accounted for, does the limiter hold its band?
 
-    python bench/soak.py [--minutes 10] [--collectors 32] [--ratio 4]
+    python bench/robustness/soak.py [--minutes 10] [--collectors 32] [--ratio 4]
 
 The real arranger and the real learner (CartPole's MLP, as their own processes, over the real bus) and
 `--collectors` simulated collectors (threads of this process: fake segments of 50 positions, at up to one a
@@ -33,7 +33,7 @@ from zenzero.config import load_config
 from zenzero.replay.rate_limiter import build_limiter
 from zenzero.testing.peers import Collector, Regime, start_arranger, wait_for_member
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"
 SEGMENT, MIN_SIZE, CAPACITY, BATCH = 50, 2000, 20_000, 64
 WARMUP_S, SAMPLE_S = 60.0, 10.0

@@ -1,11 +1,11 @@
 """This system's CartPole against LightZero's own, on this machine, one after the other, N seeds each.
 
-    python bench/e2e.py --seeds 5 [--lightzero LIGHTZERO_VENV] [--configs CONFIG ...] [--out DIR] [--plot PNG]
+    python bench/studies/e2e.py --seeds 5 [--lightzero LIGHTZERO_VENV] [--configs CONFIG ...] [--out DIR] [--plot PNG]
 
 For every config (default: the fast `configs/cartpole_muzero.yaml` and the sample-efficient
 `configs/cartpole_muzero_efficient.yaml`) and seed, `zenzero launch CONFIG --set run.seed=SEED` until its
 goal (20 evaluation episodes average at least 195); with `--lightzero`, LightZero 0.2.0's shipped CartPole
-MuZero config through `bench/lightzero_cartpole.py` in that venv until its own goal (its 3 evaluation
+MuZero config through `bench/studies/lightzero_cartpole.py` in that venv until its own goal (its 3 evaluation
 episodes average 200). Prints per seed and as medians the env steps and wall-clock seconds to each
 system's goal, and for this system also the env steps the goal's weights were trained on (the evaluator
 runs behind the learner; LightZero evaluates in line, where the two are the same). With `--plot`, writes
@@ -35,7 +35,7 @@ import numpy as np
 from zenzero.tools.plot import eval_curve, monotone
 from zenzero.tools.run_log import read_jsonl
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = [ROOT / "configs" / "cartpole_muzero.yaml", ROOT / "configs" / "cartpole_muzero_efficient.yaml"]
 LIGHTZERO_GOAL = 200.0
 LIGHTZERO_TAG = "evaluator_step/reward_mean"
@@ -121,8 +121,9 @@ def lightzero_curve(exp: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def run_lightzero(venv: Path, seed: int, out: Path, max_wall_s: float) -> Run:
     exp = out / "lightzero" / f"seed{seed}"
     python = venv / "bin" / "python"
-    process = subprocess.Popen([str(python), str(ROOT / "bench" / "lightzero_cartpole.py"), "--seed", str(seed),
-                                "--exp", str(exp)], start_new_session=True)
+    script = Path(__file__).resolve().parent / "lightzero_cartpole.py"
+    process = subprocess.Popen([str(python), str(script), "--seed", str(seed), "--exp", str(exp)],
+                               start_new_session=True)
     try:
         process.wait(timeout=max_wall_s)
     except subprocess.TimeoutExpired:  # its evaluations so far are in its events; the goal was not reached in time

@@ -1,7 +1,7 @@
 """What share of a board-game collector's time goes to the rules (the paper notes that board-game AlphaZero
 can spend more than half its time in the environment).
 
-    python bench/board_rules.py [--configs configs/tictactoe_alphazero.yaml ...] [--moves 20] [--envs 16]
+    python bench/perf/board_rules.py [--configs configs/tictactoe_alphazero.yaml ...] [--moves 20] [--envs 16]
 
 For each config, the collector's loop alone (no bus): `--envs` games stepped together, each move one
 batched search by the config's agent with a freshly initialised network, for `--moves` moves after two of
@@ -27,7 +27,7 @@ from zenzero.games.spiel import SpielGame
 from zenzero.models.inference import InferenceModel
 from zenzero.models.registry import configure_torch, make_inference_model
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = ["tictactoe_alphazero.yaml", "connect_four_alphazero.yaml", "go9_alphazero.yaml"]
 RULES = ("clone", "step", "legal_mask", "is_terminal", "terminal_value", "to_play", "observation")
 

@@ -1,7 +1,7 @@
 """Time to the CartPole goal: runs `zenzero launch` on the shipped config and prints env steps per second,
 env steps and wall-clock seconds to the goal, side by side with LightZero's figures on this kind of machine.
 
-    python bench/cartpole.py [--runs N] [--set KEY=VALUE ...]
+    python bench/perf/cartpole.py [--runs N] [--set KEY=VALUE ...]
 
 LightZero 0.2.0 is not run here (its install pulls in DI-engine and a torch of its own); its figures are
 the reference measured on this kind of machine with its shipped CartPole MuZero config (8 envs,
@@ -26,7 +26,7 @@ from pathlib import Path
 
 from zenzero.tools.run_log import EnvSteps, read_jsonl
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 LIGHTZERO = {"env_steps": 4413, "wall_s": 542.0}
 
 

@@ -1,7 +1,7 @@
 """What a MiniGrid-Empty network believes: its value of every cell and heading, and its reward for stepping
 onto the goal; optionally, what a network trained offline on the same run's replay comes to believe.
 
-    python bench/minigrid_values.py RUN_DIR [--trace STEPS] [--imagine STEPS] [--retrain STEPS [--prioritized]
+    python bench/probes/minigrid_values.py RUN_DIR [--trace STEPS] [--imagine STEPS] [--retrain STEPS [--prioritized]
         [--resume]] [--set KEY=VALUE ...]
 
 Reads RUN_DIR/weights_final.pt with the run's config.yaml and prints, per heading (right, down, left, up),

@@ -2,8 +2,8 @@
 env-step budget: the lookahead bot's loss rate over training (issue 11; the paper's O7 for the rule-based
 family).
 
-    python bench/board_sims.py [--budget 100000] [--seeds 1] [--first-seed 0] [--cells NAME ...] [--out DIR]
-                               [--json FILE] [--from-json FILE ...] [--plot PNG]
+    python bench/studies/board_sims.py [--budget 100000] [--seeds 1] [--first-seed 0] [--cells NAME ...] [--out DIR]
+                                       [--json FILE] [--from-json FILE ...] [--plot PNG]
 
 Each cell is `zenzero launch configs/connect_four_alphazero.yaml` with its search and simulations, the
 evaluator playing the lookahead bot (100 games a round, half as each side) and no ladder, to

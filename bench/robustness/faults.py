@@ -1,6 +1,6 @@
 """Faults injected into a CartPole run: does it heal, lose nothing, and still reach its goal?
 
-    python bench/faults.py [--collector-every 30] [--runs 1] [--set KEY=VALUE ...]
+    python bench/robustness/faults.py [--collector-every 30] [--runs 1] [--set KEY=VALUE ...]
 
 Launches configs/cartpole_muzero.yaml (goal 195) with two collectors and, while it runs, kills with
 SIGKILL a collector at 10 s and then every `--collector-every` seconds (taking turns), the learner once
@@ -33,7 +33,7 @@ from pathlib import Path
 
 from zenzero.tools.run_log import read_jsonl
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"
 FIRST_COLLECTOR_S = 10.0  # the first collector kill; then one every --collector-every seconds
 ONCE = {"learner": 15.0, "arranger": 20.0, "evaluator": 25.0, "reanalyzer-0": 30.0}  # its goal comes in ~30 s

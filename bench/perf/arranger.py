@@ -1,7 +1,7 @@
 """Arranger throughput: the real arranger over the real bus, driven by many simulated collectors and one
 simulated learner at the same time, against this machine's learner speed measured in the same run.
 
-    python bench/arranger.py [--seconds 15]
+    python bench/perf/arranger.py [--seconds 15]
 
 For each observation size it prints inserted transitions per second, batches (256 x 5 unroll steps)
 served per second, the learner's steps per second on such batches (Trainer.train_step, CPU: the MLP of
@@ -31,7 +31,7 @@ from zenzero.models.registry import configure_torch
 from zenzero.replay.replay import Replay
 from zenzero.testing.peers import Collector, Learner, data_spec, segment, start_arranger, wait_for_member
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "configs" / "cartpole_muzero.yaml"
 ATARI = ROOT / "configs" / "atari" / "pong_muzero.yaml"
 BATCH = 256
@@ -68,7 +68,7 @@ def serve_rate(obs_shape: tuple, collectors: int, steps: int, seconds: float, ra
     metrics = []
     with tempfile.TemporaryDirectory() as tmp:
         log = Path(tmp) / "arranger.log"
-        # the Atari-sized env is bench/bench_env.py: found from any working directory
+        # the Atari-sized env is bench/perf/bench_env.py: found from any working directory
         arranger = start_arranger(CONFIG, endpoint, overrides, log, import_path=Path(__file__).resolve().parent)
         sub = router.session.declare_subscriber(router.key(topics.METRICS, "arranger", "*"),
                                                 zenoh.handlers.FifoChannel(10_000))

@@ -1,7 +1,7 @@
 """Simulations per second of the search, with a fake model (random numpy outputs, no network) and all the
 Python glue of the search loop, for B in {1, 8, 64, 256} and A in {2, 9, 18}, 50 simulations.
 
-    python bench/mcts.py [--lightzero PATH_TO_mz_tree.so] [--seconds S]
+    python bench/perf/mcts.py [--lightzero PATH_TO_mz_tree.so] [--seconds S]
 
 The model's outputs are random arrays drawn before timing and cycled. If LightZero's compiled MuZero tree
 (`lzero.mcts.ctree.ctree_muzero.mz_tree`) can be imported, or its .so is given with --lightzero, its

@@ -1,6 +1,6 @@
 """Learner speed with and without flushing denormal floats to zero, on a network trained for a while.
 
-    python bench/denormal.py [--checkpoint RUN_DIR/learner/checkpoint.pt] [--steps 1500]
+    python bench/perf/denormal.py [--checkpoint RUN_DIR/learner/checkpoint.pt] [--steps 1500]
 
 With a learner checkpoint of a CartPole run (its config.yaml beside the learner folder) it times
 `Trainer.train_step` of that trained network; without one, it first trains a fresh network for `--steps`
@@ -26,7 +26,7 @@ from zenzero.learning.trainer import Trainer
 from zenzero.replay.replay import Replay
 from zenzero.testing.fakes import segment
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def steps_per_s(trainer: Trainer, batch, n: int = 30) -> float:

@@ -1,6 +1,6 @@
 """Our own Go rules against OpenSpiel's, over random playouts move by move (issue 11's rules bar).
 
-    python bench/go_playouts.py [--games 10000] [--board-size 9] [--check-every 1] [--seed 0]
+    python bench/robustness/go_playouts.py [--games 10000] [--board-size 9] [--check-every 1] [--seed 0]
 
 zenzero's Go (`zenzero.games.go.Go`) plays on OpenSpiel's state but adds rules of its own: positional
 superko in the legal moves (OpenSpiel plays such a move and ends the game as a draw) and `area_score()`.

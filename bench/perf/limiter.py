@@ -1,7 +1,7 @@
 """The replay ratio under the limiter, with collectors about 10x faster than the learner and with the
 learner about 10x faster than the collectors: the real arranger over the real bus, simulated peers.
 
-    python bench/limiter.py [--seconds 20] [--ratio 16]
+    python bench/perf/limiter.py [--seconds 20] [--ratio 16]
 
 Prints, per regime, the measured replay ratio (sampled positions per inserted one) after the minimum size,
 and whether the limiter's error (inserts * ratio - samples) stayed inside its band all along.
@@ -15,7 +15,7 @@ from pathlib import Path
 
 from zenzero.testing.peers import limiter_regime
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SEGMENT, BATCH, MIN_SIZE = 50, 256, 2000
 
 
