@@ -100,7 +100,8 @@ def check_run_config(config: Config) -> None:
     in `zenzero.algorithms`, the limiter's band, the network's capabilities, the environment and the
     evaluator's opponents."""
     from zenzero.algorithms import check_algorithm
-    from zenzero.envs.adapters import EnvError, env_spec
+    from zenzero.envs.base import EnvError
+    from zenzero.envs.factory import env_spec
     from zenzero.games import GAMES
     from zenzero.games.opponents import make_opponent
     from zenzero.models.capabilities import VALUE_PREFIX, built_in_with, network_capabilities
@@ -209,7 +210,7 @@ def run_service(service: str, config: Config, *, ident: str | None, connect: lis
     from zenzero.algorithms import data_spec
     from zenzero.bus.runtime import ServiceRuntime
     from zenzero.deploy.security import client_settings
-    from zenzero.envs.adapters import env_spec
+    from zenzero.envs.factory import env_spec
 
     try:
         settings = client_settings(certs, service)

@@ -60,7 +60,7 @@ class LocalRun:
     def __enter__(self) -> "LocalRun":
         from zenzero.algorithms import data_spec
         from zenzero.cli import check_run_config
-        from zenzero.envs.adapters import env_spec
+        from zenzero.envs.factory import env_spec
 
         check_run_config(self.config)  # what `zenzero launch` refuses is refused here too
         spec = data_spec(env_spec(self.config.env), self.config)

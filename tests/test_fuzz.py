@@ -1,5 +1,5 @@
 """Hostile payloads of every message type (zenzero.testing.fuzz) are rejected with a MessageError, never anything
-else, and never accepted as something they are not. bench/fuzz.py runs the same at 100,000 per type and
+else, and never accepted as something they are not. bench/robustness/fuzz.py runs the same at 100,000 per type and
 against live services."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from zenzero.algorithms import data_spec
 from zenzero.bus.messages import MessageError, decode_message
 from zenzero.config import load_config
-from zenzero.envs.adapters import env_spec
+from zenzero.envs.factory import env_spec
 from zenzero.testing.fuzz import mutate, valid_messages
 
 CONFIG = load_config(CARTPOLE, ["arranger.min_size=10", "arranger.reanalyze_ratio=0.5", "learner.batch_size=8"])

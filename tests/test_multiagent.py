@@ -16,12 +16,13 @@ from zenzero.algorithms import make_agent
 from zenzero.bus.messages import DataSpec
 from zenzero.cli import check_run_config as check_config
 from zenzero.config import ConfigError, EnvConfig, load_config
-from zenzero.envs.adapters import EnvError, env_spec, make_env
+from zenzero.envs.base import EnvError
 from zenzero.envs.batch import EnvBatch
+from zenzero.envs.factory import env_spec, make_env
 from zenzero.envs.multiagent import PettingZooEnv, team_of
 from zenzero.models.registry import configure_torch, make_inference_model
 from zenzero.testing.fakes import Arrivals
-from zenzero.tools.monitor import eval_sides
+from zenzero.tools.monitor.snapshot import eval_sides
 from zenzero.tools.plot import learning_curves_figure, read_run
 
 ARRIVALS = EnvConfig(id="zenzero.testing.fakes:Arrivals")

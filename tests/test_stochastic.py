@@ -9,7 +9,7 @@ from conftest import CARTPOLE
 from zenzero.algorithms import data_spec, make_trainer
 from zenzero.bus.messages import UNROLL_OBS
 from zenzero.config import ConfigError, load_config
-from zenzero.envs.adapters import env_spec, make_env
+from zenzero.envs.factory import env_spec, make_env
 from zenzero.learning.losses import (
     AfterstateValueLoss,
     BatchTensors,
