@@ -2,9 +2,10 @@
 
 Segments are written one after the other into a ring of rows: a segment of T steps takes T + 1 rows,
 the last holding its final observation o_T, and never wraps (if it does not fit before the end of the
-ring, writing starts again at row 0). Every row knows the row of its segment's o_T (`end`), so targets
-for any sampled position are gathered with array indexing. The oldest segments are evicted first, when
-the positions stored would exceed `capacity` or the ring needs their rows.
+ring, writing starts again at row 0). Every row knows the row of its segment's o_T (`end`), so the
+trajectory after any sampled position is gathered with array indexing, and the pure functions of
+`zenzero.replay.targets` compute the targets from it. The oldest segments are evicted first, when the
+positions stored would exceed `capacity` or the ring needs their rows.
 
 Value targets are n-step returns bootstrapped from the search value stored with the position n steps on
 (the MuZero paper's targets when reanalyze is off; with EfficientZero's off-policy correction, n shrinks
@@ -30,6 +31,7 @@ import numpy as np
 
 from zenzero.bus.messages import BOOTSTRAPS, NEXT_OBS, UNROLL_OBS, Batch, DataSpec, Segment
 from zenzero.config import Config, ConfigError
+from zenzero.replay import targets as target_maths
 from zenzero.replay.sumtree import MaxTree, SumTree
 
 PRIORITY_EPS = 1e-6
@@ -188,95 +190,51 @@ class Replay:
             self.max_tree.set(rows[live], values)
         return int(live.sum()), int((~live).sum())
 
-    def _unroll(self, start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Returns, for positions at rows `start` [B], the row of their segment's final observation
-        end [B, 1], the rows of their K unroll steps pos [B, K+1], and inside [B, K+1]: an action was
-        taken at pos (it is before the end)."""
-        end = self.end[start][:, None]
-        pos = start[:, None] + np.arange(self.unroll_steps + 1)[None, :]
-        return end, pos, pos < end
+    def _trajectory(self, start: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Returns, for positions at rows `start` [B], the rows of o_t .. o_{t+K+n} held at their segment's
+        final observation [B, K+n+1] and the steps from t to that observation [B]: what the target maths
+        of `zenzero.replay.targets` read the ring through."""
+        end = self.end[start]
+        rows = np.minimum(start[:, None] + np.arange(self.unroll_steps + self.td_steps + 1), end[:, None])
+        return rows, end - start
 
     def value_parts(self, start: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Returns the n-step value targets of positions at rows `start` [B] and their K unroll steps as
         parts: (partial [B, K+1]: the discounted rewards inside the window, seen from the player to move;
         discount [B, K+1]: the signed discount of the bootstrap value, 0 where there is none; boot [B, K+1]:
         the row whose value closes the window). The target is partial + discount * value[boot]."""
-        end, pos, inside = self._unroll(start)
-        window_rows, coefficients, horizon = self._window(end, pos)
-        player = self.to_play[np.minimum(pos, end)]
-        gathered = self.rewards[window_rows] * coefficients
-        partial = gathered.sum(-1)
-        boot = np.minimum(pos + horizon, end)
-        boot_sign = np.where(self.to_play[boot] == player, 1.0, -1.0)
-        discount = np.where(inside, boot_sign * self.discount ** (boot - pos).astype(np.float64), 0.0)
-        discount = np.where(inside & (boot == end) & self.terminated[start][:, None], 0.0, discount)
-        return partial, discount, boot
-
-    def _window(self, end: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Returns, for the unroll's positions `pos` [B, K+1] (segment ends `end` [B, 1]), the rows of the n
-        rewards each value target counts [B, K+1, n], each reward's coefficient in the target [B, K+1, n]
-        (discount^i, 0 past the episode's end or the TD horizon, negative for the other player's rewards)
-        and the TD horizons [B, K+1]."""
-        n = self.td_steps
-        at = np.minimum(pos, end)                                    # [B, K+1]: rows of the unroll's positions
-        horizon = self.td_horizons(at)                               # n, or shorter for older data
-        window = pos[..., None] + np.arange(n)                       # [B, K+1, n]
-        window_rows = np.minimum(window, end[..., None])
-        # rewards of the other player's positions count with the opposite sign
-        sign = np.where(self.to_play[window_rows] == self.to_play[at][..., None], 1.0, -1.0)
-        counted = (window < end[..., None]) & (np.arange(n) < horizon[..., None])
-        return window_rows, counted * sign * self.discount ** np.arange(n), horizon
+        rows, length = self._trajectory(start)
+        horizon = self.td_horizons(rows[:, :self.unroll_steps + 1])
+        parts = target_maths.value_parts(self.rewards[rows[:, :-1]], self.to_play[rows], length, horizon,
+                                         self.terminated[start], discount=self.discount)
+        return parts.partial, parts.bootstrap_discount, start[:, None] + parts.bootstrap_step
 
     def intrinsic_parts(self, start: np.ndarray) -> dict[str, np.ndarray]:
         """Returns what a learner needs to add rewards of its own to the targets of positions at rows `start`
         [B] (the fields of `Batch` under NEXT_OBS): the observations after the M = K + n actions from t on,
         whether each was taken in the episode, and the coefficients of the reward and value targets in the
         rewards of those actions (the same discounts, horizons, signs and value-prefix sums as the targets')."""
-        k_steps, n, batch = self.unroll_steps, self.td_steps, len(start)
-        m = k_steps + n
-        end, pos, inside = self._unroll(start)
-        taken = start[:, None] + np.arange(m) < end                           # [B, M]
-        next_rows = np.minimum(start[:, None] + np.arange(m) + 1, end)
-        # value: the target at step k counts the reward of action k + i with the window's coefficient
-        _, coefficients, _ = self._window(end, pos)
-        value = np.zeros((batch, k_steps + 1, m))
-        rows, steps = np.arange(batch)[:, None, None], np.arange(k_steps + 1)[None, :, None]
-        value[rows, steps, steps + np.arange(n)] = coefficients
-        # reward: the target at step k is the reward of action k, or its value prefix (linear in the rewards)
-        prefix = self.reward_targets(np.eye(k_steps)).T if k_steps else np.zeros((0, 0))  # [K, K]
-        reward = np.zeros((batch, k_steps, m))
-        reward[:, :, :k_steps] = prefix[None] * inside[:, None, :k_steps]
-        return {"next_obs": self.obs[next_rows], "next_weights": taken.astype(np.float32),
-                "reward_coefficients": reward.astype(np.float32), "value_coefficients": value.astype(np.float32)}
+        rows, length = self._trajectory(start)
+        horizon = self.td_horizons(rows[:, :self.unroll_steps + 1])
+        parts = target_maths.intrinsic_parts(self.to_play[rows], length, horizon, discount=self.discount,
+                                             value_prefix_horizon=self.value_prefix_horizon)
+        return {"next_obs": self.obs[rows[:, 1:]], "next_weights": parts.next_weights,
+                "reward_coefficients": parts.reward_coefficients, "value_coefficients": parts.value_coefficients}
 
     def td_horizons(self, rows: np.ndarray) -> np.ndarray:
-        """Returns the TD horizon of the positions at `rows`: td_steps, or with the off-policy correction
-        td_steps - age // off_policy_age (at least 1), age being the replay rows written since (EfficientZero
-        section 4.3: older data were collected by an older policy, so they bootstrap sooner)."""
-        if not self.off_policy_age:
-            return np.full(rows.shape, self.td_steps, np.int64)
+        """Returns the TD horizon of the positions at `rows` (`targets.td_horizons`), their age being the
+        replay rows written since."""
         age = (self.lap * self.rows + self.head) - self.ids[rows]
-        return np.clip(self.td_steps - age // self.off_policy_age, 1, self.td_steps)
-
-    def reward_targets(self, rewards: np.ndarray) -> np.ndarray:
-        """Returns the reward targets [B, K] of the unroll's rewards [B, K]: the rewards, or with a value
-        prefix of horizon H the sums of rewards since the last reset, at every H-th step (EfficientZero)."""
-        horizon = self.value_prefix_horizon
-        if not horizon:
-            return rewards
-        k = rewards.shape[1]
-        sums = rewards.cumsum(axis=1)
-        first = (np.arange(k) // horizon) * horizon  # the step each prefix starts at
-        before = np.where(first > 0, sums[:, np.maximum(first - 1, 0)], 0.0)
-        return sums - before
+        return target_maths.td_horizons(age, td_steps=self.td_steps, off_policy_age=self.off_policy_age)
 
     def targets(self, start: np.ndarray, batch_id: int, sender: str, weights: np.ndarray | None = None,
                 extras=()) -> Batch:
         """Returns the training targets of positions at rows `start` [B] (see `Batch`), with `extras`."""
         k_steps, batch = self.unroll_steps, len(start)
-        end, pos, inside = self._unroll(start)
+        rows, length = self._trajectory(start)
+        safe = rows[:, :k_steps + 1]                                 # [B, K+1]: rows of the unroll's positions
+        inside = np.arange(k_steps + 1) < length[:, None]            # [B, K+1]: an action was taken there
         terminated = self.terminated[start][:, None]                 # [B, 1]
-        safe = np.minimum(pos, end)
         acted = inside[:, :k_steps]                                  # [B, K]
         random = self.spec.action.random(self.rng, (batch, k_steps))
         mask = acted.reshape(*acted.shape, *(1,) * len(self.spec.action.shape))
@@ -284,7 +242,7 @@ class Replay:
         partial, discount, boot = self.value_parts(start)
         fields = {}
         if self.spec.num_sampled:
-            fields["sampled_actions"] = self.sampled[np.minimum(pos, end - 1)]
+            fields["sampled_actions"] = self.sampled[np.minimum(safe, self.end[start][:, None] - 1)]
         if self.spec.env.num_chance_outcomes:
             fields["chance_outcomes"] = np.where(acted, self.chances[safe[:, :k_steps]], 0).astype(np.int64)
         if UNROLL_OBS in extras:
@@ -298,8 +256,9 @@ class Replay:
             sender=sender, batch_id=batch_id,
             obs=self.obs[start],
             actions=actions.astype(self.spec.action.dtype),
-            target_rewards=self.reward_targets(np.where(acted, self.rewards[safe[:, :k_steps]], 0.0)
-                                               ).astype(np.float32),
+            target_rewards=target_maths.reward_targets(np.where(acted, self.rewards[safe[:, :k_steps]], 0.0),
+                                                       value_prefix_horizon=self.value_prefix_horizon
+                                                       ).astype(np.float32),
             reward_weights=(acted | terminated).astype(np.float32),
             target_policies=(self.policies[safe] * inside[..., None]).astype(np.float32),
             policy_weights=inside.astype(np.float32),
