@@ -20,8 +20,8 @@ from zenzero.acting.policies import (
 from zenzero.algorithms import ALGORITHMS, algorithm_of, check_algorithm, data_spec, make_agent, make_trainer
 from zenzero.config import AlgorithmConfig, ConfigError, load_config
 from zenzero.envs.adapters import GameEnv
-from zenzero.envs.factory import env_spec
 from zenzero.envs.batch import Observations
+from zenzero.envs.factory import env_spec
 from zenzero.envs.spec import EnvSpec
 from zenzero.models.registry import make_inference_model
 

@@ -58,14 +58,19 @@ import platform
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import jax
+import numpy as np
 
-jax.config.update("jax_enable_x64", True)
+try:  # not zenzero's dependencies: --help works without them, a recording needs them (see above)
+    import jax
 
-import jax.numpy as jnp  # noqa: E402  (after enabling float64)
-import jaxlib  # noqa: E402
-import mctx  # noqa: E402
-import numpy as np  # noqa: E402
+    jax.config.update("jax_enable_x64", True)
+    import jax.numpy as jnp
+    import jaxlib
+    import mctx
+except ImportError as exc:
+    MISSING: ImportError | None = exc
+else:
+    MISSING = None
 
 FIXTURE = Path(__file__).resolve().parents[2] / "tests" / "fixtures" / "mctx_golden.json"
 GRID = 1024.0  # the consistent family's values and root rewards are multiples of 1 / GRID
@@ -316,6 +321,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=FIXTURE, help="the fixture to write")
     args = parser.parse_args()
+    if MISSING is not None:
+        raise SystemExit(f"record_mctx.py needs mctx and jax ({MISSING}); its docstring says how to install them")
     fixture = {
         "about": "Golden search results from mctx for tests/test_search_golden.py, written by "
                  "bench/golden/record_mctx.py (its docstring says how the problems match zenzero's rules).",

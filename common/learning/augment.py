@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import torch
 
-AUGMENTATIONS = ("shift", "intensity")
 PAD = 4
 
 

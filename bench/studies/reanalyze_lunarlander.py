@@ -1,7 +1,7 @@
 """EfficientZero on LunarLander-v3 with and without reanalyze, at a fixed budget: issue 48's measurement.
 
-    python bench/reanalyze_lunarlander.py [--seeds 100 101] [--budget 100000] [--parallel 2] [--out DIR]
-                                          [--json bench/reanalyze_lunarlander.json]
+    python bench/studies/reanalyze_lunarlander.py [--seeds 100 101] [--budget 100000] [--parallel 2] [--out DIR]
+                                          [--json bench/studies/reanalyze_lunarlander.json]
 
 Cells: `reanalyze` is configs/lunarlander_efficientzero.yaml as shipped (arranger.reanalyze_ratio 0.99, the
 learner waiting for the reanalyzers); `no_reanalyze` the same with arranger.reanalyze_ratio 0. Each run is
@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "configs" / "lunarlander_efficientzero.yaml"
 CELLS = {"reanalyze": [], "no_reanalyze": ["arranger.reanalyze_ratio=0"]}
 EPISODES = 20
@@ -99,7 +99,7 @@ def main() -> int:
     parser.add_argument("--parallel", type=int, default=2)
     parser.add_argument("--cells", nargs="+", default=list(CELLS), choices=list(CELLS))
     parser.add_argument("--out", type=Path, default=ROOT / "runs" / "reanalyze_lunarlander")
-    parser.add_argument("--json", type=Path, default=ROOT / "bench" / "reanalyze_lunarlander.json")
+    parser.add_argument("--json", type=Path, default=Path(__file__).with_suffix(".json"))
     args = parser.parse_args()
     results = json.loads(args.json.read_text()) if args.json.exists() else {"runs": []}
     have = {(r["cell"], r["seed"]) for r in results["runs"]}
