@@ -101,6 +101,7 @@ def check_run_config(config: Config) -> None:
     evaluator's opponents."""
     from zenzero.algorithms import check_algorithm
     from zenzero.envs.base import EnvError
+    from zenzero.envs.credit import DIFFERENCE_WORLDS
     from zenzero.envs.factory import env_spec
     from zenzero.games import GAMES
     from zenzero.games.opponents import make_opponent
@@ -115,6 +116,9 @@ def check_run_config(config: Config) -> None:
     if algo.value_prefix_horizon and VALUE_PREFIX not in network_capabilities(algo.network):
         raise ConfigError(f"algorithm.value_prefix_horizon: network {algo.network!r} has no value prefix (its "
                           f"recurrent takes no reset); {built_in_with(VALUE_PREFIX)} have one")
+    if config.env.training_reward == "difference" and config.env.id not in DIFFERENCE_WORLDS:
+        raise ConfigError(f"env.training_reward: difference splits the team reward of {', '.join(DIFFERENCE_WORLDS)}; "
+                          f"env.id {config.env.id!r} is not one of them")
     # the environment is made once here, before any service starts: an env that cannot be made is one line
     # and exit 2, not five processes that each fail
     try:

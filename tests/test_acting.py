@@ -7,13 +7,12 @@ from conftest import CARTPOLE
 from zenzero.acting.policies import AlphaZeroPolicy, Decision, GumbelPolicy, PuctPolicy, SampledPolicy
 from zenzero.acting.segments import SegmentBuilder, final_values
 from zenzero.algorithms import data_spec, make_agent
-from zenzero.bus.messages import DataSpec
 from zenzero.config import load_config
 from zenzero.envs.adapters import GameEnv
 from zenzero.envs.batch import EnvBatch, Observations, StepResult
-from zenzero.envs.spec import EnvSpec
 from zenzero.models.protocol import AfterstateOutput, RecurrentOutput, RootOutput
 from zenzero.models.registry import make_inference_model
+from zenzero.specs import DataSpec, EnvSpec
 from zenzero.testing.fakes import UniformModel
 
 SPEC = DataSpec.discrete((1,), 2)

@@ -11,9 +11,9 @@ from torch import distributions as D
 from zenzero.config import EnvConfig
 from zenzero.envs.base import EnvError
 from zenzero.envs.factory import make_env
-from zenzero.envs.spec import ActionSpec
 from zenzero.models.actions import LOG_STD_MAX, LOG_STD_MIN, Categorical, Factored, Gaussian, action_head
 from zenzero.search import DiscreteSampler, FactoredSampler, GaussianSampler
+from zenzero.specs import ActionSpec
 
 
 def squashed_gaussian(params: torch.Tensor, low, high) -> D.Distribution:

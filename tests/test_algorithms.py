@@ -22,8 +22,8 @@ from zenzero.config import AlgorithmConfig, ConfigError, load_config
 from zenzero.envs.adapters import GameEnv
 from zenzero.envs.batch import Observations
 from zenzero.envs.factory import env_spec
-from zenzero.envs.spec import EnvSpec
 from zenzero.models.registry import make_inference_model
+from zenzero.specs import EnvSpec
 
 POLICIES = {"muzero": PuctPolicy, "gumbel": GumbelPolicy, "sampled": SampledPolicy, "stochastic": StochasticPolicy,
             "alphazero": AlphaZeroPolicy, "gumbel_alphazero": GumbelAlphaZeroPolicy,

@@ -11,10 +11,11 @@ from conftest import CARTPOLE, MetricsWatcher, quick_config_file, start_service,
 
 from zenzero.bus import topics
 from zenzero.bus.delivery import SegmentSender
-from zenzero.bus.messages import DataSpec, LimiterState
+from zenzero.bus.messages import LimiterState
 from zenzero.bus.runtime import ServiceRuntime
 from zenzero.bus.session import Bus
 from zenzero.config import load_config
+from zenzero.specs import DataSpec
 from zenzero.testing.fakes import segment
 
 

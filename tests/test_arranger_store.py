@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 from conftest import CARTPOLE
 
-from zenzero.bus.messages import DataSpec, Segment
+from zenzero.bus.messages import Segment
 from zenzero.config import load_config
 from zenzero.replay.arranger import Arranger
 from zenzero.replay.store import ArrangerStore, StoreError
+from zenzero.specs import DataSpec
 from zenzero.testing.fakes import segment
 
 SPEC = DataSpec.discrete((4,), 2)

@@ -5,8 +5,9 @@ import time
 import numpy as np
 
 from zenzero.bus import topics
-from zenzero.bus.messages import DataSpec, Segment, decode_message
+from zenzero.bus.messages import Segment, decode_message
 from zenzero.bus.session import Bus
+from zenzero.specs import DataSpec
 from zenzero.testing.fakes import segment
 
 

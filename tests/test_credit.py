@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 
 from zenzero.config import ConfigError, EnvConfig, load_config
-from zenzero.config.schema import DIFFERENCE_WORLDS
-from zenzero.envs.credit import WITHOUT, DifferenceRewards
+from zenzero.envs.credit import DIFFERENCE_WORLDS, WITHOUT, DifferenceRewards
 from zenzero.envs.factory import make_env
 from zenzero.envs.multiagent import PettingZooEnv
 
@@ -96,8 +95,10 @@ def test_tag_pays_an_adversary_for_its_own_catches_and_leaves_the_good_agent_as_
 
 
 def test_a_split_is_refused_where_there_is_no_team_reward_to_split():
+    from zenzero.cli import check_run_config
+
     with pytest.raises(ConfigError, match="env.training_reward: difference .* 'CartPole-v0'"):
-        load_config(None, ["env.training_reward=difference"])
+        check_run_config(load_config(None, ["env.training_reward=difference"]))
     with pytest.raises(ConfigError, match="env.training_reward"):
         load_config("configs/mpe/simple_spread_muzero.yaml", ["env.training_reward=shared"])
 
@@ -110,4 +111,4 @@ def test_the_spread_config_trains_on_the_split_and_evaluates_on_the_env():
 
 
 def test_every_world_the_config_accepts_has_a_split():
-    assert sorted(WITHOUT) == sorted(DIFFERENCE_WORLDS)
+    assert DIFFERENCE_WORLDS == tuple(WITHOUT) and len(DIFFERENCE_WORLDS) == 2

@@ -11,7 +11,7 @@ from zenzero.envs.adapters import GameEnv, GymEnv
 from zenzero.envs.base import EnvError
 from zenzero.envs.batch import EnvBatch
 from zenzero.envs.factory import env_spec, make_env
-from zenzero.envs.spec import ONE_PLAYER
+from zenzero.specs import ONE_PLAYER
 
 
 class Masked(gym.Env):

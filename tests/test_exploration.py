@@ -14,15 +14,15 @@ from zenzero.acting.exploration import (
     unreached_temperatures,
 )
 from zenzero.algorithms import data_spec, make_agent, make_trainer
-from zenzero.bus.messages import NEXT_OBS, Batch, DataSpec, MessageError
+from zenzero.bus.messages import NEXT_OBS, Batch, MessageError
 from zenzero.config import ConfigError, load_config
 from zenzero.envs.base import EnvError
 from zenzero.envs.batch import EnvBatch, Observations
 from zenzero.envs.factory import env_spec, make_env
-from zenzero.envs.spec import ONE_PLAYER, ActionSpec, EnvSpec
 from zenzero.learning.rnd import IntrinsicReward, add_to_targets, min_max
 from zenzero.models.registry import configure_torch, make_inference_model
 from zenzero.replay.replay import Replay
+from zenzero.specs import ONE_PLAYER, ActionSpec, DataSpec, EnvSpec
 from zenzero.testing.fakes import segment
 
 EMPTY = "configs/minigrid/empty8x8_muzero.yaml"

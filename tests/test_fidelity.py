@@ -13,10 +13,9 @@ from conftest import CARTPOLE
 
 from zenzero.acting.reanalyze import reanalyze
 from zenzero.algorithms import make_agent, make_trainer
-from zenzero.bus.messages import DataSpec, ReanalyzeJob, ReanalyzeResult
+from zenzero.bus.messages import ReanalyzeJob, ReanalyzeResult
 from zenzero.config import ConfigError, load_config
 from zenzero.config.seeds import service_seed
-from zenzero.envs.spec import EnvSpec
 from zenzero.learning.losses import unroll
 from zenzero.learning.optim import learning_rate_at, make_optimizer
 from zenzero.models.protocol import RecurrentOutput, RootOutput
@@ -24,6 +23,7 @@ from zenzero.models.registry import make_inference_model, make_model
 from zenzero.replay.arranger import Arranger
 from zenzero.replay.replay import Replay
 from zenzero.search import GaussianSampler, SearchParams, sampled_search
+from zenzero.specs import DataSpec, EnvSpec
 from zenzero.testing.fakes import segment
 
 SPEC = DataSpec.discrete((4,), 2)

@@ -19,9 +19,9 @@ from zenzero.envs.batch import EnvBatch
 from zenzero.envs.factory import make_env
 from zenzero.envs.gobigger import FIRST_FEATURE, NUM_ACTIONS, REWARD_SCALE, ROW_TYPES, SCORE_SCALE, GoBiggerEnv
 from zenzero.envs.multiagent import team_of
-from zenzero.envs.spec import EnvSpec
 from zenzero.models.registry import make_model
 from zenzero.models.sets import SetNetwork
+from zenzero.specs import EnvSpec
 
 CONFIG = "configs/gobigger/t2p2_muzero.yaml"
 TYPES = len(ROW_TYPES)

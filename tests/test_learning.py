@@ -8,7 +8,7 @@ import torch
 from conftest import CARTPOLE
 
 from zenzero.algorithms import make_trainer
-from zenzero.bus.messages import BOOTSTRAPS, UNROLL_OBS, DataSpec
+from zenzero.bus.messages import BOOTSTRAPS, UNROLL_OBS
 from zenzero.config import ConfigError, load_config
 from zenzero.learning.augment import augment
 from zenzero.learning.losses import (
@@ -22,6 +22,7 @@ from zenzero.learning.losses import (
 )
 from zenzero.models.support import value_transform
 from zenzero.replay.replay import Replay
+from zenzero.specs import DataSpec
 from zenzero.testing.fakes import segment
 
 SPEC = DataSpec.discrete((2,), 3)
@@ -225,8 +226,8 @@ def test_a_support_of_zero_is_a_scalar_head_regressed_by_squared_error():
 def test_the_sampled_policy_loss_reads_the_heads_log_probabilities_at_the_sampled_actions(kind):
     """-sum_k target_k log pi(a_k) over the K sampled actions; trained on targets that put everything on one
     sampled action, the policy comes to put its mass there."""
-    from zenzero.envs.spec import ActionSpec, EnvSpec
     from zenzero.models.actions import action_head
+    from zenzero.specs import ActionSpec, EnvSpec
 
     action = (ActionSpec("continuous", (2,), 0, (-1.0, -2.0), (1.0, 2.0)) if kind == "continuous"
               else ActionSpec("factored", (2,), 5))

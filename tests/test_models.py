@@ -9,7 +9,6 @@ from conftest import CARTPOLE
 
 from zenzero.algorithms import make_trainer
 from zenzero.config import AlgorithmConfig, ConfigError, load_config
-from zenzero.envs.spec import ActionSpec, EnvSpec
 from zenzero.games import TicTacToe
 from zenzero.learning.losses import scale_gradient, unroll
 from zenzero.models.capabilities import AFTERSTATE, BUILT_IN, VALUE_PREFIX, capabilities_of, network_capabilities
@@ -18,6 +17,7 @@ from zenzero.models.mlp import MLPNetwork
 from zenzero.models.params import ParamsError, export_params
 from zenzero.models.protocol import NetworkOutput, RecurrentOutput, RootOutput, SimulatorModel
 from zenzero.models.registry import NETWORKS, make_model
+from zenzero.specs import ActionSpec, EnvSpec
 
 B = 5
 CASES = {
@@ -233,8 +233,8 @@ def test_the_value_prefix_lstm_restarts_every_horizon_in_the_unroll():
 
 
 def test_running_observation_statistics_merge_batches_and_travel_with_the_weights():
-    from zenzero.bus.messages import DataSpec
     from zenzero.models.parts import RunningNorm
+    from zenzero.specs import DataSpec
 
     rng = np.random.default_rng(0)
     data = rng.normal([3.0, -100.0], [0.5, 20.0], size=(300, 2)).astype(np.float32)

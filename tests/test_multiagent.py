@@ -13,7 +13,6 @@ from zenzero.acting.baselines import ScriptedAgent, make_baseline
 from zenzero.acting.evaluation import Recorder, evaluate, return_metrics
 from zenzero.acting.segments import SegmentBuilder, final_values
 from zenzero.algorithms import make_agent
-from zenzero.bus.messages import DataSpec
 from zenzero.cli import check_run_config as check_config
 from zenzero.config import ConfigError, EnvConfig, load_config
 from zenzero.envs.base import EnvError
@@ -21,6 +20,7 @@ from zenzero.envs.batch import EnvBatch
 from zenzero.envs.factory import env_spec, make_env
 from zenzero.envs.multiagent import PettingZooEnv, team_of
 from zenzero.models.registry import configure_torch, make_inference_model
+from zenzero.specs import DataSpec
 from zenzero.testing.fakes import Arrivals
 from zenzero.tools.monitor.snapshot import eval_sides
 from zenzero.tools.plot import learning_curves_figure, read_run

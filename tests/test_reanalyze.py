@@ -8,9 +8,10 @@ import time
 import numpy as np
 from conftest import CARTPOLE, QUICK, MetricsWatcher, quick_config_file, start_service, stop
 
-from zenzero.bus.messages import DataSpec, ReanalyzeResult, Segment
+from zenzero.bus.messages import ReanalyzeResult, Segment
 from zenzero.config import load_config
 from zenzero.replay.arranger import Arranger
+from zenzero.specs import DataSpec
 from zenzero.testing.fakes import segment
 
 SPEC = DataSpec.discrete((4,), 2)

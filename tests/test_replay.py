@@ -2,9 +2,10 @@
 
 import numpy as np
 
-from zenzero.bus.messages import DataSpec, Segment
+from zenzero.bus.messages import Segment
 from zenzero.replay.replay import Replay
 from zenzero.replay.sumtree import MaxTree, SumTree
+from zenzero.specs import DataSpec
 from zenzero.testing.fakes import segment
 
 SPEC = DataSpec.discrete((1,), 2)

@@ -13,15 +13,14 @@ from zenzero.bus.messages import (
     UNROLL_OBS,
     Batch,
     BatchRequest,
-    DataSpec,
     MessageError,
     ReanalyzeJob,
     ReanalyzeResult,
     Segment,
     decode_message,
 )
-from zenzero.envs.spec import ActionSpec, EnvSpec
 from zenzero.replay.replay import Replay
+from zenzero.specs import ActionSpec, DataSpec, EnvSpec
 from zenzero.testing.fakes import segment
 
 CONTINUOUS = ActionSpec("continuous", (2,), 0, (-1.0, -2.0), (1.0, 2.0))

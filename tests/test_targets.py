@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 import torch
 
-from zenzero.bus.messages import BOOTSTRAPS, NEXT_OBS, UNROLL_OBS, DataSpec, Segment
+from zenzero.bus.messages import BOOTSTRAPS, NEXT_OBS, UNROLL_OBS, Segment
 from zenzero.models.support import inverse_value_transform, scalar_to_support, support_to_scalar, value_transform
 from zenzero.replay import targets
 from zenzero.replay.replay import Replay
+from zenzero.specs import DataSpec
 
 
 def test_value_transform_hand_computed():

@@ -20,10 +20,10 @@ import torch
 
 from zenzero.algorithms import data_spec, make_trainer
 from zenzero.config import load_config
-from zenzero.envs.spec import EnvSpec
 from zenzero.learning.checkpoint import read_checkpoint
 from zenzero.learning.trainer import Trainer
 from zenzero.replay.replay import Replay
+from zenzero.specs import EnvSpec
 from zenzero.testing.fakes import segment
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -128,8 +128,8 @@ def unpaid_reward(model, grid: Grid) -> float:
 
 def trace(model, config, grid: Grid, steps: int, by_q: bool = False) -> None:
     from zenzero.envs.batch import Observations
-    from zenzero.envs.spec import ONE_PLAYER
     from zenzero.search import SearchParams, muzero_search
+    from zenzero.specs import ONE_PLAYER
     from zenzero.tools.eval import evaluation_agent
 
     search = config.algorithm.search
@@ -174,8 +174,8 @@ def imagine(model, config, grid: Grid, steps: int) -> None:
     highest predicted reward + discount x value, with each step's reward and value and the discounted sum.
     Empty-8x8 pays at most 0.967 in all (once, at the goal, which ends the episode), so a Q or an imagined
     return above that is the model promising what the world cannot give."""
-    from zenzero.envs.spec import ONE_PLAYER
     from zenzero.search import SearchParams, muzero_search
+    from zenzero.specs import ONE_PLAYER
 
     root = model.initial(grid.obs(1, 1, 0))
     names = [a.name for a in grid.world.actions]

@@ -14,8 +14,8 @@ import numpy as np
 from zenzero.acting.exploration import epsilon_greedy
 from zenzero.acting.policies import Decision, SearchPolicy
 from zenzero.envs.batch import Observations
-from zenzero.envs.spec import ActionSpec
 from zenzero.models.protocol import Model
+from zenzero.specs import ActionSpec
 
 
 class Agent:

@@ -18,7 +18,7 @@ import numpy as np
 
 from zenzero.acting.policies import Decision
 from zenzero.envs.batch import Observations
-from zenzero.envs.spec import ActionSpec
+from zenzero.specs import ActionSpec
 
 Choose = Callable[[Observations, np.random.Generator], np.ndarray]
 

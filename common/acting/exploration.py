@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from zenzero.config import AlgorithmConfig, Config
-from zenzero.envs.spec import ActionSpec
+from zenzero.specs import ActionSpec
 
 
 def temperature_schedule(algo: AlgorithmConfig) -> list:

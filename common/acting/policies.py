@@ -25,7 +25,6 @@ import numpy as np
 
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.batch import Observations
-from zenzero.envs.spec import ActionSpec
 from zenzero.models.protocol import Model, RootOutput, SimulatorModel
 from zenzero.search import (
     DiscreteSampler,
@@ -40,6 +39,7 @@ from zenzero.search import (
     sampled_search,
     stochastic_search,
 )
+from zenzero.specs import ActionSpec
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from zenzero.acting.agent import Agent
-from zenzero.bus.messages import DataSpec, ReanalyzeJob, ReanalyzeResult
+from zenzero.bus.messages import ReanalyzeJob, ReanalyzeResult
 from zenzero.envs.batch import Observations
+from zenzero.specs import DataSpec
 
 
 def reanalyze(agent: Agent, job: ReanalyzeJob, spec: DataSpec, sender: str, *,

@@ -8,8 +8,9 @@ import numpy as np
 
 from zenzero.acting.agent import Agent
 from zenzero.acting.policies import Decision
-from zenzero.bus.messages import DataSpec, Segment
+from zenzero.bus.messages import Segment
 from zenzero.envs.batch import Observations, StepResult
+from zenzero.specs import DataSpec
 
 _STEP_FIELDS = ("obs", "actions", "rewards", "root_values", "policies", "sampled", "legal", "to_play", "chances")
 

@@ -17,14 +17,13 @@ from zenzero.acting.policies import (
     SampledPolicy,
     StochasticPolicy,
 )
-from zenzero.bus.messages import DataSpec
 from zenzero.config import Config, ConfigError
-from zenzero.envs.spec import ActionSpec, EnvSpec
 from zenzero.games import GAMES
 from zenzero.learning.strategies import chance_terms, chance_unroll, learned_unroll, no_terms
 from zenzero.models.capabilities import built_in_with, network_capabilities
 from zenzero.models.protocol import AFTERSTATE, Model
 from zenzero.search import SearchParams
+from zenzero.specs import ActionSpec, DataSpec, EnvSpec
 
 if TYPE_CHECKING:
     from zenzero.learning.trainer import Trainer

@@ -19,7 +19,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from zenzero.bus.codec import DecodeError, decode, encode
-from zenzero.envs.spec import OBS_DTYPES, ActionSpec, EnvSpec
+from zenzero.specs import OBS_DTYPES, DataSpec
 
 SCHEMA_VERSION = 3
 
@@ -32,35 +32,6 @@ BATCH_EXTRAS = (UNROLL_OBS, BOOTSTRAPS, NEXT_OBS)
 
 class MessageError(ValueError):
     """A received message is malformed, of another schema version, or fails validation."""
-
-
-@dataclass(frozen=True)
-class DataSpec:
-    """What receivers need to validate the arrays of a run's messages (`zenzero.algorithms.data_spec` gives
-    a run's, from the entry of its algorithm).
-
-    env          the environment's spec (observations, actions, players, chance outcomes)
-    policy_size  P, the width of search policies: the number of actions, or K for sampled search
-    num_sampled  K for sampled search (positions carry their K sampled actions), else 0
-    """
-
-    env: EnvSpec
-    policy_size: int
-    num_sampled: int = 0
-
-    @classmethod
-    def discrete(cls, obs_shape: tuple[int, ...], num_actions: int, obs_dtype: str = "float32") -> "DataSpec":
-        """Returns the spec of a one-player run with `num_actions` discrete actions (for tests and tools)."""
-        return cls(EnvSpec.discrete(obs_shape, num_actions, obs_dtype), num_actions)
-
-    @property
-    def action(self) -> ActionSpec:
-        return self.env.action
-
-    @property
-    def legal_size(self) -> int:
-        """L, the width of legal masks: the number of discrete actions, 0 for other action spaces."""
-        return self.env.num_actions if self.env.action.is_discrete else 0
 
 
 def _require(condition: bool, message: str) -> None:

@@ -21,9 +21,10 @@ from typing import TypeVar
 import zenoh
 
 from zenzero.bus import topics
-from zenzero.bus.messages import Control, DataSpec, Message, MessageError, Metrics, decode_message
+from zenzero.bus.messages import Control, Message, MessageError, Metrics, decode_message
 from zenzero.bus.session import Bus, endpoint_is_open
 from zenzero.config import Config
+from zenzero.specs import DataSpec
 
 HOST = socket.gethostname()[:256] or "unknown"
 LAUNCHER = "launcher"  # the membership alive/launcher/<launch id> of the launcher of a run

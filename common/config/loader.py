@@ -11,7 +11,7 @@ from typing import Any
 
 import yaml
 
-from zenzero.config.schema import DIFFERENCE_WORLDS, AlgorithmConfig, Config
+from zenzero.config.schema import AlgorithmConfig, Config
 
 
 class ConfigError(ValueError):
@@ -191,9 +191,6 @@ def _check_consistency(config: Config) -> None:
         raise ConfigError("arranger.reanalyze_workers: 0 with arranger.reanalyze_ratio above 0 and reanalyze_wait: the "
                           "learner would wait for reanalyzed batches that no launched worker makes (start at least "
                           "one, or set reanalyze_wait false to serve plain batches while none joins)")
-    if config.env.training_reward == "difference" and config.env.id not in DIFFERENCE_WORLDS:
-        raise ConfigError(f"env.training_reward: difference splits the team reward of {', '.join(DIFFERENCE_WORLDS)}; "
-                          f"env.id {config.env.id!r} is not one of them")
     if config.arranger.min_size > config.arranger.capacity:
         raise ConfigError(f"arranger.min_size: {config.arranger.min_size} is above arranger.capacity "
                           f"{config.arranger.capacity}; sampling would never start")

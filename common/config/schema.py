@@ -60,10 +60,6 @@ class BusConfig:
     connect_timeout_s: float = option(30.0, "seconds a service waits for the peers it needs before giving up", min=0.1)
 
 
-# the worlds whose team reward env.training_reward: difference splits (zenzero.envs.credit)
-DIFFERENCE_WORLDS = ("mpe2.simple_spread_v4", "mpe2.simple_tag_v4")
-
-
 @dataclass(frozen=True)
 class EnvConfig:
     """The environment: a gymnasium id, a game of zenzero.games, a PettingZoo module or a `module:Class` of yours."""

@@ -24,8 +24,8 @@ from zenzero.envs.base import (
     legal_size,
     native_action,
 )
-from zenzero.envs.spec import ActionSpec, EnvSpec
 from zenzero.games import Game, make_game
+from zenzero.specs import ActionSpec, EnvSpec
 
 __all__ = ["GymEnv", "GameEnv", "Env", "EnvError", "TimeStep", "Wrapper"]
 

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Protocol
 import gymnasium as gym
 import numpy as np
 
-from zenzero.envs.spec import ONE_PLAYER, ActionSpec, EnvSpec
+from zenzero.specs import ONE_PLAYER, ActionSpec, EnvSpec
 
 if TYPE_CHECKING:
     from zenzero.games import Game

@@ -16,8 +16,8 @@ from zenzero.config import EnvConfig
 from zenzero.envs.base import EnvError, TimeStep
 from zenzero.envs.factory import make_env
 from zenzero.envs.multiagent import as_multi_agent
-from zenzero.envs.spec import EnvSpec
 from zenzero.games import Game
+from zenzero.specs import EnvSpec
 
 
 @dataclass(frozen=True)

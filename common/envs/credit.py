@@ -23,7 +23,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from zenzero.config.schema import DIFFERENCE_WORLDS
 from zenzero.envs.base import EnvError, Wrapper
 
 _TAG_CATCH = 10.0  # mpe2 simple_tag: an adversary's reward for each collision of an adversary with a good agent
@@ -52,8 +51,9 @@ def tag_without(world, scenario) -> dict[str, float]:
     return {a.name: _TAG_CATCH * (total - catches[a.name]) if a.collide else 0.0 for a in adversaries}
 
 
-# env.id -> its G_without_i, (world, scenario) -> {agent name: value}: one for each of DIFFERENCE_WORLDS
+# env.id -> its G_without_i, (world, scenario) -> {agent name: value}: the worlds whose team reward this splits
 WITHOUT = {"mpe2.simple_spread_v4": spread_without, "mpe2.simple_tag_v4": tag_without}
+DIFFERENCE_WORLDS = tuple(WITHOUT)  # the env ids env.training_reward: difference takes
 
 
 class DifferenceRewards(Wrapper):

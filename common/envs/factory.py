@@ -30,8 +30,8 @@ from zenzero.envs.credit import DifferenceRewards
 from zenzero.envs.game2048 import Game2048
 from zenzero.envs.gobigger import GoBiggerEnv
 from zenzero.envs.minigrid import MiniGridEnv
-from zenzero.envs.spec import EnvSpec
 from zenzero.games import GAMES
+from zenzero.specs import EnvSpec
 
 if TYPE_CHECKING:
     from zenzero.envs.base import Env

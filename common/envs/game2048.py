@@ -23,7 +23,7 @@ from functools import lru_cache
 import numpy as np
 
 from zenzero.envs.base import EnvError, TimeStep
-from zenzero.envs.spec import ActionSpec, EnvSpec
+from zenzero.specs import ActionSpec, EnvSpec
 
 SIZE = 4
 PLANES = 16

@@ -55,7 +55,7 @@ import numpy as np
 from zenzero.config import EnvConfig
 from zenzero.envs.base import EnvError, TimeStep, check_reward
 from zenzero.envs.multiagent import AgentSteps
-from zenzero.envs.spec import EnvSpec
+from zenzero.specs import EnvSpec
 
 PREFIX = "gobigger/"
 INSTALL = "pip install --no-deps gobigger==0.2.1 && pip install easydict numexpr lz4 opencv-python-headless"

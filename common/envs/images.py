@@ -25,7 +25,7 @@ import numpy as np
 
 from zenzero.config import EnvConfig
 from zenzero.envs.base import EnvError, TimeStep
-from zenzero.envs.spec import ActionSpec, EnvSpec
+from zenzero.specs import ActionSpec, EnvSpec
 
 MINATAR_GAMES = ("asterix", "breakout", "freeway", "seaquest", "space_invaders")
 

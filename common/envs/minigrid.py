@@ -27,7 +27,7 @@ import numpy as np
 
 from zenzero.config import EnvConfig
 from zenzero.envs.base import EnvError, TimeStep, action_spec_of, check_reward
-from zenzero.envs.spec import EnvSpec
+from zenzero.specs import EnvSpec
 
 OBSERVATIONS = ("symbolic", "image")
 _TILE = 8  # pixels per cell in the image observation

@@ -40,7 +40,7 @@ from zenzero.envs.base import (
     legal_size,
     native_action,
 )
-from zenzero.envs.spec import EnvSpec
+from zenzero.specs import EnvSpec
 
 _MODULE_ID = re.compile(r"^[A-Za-z_][\w]*(\.[A-Za-z_]\w*)+$")
 

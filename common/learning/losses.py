@@ -31,11 +31,12 @@ from typing import Protocol
 import numpy as np
 import torch
 
-from zenzero.bus.messages import UNROLL_OBS, Batch, DataSpec
+from zenzero.bus.messages import UNROLL_OBS, Batch
 from zenzero.config import Config
 from zenzero.models.actions import ActionHead, action_head
 from zenzero.models.protocol import ChanceStep, Network, NetworkOutput
 from zenzero.models.support import scalar_to_support
+from zenzero.specs import DataSpec
 
 
 def tensor(array: np.ndarray) -> torch.Tensor:

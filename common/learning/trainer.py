@@ -17,7 +17,7 @@ from typing import Protocol
 import numpy as np
 import torch
 
-from zenzero.bus.messages import BOOTSTRAPS, NEXT_OBS, Batch, DataSpec
+from zenzero.bus.messages import BOOTSTRAPS, NEXT_OBS, Batch
 from zenzero.config import AlgorithmConfig, Config, ConfigError
 from zenzero.learning.augment import augment
 from zenzero.learning.losses import BatchTensors, LossTerm, make_loss_terms, tensor
@@ -27,6 +27,7 @@ from zenzero.models.params import ParamsError, check_params
 from zenzero.models.protocol import Network, NetworkOutput
 from zenzero.models.registry import make_model
 from zenzero.models.support import support_to_scalar
+from zenzero.specs import DataSpec
 
 
 class Training(Protocol):

@@ -23,7 +23,7 @@ from typing import Protocol
 
 import torch
 
-from zenzero.envs.spec import ActionSpec
+from zenzero.specs import ActionSpec
 
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 _LOG_STD_SHIFT = math.log(-LOG_STD_MIN / LOG_STD_MAX)  # sigmoid(shift) * (max - min) + min = 0

@@ -22,10 +22,10 @@ import torch
 from torch import nn
 
 from zenzero.config import AlgorithmConfig
-from zenzero.envs.spec import EnvSpec
 from zenzero.models.actions import action_head
 from zenzero.models.parts import LATENT_SCALES, Heads, RunningNorm, ValuePrefix, as_float, mlp, projection_heads
 from zenzero.models.protocol import AFTERSTATE, NetworkOutput
+from zenzero.specs import EnvSpec
 
 
 class MLPNetwork(Heads, nn.Module):

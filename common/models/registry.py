@@ -14,12 +14,12 @@ import importlib
 import torch
 
 from zenzero.config import Config, ConfigError
-from zenzero.envs.spec import EnvSpec
 from zenzero.models.inference import InferenceModel
 from zenzero.models.mlp import MLPNetwork
 from zenzero.models.parts import zero_last_layers
 from zenzero.models.resnet import ResNetNetwork
 from zenzero.models.sets import SetNetwork
+from zenzero.specs import EnvSpec
 
 NETWORKS: dict[str, type] = {
     "mlp": MLPNetwork,        # vector observations

@@ -19,10 +19,10 @@ import torch
 from torch import nn
 
 from zenzero.config import AlgorithmConfig
-from zenzero.envs.spec import EnvSpec
 from zenzero.models.actions import action_head
 from zenzero.models.parts import LATENT_SCALES, Heads, ValuePrefix, as_float, mlp, projection_heads
 from zenzero.models.protocol import NetworkOutput
+from zenzero.specs import EnvSpec
 
 
 def _conv_bn(c_in: int, c_out: int, *, kernel: int = 3, stride: int = 1) -> nn.Sequential:

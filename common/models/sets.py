@@ -24,9 +24,9 @@ from torch import nn
 
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.gobigger import ROW_TYPES
-from zenzero.envs.spec import EnvSpec
 from zenzero.models.mlp import MLPNetwork
 from zenzero.models.parts import mlp
+from zenzero.specs import EnvSpec
 
 
 class SetEncoder(nn.Module):

@@ -18,7 +18,6 @@ import numpy as np
 
 from zenzero.bus.messages import (
     Batch,
-    DataSpec,
     MessageError,
     Priorities,
     ReanalyzeJob,
@@ -30,6 +29,7 @@ from zenzero.config import Config
 from zenzero.replay.rate_limiter import build_limiter
 from zenzero.replay.replay import Replay
 from zenzero.replay.store import ArrangerStore, read_records, write_record
+from zenzero.specs import DataSpec
 
 MAX_EARLY_SEGMENTS = 256  # per collector incarnation, waiting for an earlier seq
 JOB_MAX_AGE_S = 30.0

@@ -29,10 +29,11 @@ from collections import deque
 
 import numpy as np
 
-from zenzero.bus.messages import BOOTSTRAPS, NEXT_OBS, UNROLL_OBS, Batch, DataSpec, Segment
+from zenzero.bus.messages import BOOTSTRAPS, NEXT_OBS, UNROLL_OBS, Batch, Segment
 from zenzero.config import Config, ConfigError
 from zenzero.replay import targets as target_maths
 from zenzero.replay.sumtree import MaxTree, SumTree
+from zenzero.specs import DataSpec
 
 PRIORITY_EPS = 1e-6
 _ROW_FIELDS = ("obs", "actions", "rewards", "values", "policies", "sampled", "chances", "legal", "to_play", "end",

@@ -14,11 +14,11 @@ import numpy as np
 import torch
 from torch import nn
 
-from zenzero.bus.messages import DataSpec, Segment
+from zenzero.bus.messages import Segment
 from zenzero.config import AlgorithmConfig
 from zenzero.envs.base import TimeStep
-from zenzero.envs.spec import ONE_PLAYER, EnvSpec
 from zenzero.models.protocol import NetworkOutput, RootOutput
+from zenzero.specs import ONE_PLAYER, DataSpec, EnvSpec
 
 
 class UniformModel:

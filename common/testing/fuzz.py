@@ -21,7 +21,6 @@ from zenzero.bus.messages import (
     SCHEMA_VERSION,
     BatchRequest,
     Control,
-    DataSpec,
     LimiterState,
     Message,
     Metrics,
@@ -30,6 +29,7 @@ from zenzero.bus.messages import (
     SegmentAck,
     Weights,
 )
+from zenzero.specs import DataSpec
 from zenzero.testing import fakes
 
 

@@ -19,7 +19,6 @@ from zenzero.bus import topics
 from zenzero.bus.messages import (
     Batch,
     BatchRequest,
-    DataSpec,
     LimiterState,
     Priorities,
     Segment,
@@ -29,6 +28,7 @@ from zenzero.bus.messages import (
 from zenzero.bus.session import Bus, free_tcp_endpoint
 from zenzero.config import load_config
 from zenzero.replay.rate_limiter import SampleToInsertRatio, build_limiter
+from zenzero.specs import DataSpec
 from zenzero.testing import fakes
 
 

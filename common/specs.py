@@ -1,7 +1,10 @@
-"""What an environment looks like to the rest of the system: its observations, its actions and its players.
+"""What every layer agrees on about a run's arrays: an environment's observations, actions and players
+(`EnvSpec`, `ActionSpec`), and what the run's messages carry (`DataSpec`).
 
-`EnvSpec` is made by the env adapters (`zenzero.envs.factory.env_spec`) and read by everything that
-shapes or checks arrays: the models, the replay, the data schema of the bus (`zenzero.bus.messages`).
+The lowest layer of the package (it imports numpy alone): the env adapters make an `EnvSpec`
+(`zenzero.envs.factory.env_spec`), the table of algorithms the run's `DataSpec`
+(`zenzero.algorithms.data_spec`), and the models, the search, the replay and the bus's data schema
+(`zenzero.bus.messages`) read them to shape and check arrays.
 """
 
 from __future__ import annotations
@@ -111,3 +114,32 @@ class EnvSpec:
 # to_play, one convention everywhere (segments, replay, batches, the search): the index of the player to
 # move in a two-player game, and ONE_PLAYER in a one-player environment
 ONE_PLAYER = -1
+
+
+@dataclass(frozen=True)
+class DataSpec:
+    """What receivers need to validate the arrays of a run's messages (`zenzero.algorithms.data_spec` gives
+    a run's, from the entry of its algorithm).
+
+    env          the environment's spec (observations, actions, players, chance outcomes)
+    policy_size  P, the width of search policies: the number of actions, or K for sampled search
+    num_sampled  K for sampled search (positions carry their K sampled actions), else 0
+    """
+
+    env: EnvSpec
+    policy_size: int
+    num_sampled: int = 0
+
+    @classmethod
+    def discrete(cls, obs_shape: tuple[int, ...], num_actions: int, obs_dtype: str = "float32") -> "DataSpec":
+        """Returns the spec of a one-player run with `num_actions` discrete actions (for tests and tools)."""
+        return cls(EnvSpec.discrete(obs_shape, num_actions, obs_dtype), num_actions)
+
+    @property
+    def action(self) -> ActionSpec:
+        return self.env.action
+
+    @property
+    def legal_size(self) -> int:
+        """L, the width of legal masks: the number of discrete actions, 0 for other action spaces."""
+        return self.env.num_actions if self.env.action.is_discrete else 0
