@@ -1,6 +1,7 @@
 """This system's CartPole against LightZero's own, on this machine, one after the other, N seeds each.
 
-    python bench/studies/e2e.py --seeds 5 [--lightzero LIGHTZERO_VENV] [--configs CONFIG ...] [--out DIR] [--plot PNG]
+    python bench/studies/e2e.py --seeds 5 [--first-seed S] [--fresh-episodes 20] [--lightzero LIGHTZERO_VENV]
+                                [--configs CONFIG ...] [--out DIR] [--json FILE] [--plot PNG]
 
 For every config (default: the fast `configs/cartpole_muzero.yaml` and the sample-efficient
 `configs/cartpole_muzero_efficient.yaml`) and seed, `zenzero launch CONFIG --set run.seed=SEED` until its
@@ -10,7 +11,12 @@ episodes average 200). Prints per seed and as medians the env steps and wall-clo
 system's goal, and for this system also the env steps the goal's weights were trained on (the evaluator
 runs behind the learner; LightZero evaluates in line, where the two are the same). With `--plot`, writes
 eval return against env steps for every system, the mean over seeds with a band of +-1 std (a run that
-reached its goal counts at its last evaluation's return from there on).
+reached its goal counts at its last evaluation's return from there on). Each run's goal weights (the
+evaluator's `weights_best.pt`, the first to reach the goal on its 20 episodes, which it replays every round)
+and final weights are evaluated again offline on `--fresh-episodes` fresh episodes (`fresh_returns`), so
+that "reached the goal" is not the best of many evaluations on the same episodes. `--first-seed` chooses
+seeds that no config was tuned on (the CartPole configs were tuned on seeds 0-4). With `--out` a stopped
+study goes on where it was: a seed's run already finished with the same settings is read, not launched.
 
 LightZero in its own venv (it pulls a CUDA torch; the CPU one is put back): `python3 -m venv LZ &&
 LZ/bin/pip install lightzero==0.2.0 && LZ/bin/pip install torch==2.13.0 --no-deps --force-reinstall`,
@@ -52,6 +58,42 @@ class Run:
     trained_on: int | None
     curve: tuple[np.ndarray, np.ndarray] = field(default_factory=lambda: (np.zeros(0), np.zeros(0)))
     note: str = ""
+    run_dir: str = ""
+    fresh: dict = field(default_factory=dict)  # checkpoint -> its returns on fresh episodes (`fresh_returns`)
+
+
+def commit() -> str:
+    """Returns the short hash of the repository's HEAD (what a study's runs ran)."""
+    return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                          text=True).stdout.strip()
+
+
+def fresh_returns(checkpoint: Path, run_seed: int, episodes: int) -> list[float]:
+    """Returns a checkpoint's returns on `episodes` fresh episodes: the evaluator's code and search (no noise),
+    on the episode seeds of the run's `offline_eval` stream (`zenzero.config.seeds`), which no training or
+    in-run evaluation episode of the run shares."""
+    from zenzero.acting.evaluation import evaluate
+    from zenzero.config.seeds import service_seed
+    from zenzero.tools.eval import evaluation_agent, load_for_eval
+
+    _, config, spec, model = load_for_eval(checkpoint, None, [])
+    seed = service_seed(run_seed, "offline_eval")
+    agent, _ = evaluation_agent(config, spec, model, seed)
+    return [float(x) for x in evaluate(config.env, agent, episodes, seed, num_envs=episodes).totals]
+
+
+def evaluate_fresh(run: Run, episodes: int) -> None:
+    """Fills `run.fresh` with the goal's weights' (weights_best.pt, when the goal was reached) and the final
+    weights' returns on `episodes` fresh episodes."""
+    if not run.run_dir or episodes <= 0:
+        return
+    names = (["weights_best.pt"] if run.env_steps is not None else []) + ["weights_final.pt"]
+    for name in names:
+        path = Path(run.run_dir) / name
+        if path.exists():
+            returns = fresh_returns(path, run.seed, episodes)
+            run.fresh[name] = {"episodes": episodes, "returns": returns, "mean": float(np.mean(returns)),
+                               "std": float(np.std(returns, ddof=1)) if episodes > 1 else 0.0}
 
 
 def seed_dir(out: Path, config: Path, seed: int) -> Path:
@@ -97,8 +139,9 @@ def zenzero_result(system: str, seed: int, run_dir: Path) -> Run:
     goal = summary.get("goal_reached")
     curve = eval_curve(read_jsonl(run_dir / "metrics.jsonl"))
     if not goal:
-        return Run(system, seed, None, None, None, curve, summary.get("reason", ""))
-    return Run(system, seed, goal["wall_s"], goal["env_steps"], goal["weights_env_steps"], curve)
+        return Run(system, seed, None, None, None, curve, summary.get("reason", ""), run_dir=str(run_dir))
+    return Run(system, seed, goal["wall_s"], goal["env_steps"], goal["weights_env_steps"], curve,
+               run_dir=str(run_dir))
 
 
 def lightzero_curve(exp: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -155,12 +198,14 @@ def _fmt(value, spec: str = ",.0f") -> str:
 
 def report(runs: list[Run]) -> str:
     """Returns the per-seed table and the medians of each system."""
-    lines = [f"{'system':<28} {'seed':>4} {'env steps to goal':>18} {'trained on':>11} {'wall s to goal':>15}  note"]
+    lines = [f"{'system':<28} {'seed':>4} {'env steps to goal':>18} {'trained on':>11} {'wall s to goal':>15} "
+             f"{'goal w. fresh':>13} {'final fresh':>11}  note"]
     systems = list(dict.fromkeys(r.system for r in runs))
     for system in systems:
         for r in (r for r in runs if r.system == system):
+            goal, final = (r.fresh.get(name, {}).get("mean") for name in ("weights_best.pt", "weights_final.pt"))
             lines.append(f"{system:<28} {r.seed:>4} {_fmt(r.env_steps):>18} {_fmt(r.trained_on):>11} "
-                         f"{_fmt(r.wall_s):>15}  {r.note}")
+                         f"{_fmt(r.wall_s):>15} {_fmt(goal, '.1f'):>13} {_fmt(final, '.1f'):>11}  {r.note}")
     lines.append("")
     lines.append(f"{'median (a run short of its goal: infinite)':<28}")
     lines.append(f"{'':<28} {'runs':>4} {'env steps to goal':>18} {'trained on':>11} {'wall s to goal':>15}")
@@ -227,13 +272,19 @@ def draw_curves(ax, runs: list[Run], title: str, *, log_x: bool = True) -> None:
 
 def write_json(runs: list[Run], path: Path) -> None:
     path.write_text(json.dumps([{"system": r.system, "seed": r.seed, "wall_s": r.wall_s, "env_steps": r.env_steps,
-                                 "trained_on": r.trained_on, "note": r.note,
+                                 "trained_on": r.trained_on, "note": r.note, "run_dir": r.run_dir,
+                                 "fresh": r.fresh, "commit": commit(),
                                  "curve": [r.curve[0].tolist(), r.curve[1].tolist()]} for r in runs]))
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--first-seed", type=int, default=0,
+                        help="seeds first-seed .. first-seed + seeds - 1 (report on seeds that no config was tuned on)")
+    parser.add_argument("--fresh-episodes", type=int, default=20,
+                        help="evaluate each run's goal weights and final weights offline on this many fresh episodes "
+                             "(0: none)")
     parser.add_argument("--lightzero", type=Path, default=None, metavar="VENV",
                         help="a venv with the PyPI package lightzero (0.2.0) installed")
     parser.add_argument("--configs", type=Path, nargs="*", default=CONFIGS, help="none: LightZero alone")
@@ -258,10 +309,16 @@ def main() -> int:
         out = args.out or Path(f"/tmp/zenzero-e2e-{time.strftime('%Y%m%d-%H%M%S')}")
         out.mkdir(parents=True, exist_ok=True)
         runs = []
+        seeds = range(args.first_seed, args.first_seed + args.seeds)
         for config in args.configs:
-            runs += [run_zenzero(config, seed, out, args.overrides, args.max_wall_s) for seed in range(args.seeds)]
+            for seed in seeds:
+                run = run_zenzero(config, seed, out, args.overrides, args.max_wall_s, keep_finished=True)
+                evaluate_fresh(run, args.fresh_episodes)
+                runs.append(run)
+                if args.json:  # after every run: an interrupted study keeps what it measured
+                    write_json(runs, args.json)
         if args.lightzero is not None:
-            runs += [run_lightzero(args.lightzero, seed, out, args.max_wall_s) for seed in range(args.seeds)]
+            runs += [run_lightzero(args.lightzero, seed, out, args.max_wall_s) for seed in seeds]
         print(f"\nruns in {out}\n")
     print(report(runs))
     if args.plot:
@@ -286,7 +343,8 @@ def saved_runs(json_paths: list[Path], out: Path | None) -> list[Run]:
     runs = []
     for path in json_paths:
         runs += [Run(r["system"], r["seed"], r["wall_s"], r["env_steps"], r["trained_on"],
-                     (np.asarray(r["curve"][0]), np.asarray(r["curve"][1])), r["note"])
+                     (np.asarray(r["curve"][0]), np.asarray(r["curve"][1])), r["note"], r.get("run_dir", ""),
+                     r.get("fresh", {}))
                  for r in json.loads(path.read_text())]
     if out is not None:
         for system in sorted(p for p in out.iterdir() if p.is_dir() and p.name != "lightzero"):

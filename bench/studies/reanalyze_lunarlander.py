@@ -29,16 +29,12 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from e2e import commit, fresh_returns
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "configs" / "lunarlander_efficientzero.yaml"
 CELLS = {"reanalyze": [], "no_reanalyze": ["arranger.reanalyze_ratio=0"]}
 EPISODES = 20
-
-
-def commit() -> str:
-    done = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True)
-    return done.stdout.strip()
 
 
 def launch(cell: str, seed: int, budget: int, out: Path, port: int) -> Path | None:
@@ -58,19 +54,6 @@ def launch(cell: str, seed: int, budget: int, out: Path, port: int) -> Path | No
     return max(done, key=lambda p: p.stat().st_mtime).parent if done else None
 
 
-def offline_eval(run_dir: Path, seed: int) -> list[float]:
-    """Returns the final weights' returns on EPISODES fresh episodes (the run's offline_eval stream)."""
-    from zenzero.acting.evaluation import evaluate
-    from zenzero.config.seeds import service_seed
-    from zenzero.tools.eval import evaluation_agent, load_for_eval
-
-    _, config, spec, model = load_for_eval(run_dir / "weights_final.pt", None, [])
-    episodes_seed = service_seed(seed, "offline_eval")
-    agent, _ = evaluation_agent(config, spec, model, episodes_seed)
-    played = evaluate(config.env, agent, EPISODES, episodes_seed, num_envs=EPISODES)
-    return [float(x) for x in played.totals]
-
-
 def record(cell: str, seed: int, run_dir: Path) -> dict:
     """Returns the run's record: its curve, counts and final evaluation."""
     from zenzero.tools.plot import eval_curve
@@ -83,7 +66,7 @@ def record(cell: str, seed: int, run_dir: Path) -> dict:
         if m.get("service") == "arranger":
             arranger = m
     summary = json.loads((run_dir / "summary.json").read_text())
-    finals = offline_eval(run_dir, seed)
+    finals = fresh_returns(run_dir / "weights_final.pt", seed, EPISODES)
     return {"cell": cell, "seed": seed, "config": str(CONFIG.relative_to(ROOT)), "overrides": CELLS[cell],
             "commit": commit(), "run_dir": str(run_dir), "summary": summary,
             "curve": {"env_steps": [int(s) for s in steps], "eval_return": [float(r) for r in returns]},
