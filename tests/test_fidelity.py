@@ -195,3 +195,14 @@ def test_every_stream_of_a_run_derives_from_its_seed():
     with pytest.raises(ValueError, match="no random stream"):
         service_seed(7, "monitor")
 
+
+
+def test_every_shipped_efficientzero_config_reanalyzes_as_the_paper_does():
+    """EfficientZero re-searches the policy targets of 99% of each batch (its --revisit_policy_search_rate);
+    a config named after it that did not would be MuZero with SSL and a value prefix."""
+    configs = sorted(p for p in CARTPOLE.parent.rglob("*efficientzero*.yaml"))
+    assert len(configs) >= 20
+    for path in configs:
+        config = load_config(path)
+        assert config.algorithm.value_prefix_horizon > 0, path  # the value prefix: what makes it EfficientZero
+        assert config.arranger.reanalyze_ratio == 0.99 and config.arranger.reanalyze_workers >= 1, path
