@@ -137,7 +137,8 @@ def test_temperature_schedule():
      "network 'zenzero.testing.fakes:FakeNetwork' has no afterstate and chance steps (Stochastic MuZero needs a "
      "network with chance nodes); mlp and set have them"),
     (["env.id=Pendulum-v1"], "algorithm.search 'muzero' searches over every action"),
-    (["algorithm.search=alphazero"], "env.id must be one of tictactoe, connect_four, gomoku, go, got 'CartPole-v0'"),
+    (["algorithm.search=alphazero"],
+     "env.id must be one of tictactoe, connect_four, gomoku, go, nim, got 'CartPole-v0'"),
     (["algorithm.unroll_steps=0"], "unroll_steps: 0 trains no dynamics, which search 'muzero' plans with"),
     (["algorithm.search=alphazero", "env.id=connect_four", "evaluator.opponent=perfect"],
      "evaluator.opponent 'perfect' searches the whole game tree"),

@@ -400,3 +400,24 @@ def test_go_refuses_exactly_the_moves_that_would_repeat_an_earlier_board():
             game.step(int(rng.choice(moves)) if moves.size and rng.random() < 0.97 else game.pass_action)
         assert game.state.returns() != [0.0, 0.0]  # no game ends in a repetition
     assert refused >= 3
+
+
+def test_nim_is_lost_by_the_player_to_move_on_a_multiple_of_max_take_plus_one():
+    perfect = PerfectPlayer()
+    for pile in range(1, 14):
+        assert perfect.value(make_game("nim", pile=pile)) == (-1.0 if pile % 4 == 0 else 1.0), pile
+        assert perfect.value(make_game("nim", pile=pile, max_take=2)) == (-1.0 if pile % 3 == 0 else 1.0), pile
+    game = play(make_game("nim", pile=5), ["2", "1"])  # 2 left: taking 3 is not a move
+    assert game.legal_mask().tolist() == [True, True, False] and game.to_play() == 0
+    with pytest.raises(ValueError, match="not legal with 2 stones left"):
+        game.step(2)
+    game.step(game.parse_action("2"))
+    assert_won_by_last_mover(game)
+    assert game.outcome(0) == 1.0 and game.outcome(1) == -1.0
+    env = GameEnv("nim", pile=2)
+    first = env.reset()
+    assert first.obs.tolist() == [0.0, 0.0, 1.0] and first.legal.tolist() == [True, True, False]
+    last = env.step(np.array(1))  # the mover takes the last two stones: its reward is the win
+    assert last.terminated and last.reward == 1.0
+    with pytest.raises(ValueError, match="mcts opponent runs OpenSpiel's bot, which cannot play Nim"):
+        make_opponent("mcts")(make_game("nim"), np.random.default_rng(0))

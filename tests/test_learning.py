@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -144,16 +146,31 @@ def test_the_consistency_loss_is_minus_the_cosine_of_the_projections_inside_the_
                     expected[i] -= float(predicted @ target / (predicted.norm() * target.norm())) / 2
     assert batch.policy_weights.tolist() == [[1, 1, 1], [1, 1, 0], [1, 0, 0]]
     assert np.allclose(loss.detach().numpy(), expected, atol=1e-5)
-    # no gradient reaches the target branch: the loss moves the representation only through the unroll
-    net.zero_grad()
-    (term(steps, data).sum()).backward()
-    assert net.projection.prediction[0].weight.grad.abs().sum() > 0
-    frozen = Trainer(SPEC, load_config(CARTPOLE, CONSISTENT)).net
-    frozen.load_state_dict(net.state_dict())
-    obs = data.unroll_obs.flatten(0, 1)
-    with torch.no_grad():
-        before = frozen.project(frozen.initial(obs).latent, with_prediction=False)
-    assert torch.allclose(before, net.project(net.initial(obs).latent, with_prediction=False))
+
+
+def test_no_gradient_reaches_the_representation_through_the_consistency_targets():
+    """SimSiam's stop-gradient: the representation of the observations reached is a target, not trained by
+    the consistency loss. With the unroll's latents cut from the graph, the predicted branch no longer
+    reaches the representation, so whatever gradient it gets could only come through the target branch:
+    there must be none (and with the unroll attached, there is some: the loss does train it that way)."""
+    trainer = Trainer(SPEC, load_config(CARTPOLE, CONSISTENT))
+    net, term = trainer.net, trainer.terms[-1]
+    replay = Replay(SPEC, capacity=100, discount=0.9, unroll_steps=2, td_steps=2, rng=np.random.default_rng(0))
+    replay.insert(segment(SPEC, 10))
+    data = BatchTensors.of(replay.targets(np.arange(8), 0, "test", extras=(UNROLL_OBS,)))
+    representation = list(net.representation.parameters())
+
+    def representation_gradient(cut_unroll: bool) -> float:
+        net.zero_grad(set_to_none=True)
+        steps = unroll(net, data.obs, data.actions)
+        if cut_unroll:
+            steps = [dataclasses.replace(out, latent=out.latent.detach()) for out in steps]
+        term(steps, data).sum().backward()
+        assert net.projection.prediction[0].weight.grad.abs().sum() > 0  # the loss trains the heads either way
+        return sum(float(p.grad.abs().sum()) for p in representation if p.grad is not None)
+
+    assert representation_gradient(cut_unroll=False) > 0
+    assert representation_gradient(cut_unroll=True) == 0.0
 
 
 def test_training_on_consistency_makes_the_dynamics_predict_the_next_representation():

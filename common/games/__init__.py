@@ -2,7 +2,8 @@
 opponents and people (`zenzero play`, `zenzero gtp`).
 
 The rules are OpenSpiel's (`zenzero.games.spiel`); a game is a few lines there and one line in `GAMES`
-(its `env.id`; `env.kwargs` go to its constructor, Gomoku's `size` say).
+(its `env.id`; `env.kwargs` go to its constructor, Gomoku's `size` say). Nim (`zenzero.games.nim`, the
+subtraction game the learning tier trains AlphaZero on) has rules of its own.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from typing import Hashable, Protocol
 
 import numpy as np
 
+from zenzero.games.nim import Nim
 from zenzero.games.spiel import ConnectFour, Go, Gomoku, SpielGame, TicTacToe
 
 
@@ -40,6 +42,7 @@ GAMES: dict[str, type] = {  # env.id -> game class
     "connect_four": ConnectFour,
     "gomoku": Gomoku,
     "go": Go,
+    "nim": Nim,
 }
 
 
@@ -54,4 +57,4 @@ def make_game(env_id: str, **kwargs) -> Game:
         raise ValueError(f"env.kwargs for {env_id!r}: {exc}") from None
 
 
-__all__ = ["Game", "GAMES", "make_game", "SpielGame", "TicTacToe", "ConnectFour", "Gomoku", "Go"]
+__all__ = ["Game", "GAMES", "make_game", "SpielGame", "TicTacToe", "ConnectFour", "Gomoku", "Go", "Nim"]

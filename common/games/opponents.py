@@ -106,6 +106,9 @@ class MCTSPlayer:
         self._bots: dict = {}
 
     def __call__(self, game, rng):
+        if not isinstance(game, SpielGame):
+            raise ValueError(f"the mcts opponent runs OpenSpiel's bot, which cannot play {type(game).__name__} (its "
+                             "rules are not OpenSpiel's); use random, lookahead or perfect")
         bot = self._bots.get(id(game.spiel))
         if bot is None:
             evaluator = pyspiel.RandomRolloutEvaluator(1, self.seed)
