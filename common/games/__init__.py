@@ -3,7 +3,8 @@ opponents and people (`zenzero play`, `zenzero gtp`).
 
 The rules are OpenSpiel's (`zenzero.games.spiel`; what Go adds to them in `zenzero.games.go`); a game is a
 few lines there and one line in `GAMES` (its `env.id`; `env.kwargs` go to its constructor, Gomoku's `size`
-say).
+say). Nim (`zenzero.games.nim`, the subtraction game the learning tier trains AlphaZero on) has rules of its
+own.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from typing import Hashable, Protocol
 import numpy as np
 
 from zenzero.games.go import Go
+from zenzero.games.nim import Nim
 from zenzero.games.spiel import ConnectFour, Gomoku, SpielGame, TicTacToe
 
 
@@ -42,6 +44,7 @@ GAMES: dict[str, type] = {  # env.id -> game class
     "connect_four": ConnectFour,
     "gomoku": Gomoku,
     "go": Go,
+    "nim": Nim,
 }
 
 
@@ -56,4 +59,4 @@ def make_game(env_id: str, **kwargs) -> Game:
         raise ValueError(f"env.kwargs for {env_id!r}: {exc}") from None
 
 
-__all__ = ["Game", "GAMES", "make_game", "SpielGame", "TicTacToe", "ConnectFour", "Gomoku", "Go"]
+__all__ = ["Game", "GAMES", "make_game", "SpielGame", "TicTacToe", "ConnectFour", "Gomoku", "Go", "Nim"]
