@@ -15,6 +15,7 @@ from conftest import ROOT
 
 # common/'s sub-packages from the bottom up; a module may import its own layer and the ones below
 LAYERS = [
+    {"specs"},  # the run's data contract: numpy only
     {"config"},
     {"games"},
     {"envs"},
@@ -22,6 +23,7 @@ LAYERS = [
     {"search"},
     {"bus"},
     {"replay", "learning", "acting"},
+    {"algorithms"},  # the table of algorithms, over acting and learning
     {"deploy"},
     {"testing", "tools"},
     {"cli", "local", "services"},  # the entry points: the command, the services, the in-process wiring

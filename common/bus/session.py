@@ -107,12 +107,14 @@ class Bus:
                                 timeout=timeout, congestion_control=zenoh.CongestionControl.BLOCK)
 
     @staticmethod
-    def replies(handler, idle: Callable[[], None], poll_s: float = 0.002) -> Iterator[zenoh.Reply]:
+    def replies(handler, idle: Callable[[], None], *, stop: Callable[[], bool] = lambda: False,
+                poll_s: float = 0.002) -> Iterator[zenoh.Reply]:
         """Yields the replies of a query (the handler `get` returned) as they arrive, until the query ends
-        (all answered, or its timeout), calling `idle()` while none is waiting: a service that waits on a
-        query keeps answering its own queryables meanwhile (the learner waiting for a batch still serves
-        `weights/latest` to a worker that joined after its last publication)."""
-        while True:
+        (all answered, or its timeout) or `stop()` is true, calling `idle()` while none is waiting: a service
+        that waits on a query keeps answering its own queryables meanwhile (the learner waiting for a batch
+        still serves `weights/latest` to a worker that joined after its last publication), and a service asked
+        to stop does not wait for the query's timeout."""
+        while not stop():
             try:
                 reply = handler.try_recv()
             except zenoh.ZError:  # the channel is closed: the query is over

@@ -57,7 +57,7 @@ def run(runtime: ServiceRuntime) -> int:
         batch, error = None, None
         # the first valid batch is taken (a queryable answering late or never is not waited for); while none is
         # there, late joiners' queries for the weights are answered
-        for reply in runtime.bus.replies(pending, weights.serve):
+        for reply in runtime.bus.replies(pending, weights.serve, stop=lambda: not runtime.running):
             if reply.ok is not None:
                 batch = runtime.receive(reply.ok, Batch, spec)
                 if batch is not None:
